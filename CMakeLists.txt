@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+project(brdfkit VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(BRDFKIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery)" OFF)
+option(BRDFKIT_WERROR "Treat warnings in brdfkit's own code as errors" ON)
+
+# The shared reference data (HDRIs, measured BRDFs, CIE tables) lives beside the checkout.
+set(BRDFKIT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared reference data (../shared/data beside the checkout)")
+
+if(BRDFKIT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
+include(cmake/brdfkit_target.cmake)
+include(cmake/dependencies.cmake)
+
+enable_testing()
+include(GoogleTest)
+
+add_subdirectory(core)
+add_subdirectory(data_formats)
+add_subdirectory(cli)
+add_subdirectory(tests)
+add_subdirectory(bench)

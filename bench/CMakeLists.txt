@@ -1,0 +1,13 @@
+# Benchmarks (Google Benchmark); run with scripts/bench.sh. Not part of CTest: speed is measured
+# here, never by timed tests.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
+  foreach(src IN LISTS bench_sources)
+    get_filename_component(name "${src}" NAME_WE)
+    add_executable(${name} "${src}")
+    target_link_libraries(${name} PRIVATE brdfkit::data_formats benchmark::benchmark)
+    target_compile_definitions(${name} PRIVATE BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}")
+    brdfkit_warnings(${name})
+  endforeach()
+endif()

@@ -1,0 +1,42 @@
+# Warnings for brdfkit's own targets only: third-party headers come in as SYSTEM includes
+# through their imported targets, so -Werror never fires on code we do not own.
+# No -ffast-math anywhere: radiometric code relies on IEEE NaN/Inf semantics and exact rounding.
+function(brdfkit_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
+                         -Wnon-virtual-dtor -Wno-missing-field-initializers)
+  if(BRDFKIT_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# brdfkit_library(NAME) — one library per module folder: NAME/include is public, NAME/src/*.cpp
+# are its sources.
+function(brdfkit_library name)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+  add_library(${name} STATIC ${sources})
+  add_library(brdfkit::${name} ALIAS ${name})
+  target_include_directories(${name} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+                                     PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  brdfkit_warnings(${name})
+endfunction()
+
+# brdfkit_test_suite(NAME DIR LIBS...) — one GoogleTest executable per module from DIR/*_test.cpp.
+# Tests whose suite or name contains "Slow" get the CTest label `slow`, the rest `unit`.
+function(brdfkit_test_suite name dir)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS "${dir}/*_test.cpp")
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+      BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}"
+      BRDFKIT_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
+  target_include_directories(${name} PRIVATE "${CMAKE_SOURCE_DIR}/tests")
+  brdfkit_warnings(${name})
+  gtest_discover_tests(${name} TEST_FILTER "-*Slow*" PROPERTIES LABELS unit
+                       DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_FILTER "*Slow*" PROPERTIES LABELS slow
+                       DISCOVERY_TIMEOUT 60)
+endfunction()

@@ -1,0 +1,11 @@
+# System dependencies, all Debian 12 packages (scripts/setup.sh installs them). Found here once
+# so every module links the same imported targets.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenEXR 3 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(TBB REQUIRED)
+find_package(GTest REQUIRED)

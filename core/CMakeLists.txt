@@ -1,0 +1,2 @@
+brdfkit_library(core)
+target_link_libraries(core PUBLIC Threads::Threads)

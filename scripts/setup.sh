@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# setup.sh — install brdfkit's Debian packages (only when something is missing), then configure
+# and build with CMake + Ninja. Safe to run again: a second run installs nothing and rebuilds
+# only what changed.
+#
+#   scripts/setup.sh [--build-dir DIR] [--asan] [--no-build]
+#
+# --asan builds with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery) into
+# build-asan/ unless --build-dir says otherwise.
+set -euo pipefail
+
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=""
+sanitize=OFF
+do_build=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build-dir) build_dir="$2"; shift 2 ;;
+    --asan) sanitize=ON; shift ;;
+    --no-build) do_build=0; shift ;;
+    *) echo "setup.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+if [ -z "$build_dir" ]; then
+  if [ "$sanitize" = ON ]; then build_dir="$repo/build-asan"; else build_dir="$repo/build"; fi
+fi
+
+# DESIGN.md §3 system dependencies, plus the build tools.
+packages=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libceres-dev libopencv-dev libopenexr-dev libusb-1.0-0-dev libembree-dev
+  libgtest-dev libgmock-dev libtbb-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
+  libtinyobjloader-dev libsuitesparse-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [ "$status" = "install ok installed" ] || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+[ "$do_build" -eq 1 ] || exit 0
+
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+if [ ! -f "$build_dir/build.ninja" ]; then
+  cmake -S "$repo" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DBRDFKIT_SANITIZE="$sanitize" "${launcher[@]}"
+fi
+cmake --build "$build_dir" -j2
