@@ -45,5 +45,143 @@ TEST(SpecularCoords, RoundTripsMillionRandomPairsDouble) {
     EXPECT_LE(max_coord_err, 1e-9);
 }
 
+// Float version: same code path, float tolerances (a few ulp of the sines and cosines).
+TEST(SpecularCoords, RoundTripsRandomPairsFloat) {
+    std::mt19937_64 rng(7);
+    float max_err = 0;
+    for (int k = 0; k < 100'000; ++k) {
+        const Vec3f wi(random_hemisphere(rng)), wo(random_hemisphere(rng));
+        const SpecularCoordsf c = to_specular(wi, wo);
+        const DirectionPair<float> back = from_specular(c, std::atan2(wi.y, wi.x));
+        max_err = std::max({max_err, angle_between(wi, back.wi), angle_between(wo, back.wo)});
+    }
+    EXPECT_LE(max_err, 2e-6f);
+}
+
+void expect_round_trip(const SpecularCoordsd& c, double phi_i = 0.3) {
+    const DirectionPair<double> d = from_specular(c, phi_i);
+    ASSERT_NEAR(length(d.wi), 1.0, 1e-15);
+    ASSERT_NEAR(length(d.wo), 1.0, 1e-15);
+    const SpecularCoordsd back = to_specular(d.wi, d.wo);
+    EXPECT_NEAR(back.sigma, c.sigma, 1e-9) << c.to_string();
+    EXPECT_NEAR(back.vartheta, c.vartheta, 1e-9) << c.to_string();
+    // φ is ill-conditioned as ϑ → 0 and ϑ → π; the arc it sweeps, sin ϑ·Δφ, is not.
+    EXPECT_LE(angle_diff(back.phi, c.phi) * std::sin(c.vartheta), 1e-9) << c.to_string();
+    EXPECT_TRUE(std::isfinite(back.sigma) && std::isfinite(back.vartheta) && std::isfinite(back.phi));
+}
+
+TEST(SpecularCoords, ExtremeTinySigma) {
+    for (double sigma : {1e-300, 1e-12, 1e-9, 9e-8})
+        for (double phi : {0.0, 1.0, -2.5, kPi})
+            expect_round_trip({sigma, 0.4, phi});
+    // Exactly σ = 0: ωi = n carries no azimuth, so φ is measured from φi = 0 (the convention).
+    for (double phi : {0.0, 1.0, -2.5, kPi}) expect_round_trip({0.0, 0.4, phi}, 0.0);
+    // At σ = 0 the mapping needs no azimuth of its own: ωi = n gives φi = 0.
+    const SpecularCoordsd c = to_specular(Vec3d{0, 0, 1}, normalize(Vec3d{0.3, 0.1, 1}));
+    EXPECT_EQ(c.sigma, 0.0);
+    EXPECT_NEAR(c.phi, std::atan2(0.1, 0.3), 1e-15);
+}
+
+TEST(SpecularCoords, ExtremeTinyVartheta) {
+    for (double vartheta : {0.0, 1e-300, 1e-12, 1e-9, 9e-8})
+        for (double sigma : {1e-8, 0.3, 1.2, kPi / 2 - 1e-7})
+            expect_round_trip({sigma, vartheta, 1.1});
+    // Exactly the mirror direction: ϑ = 0 and φ reported as 0.
+    const Vec3d wi = normalize(Vec3d{0.2, -0.4, 0.8});
+    const SpecularCoordsd c = to_specular(wi, Vec3d{-wi.x, -wi.y, wi.z});
+    EXPECT_EQ(c.vartheta, 0.0);
+    EXPECT_EQ(c.phi, 0.0);
+}
+
+TEST(SpecularCoords, ExtremeVarthetaNearPi) {
+    for (double eps : {1e-7, 1e-9, 1e-12})
+        for (double sigma : {0.2, 1.0})
+            expect_round_trip({sigma, kPi - eps, 2.0});
+    // ωo = −r (below the horizon, but the mapping must stay finite).
+    const Vec3d wi = normalize(Vec3d{0.5, 0.0, 0.5});
+    const SpecularCoordsd c = to_specular(wi, Vec3d{wi.x, wi.y, -wi.z});
+    EXPECT_NEAR(c.vartheta, kPi, 1e-15);
+}
+
+TEST(SpecularCoords, ExtremeGrazingView) {
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int k = 0; k < 1000; ++k) {
+        const double theta_o = kPi / 2 - 1e-6 * u(rng);
+        const Vec3d wo = spherical_direction(theta_o, 2 * kPi * u(rng));
+        const Vec3d wi = spherical_direction(kPi / 2 * u(rng), 2 * kPi * u(rng));
+        const SpecularCoordsd c = to_specular(wi, wo);
+        const DirectionPair<double> back = from_specular(c, std::atan2(wi.y, wi.x));
+        EXPECT_LE(angle_between(back.wo, wo), 1e-12);
+        EXPECT_NEAR(cos_theta_o(c), wo.z, 1e-14);
+    }
+}
+
+TEST(SpecularCoords, ExtremeNormalIncidenceAndView) {
+    const Vec3d n{0, 0, 1};
+    const SpecularCoordsd c = to_specular(n, n);
+    EXPECT_EQ(c.sigma, 0.0);
+    EXPECT_EQ(c.vartheta, 0.0);
+    EXPECT_EQ(c.phi, 0.0);
+    const DirectionPair<double> d = from_specular(c);
+    EXPECT_EQ(d.wi, n);
+    EXPECT_EQ(d.wo, n);
+}
+
+// cos θo = cos ϑ cos σ + sin ϑ sin σ cos φ, against the vectors themselves.
+TEST(SpecularCoords, VisibilityFormulaMatchesVectors) {
+    std::mt19937_64 rng(11);
+    double max_err = 0;
+    for (int k = 0; k < 100'000; ++k) {
+        const Vec3d wi = random_hemisphere(rng);
+        const Vec3d wo = normalize(Vec3d{std::normal_distribution<double>()(rng),
+                                         std::normal_distribution<double>()(rng),
+                                         std::normal_distribution<double>()(rng)});
+        max_err = std::max(max_err, std::abs(cos_theta_o(to_specular(wi, wo)) - wo.z));
+    }
+    EXPECT_LE(max_err, 1e-14);
+}
+
+// φ = 0 tilts from the mirror direction toward the normal, φ = π toward grazing.
+TEST(SpecularCoords, PhiZeroTiltsTowardNormal) {
+    const SpecularCoordsd toward{0.8, 0.1, 0.0}, away{0.8, 0.1, kPi};
+    EXPECT_GT(from_specular(toward).wo.z, std::cos(0.8));
+    EXPECT_LT(from_specular(away).wo.z, std::cos(0.8));
+}
+
+// Swapping ωi and ωo keeps ϑ and maps σ to θo.
+TEST(SpecularCoords, ReciprocityKeepsVarthetaAndMapsSigmaToThetaO) {
+    std::mt19937_64 rng(5);
+    for (int k = 0; k < 100'000; ++k) {
+        const Vec3d wi = random_hemisphere(rng), wo = random_hemisphere(rng);
+        const SpecularCoordsd a = to_specular(wi, wo), b = to_specular(wo, wi);
+        ASSERT_NEAR(a.vartheta, b.vartheta, 1e-12);
+        ASSERT_NEAR(b.sigma, spherical_theta(wo), 1e-12);
+        ASSERT_NEAR(cos_theta_o(b), wi.z, 1e-12);
+    }
+}
+
+TEST(SpecularCoords, FoldPhiIntoZeroPi) {
+    EXPECT_DOUBLE_EQ(fold_phi(-1.0), 1.0);
+    EXPECT_DOUBLE_EQ(fold_phi(kPi), kPi);
+    EXPECT_NEAR(fold_phi(1.5 * kPi), 0.5 * kPi, 1e-15);
+    EXPECT_NEAR(fold_phi(-1.5 * kPi), 0.5 * kPi, 1e-15);
+}
+
+TEST(HalfDiffCoords, RoundTripsRandomPairs) {
+    std::mt19937_64 rng(13);
+    double max_err = 0;
+    for (int k = 0; k < 100'000; ++k) {
+        const Vec3d wi = random_hemisphere(rng), wo = random_hemisphere(rng);
+        const HalfDiffCoords<double> hd = to_half_diff(wi, wo);
+        const Vec3d h = normalize(wi + wo);
+        const DirectionPair<double> back = from_half_diff(hd, std::atan2(h.y, h.x));
+        max_err = std::max({max_err, angle_between(back.wi, wi), angle_between(back.wo, wo)});
+        ASSERT_LE(hd.theta_h, kPi / 2 + 1e-15);
+        ASSERT_LE(hd.theta_d, kPi / 2 + 1e-15);
+    }
+    EXPECT_LE(max_err, 1e-9);
+}
+
 }  // namespace
 }  // namespace brdfkit
