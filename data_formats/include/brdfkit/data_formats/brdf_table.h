@@ -1,0 +1,128 @@
+// brdf_table.h — an isotropic BRDF tabulated on the (σ, ϑ, φ) grid of coords.h, and its file
+// format (`.bkt`). Values are f in 1/sr (no cosine factor), one channel per band, stored in
+// [σ][ϑ][φ][band] order. Immutable once built; fitting/ writes tables, render/ reads them;
+// eval() is thread-safe.
+//
+// File layout (all little-endian):
+//   8 bytes  magic  89 'B' 'K' 'T' 0D 0A 1A 0A   (PNG-style: catches text-mode and 7-bit damage)
+//   u32      format version (1)
+//   u32      header length H (≤ 16 MiB)
+//   H bytes  JSON header: axes with warps, bands with centres, units, domain, provenance
+//   u64      value count N (must equal Nσ·Nϑ·Nφ·bands)
+//   N × f32  values
+//   u32      CRC-32 (zlib polynomial) of every byte before it
+#pragma once
+#include <brdfkit/core/coords.h>
+#include <brdfkit/core/result.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace brdfkit {
+
+// How node i of n maps to an angle: u = i/(n−1); Linear: angle = max·u; Square: angle = max·u².
+// The square warp puts nodes densely near 0 — for ϑ, where clearcoat lobes are 1–2° wide.
+enum class AxisWarp { Linear, Square };
+
+struct TableAxis {
+    int count = 0;       // ≥ 2 nodes, the first at 0 and the last at max_rad
+    double max_rad = 0;  // σ: π/2, ϑ: π, φ: π (isotropy folds φ into [0, π])
+    AxisWarp warp = AxisWarp::Linear;
+
+    double node(int i) const;
+    // Inverse of node(): the fractional node index of `angle`, clamped to [0, count − 1].
+    double continuous_index(double angle) const;
+};
+
+struct TableGrid {
+    TableAxis sigma, vartheta, phi;
+
+    int64_t node_count() const { return int64_t(sigma.count) * vartheta.count * phi.count; }
+    std::string to_string() const;  // "45x32x16 (vartheta warp square)"
+};
+
+// The named sizes of DESIGN §4: fast 23×16×8, balanced 45×32×16, accurate 90×64×32, all with
+// the square ϑ warp. `spec` is a preset name or "NσxNϑxNφ" (e.g. "60x48x24").
+// Errors: InvalidArgument naming the spec and what is wrong.
+[[nodiscard]] Result<TableGrid> parse_table_grid(std::string_view spec);
+TableGrid table_grid_preset_balanced();
+
+struct TableBand {
+    std::string name;       // "r", "g", "b", "x", "y", "z", or "550nm"
+    double center_nm = 0;   // 0 when the band is not a wavelength (RGB, XYZ)
+};
+std::vector<TableBand> rgb_bands();
+
+// Upper bounds on what a table may hold; a header beyond them is refused before any allocation.
+inline constexpr int kMaxAxisNodes = 4096;
+inline constexpr int kMaxTableBands = 1024;
+inline constexpr int64_t kMaxTableValues = int64_t(1) << 28;  // 1 GiB of float32
+
+class BrdfTable {
+  public:
+    // Fails with InvalidArgument if an axis has < 2 nodes or a non-positive max, the sizes are
+    // beyond the caps above, `values` does not hold node_count()·bands floats, or any value is
+    // negative, NaN or infinite. `metadata` is kept as the header's "provenance" (fit report,
+    // source session, ...).
+    [[nodiscard]] static Result<BrdfTable> create(TableGrid grid, std::vector<TableBand> bands,
+                                                  std::vector<float> values,
+                                                  nlohmann::json metadata = nlohmann::json::object());
+
+    const TableGrid& grid() const { return grid_; }
+    const std::vector<TableBand>& bands() const { return bands_; }
+    int band_count() const { return int(bands_.size()); }
+    std::span<const float> values() const { return values_; }
+    const nlohmann::json& metadata() const { return metadata_; }
+
+    int64_t index(int i_sigma, int i_vartheta, int i_phi, int band) const {
+        return ((int64_t(i_sigma) * grid_.vartheta.count + i_vartheta) * grid_.phi.count + i_phi) *
+                   band_count() + band;
+    }
+    float at(int i_sigma, int i_vartheta, int i_phi, int band) const {
+        return values_[size_t(index(i_sigma, i_vartheta, i_phi, band))];
+    }
+
+    // Trilinear value of every band at `c` (φ folded by isotropy, σ and ϑ clamped to the
+    // grid) into `out` (band_count() floats). Points outside the reflection domain get the
+    // table's extrapolated values; callers decide visibility with cos_theta_o().
+    void eval(const SpecularCoordsd& c, std::span<float> out) const;
+    float eval(const SpecularCoordsd& c, int band) const;
+
+    // Statistics over the nodes inside the reflection domain (cos θo ≥ 0).
+    struct Stats {
+        double min = 0, max = 0, mean = 0;
+        int64_t nodes_in_domain = 0;
+    };
+    Stats stats(int band) const;
+
+    std::string to_string() const;
+
+  private:
+    BrdfTable() = default;
+    TableGrid grid_;
+    std::vector<TableBand> bands_;
+    std::vector<float> values_;
+    nlohmann::json metadata_;
+};
+
+// Errors: NotFound, Io, Malformed (names the file and the field or byte range, e.g. "truncated:
+// header says 884736 values, file holds 1200"), Unsupported (version), LimitExceeded (sizes
+// above the caps), and checksum mismatches as Malformed.
+[[nodiscard]] Result<BrdfTable> read_brdf_table(const std::filesystem::path& file);
+// Written atomically (temporary file, fsync, rename).
+[[nodiscard]] Result<void> write_brdf_table(const BrdfTable& table, const std::filesystem::path& file);
+
+// The same, from and to bytes in memory (for fuzzing and tests). `name` labels errors.
+[[nodiscard]] Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name);
+std::string serialize_brdf_table(const BrdfTable& table);
+
+// True when `bytes` start with the table magic.
+bool looks_like_brdf_table(std::string_view bytes);
+
+}  // namespace brdfkit

@@ -1,0 +1,387 @@
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/data_formats/file_io.h>
+
+#include <brdfkit/core/check.h>
+#include <brdfkit/core/log.h>
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+namespace brdfkit {
+namespace {
+
+constexpr Logger kLog("data_formats");
+constexpr char kMagic[8] = {'\x89', 'B', 'K', 'T', '\r', '\n', '\x1a', '\n'};
+constexpr uint32_t kVersion = 1;
+constexpr uint32_t kMaxHeaderBytes = 16u << 20;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+static_assert(std::endian::native == std::endian::little,
+              "the .bkt reader and writer assume a little-endian host");
+
+template <typename T>
+void put(std::string& out, T v) {
+    char buf[sizeof(T)];
+    std::memcpy(buf, &v, sizeof(T));
+    out.append(buf, sizeof(T));
+}
+template <typename T>
+T get(std::string_view bytes, size_t offset) {
+    T v;
+    std::memcpy(&v, bytes.data() + offset, sizeof(T));
+    return v;
+}
+
+uint32_t crc32_of(std::string_view bytes) {
+    uLong crc = ::crc32(0L, Z_NULL, 0);
+    // zlib takes uInt lengths; feed large buffers in pieces.
+    size_t offset = 0;
+    while (offset < bytes.size()) {
+        const size_t n = std::min<size_t>(bytes.size() - offset, 1u << 30);
+        crc = ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + offset), uInt(n));
+        offset += n;
+    }
+    return uint32_t(crc);
+}
+
+const char* warp_name(AxisWarp w) { return w == AxisWarp::Square ? "square" : "linear"; }
+
+nlohmann::json axis_json(const TableAxis& a) {
+    return {{"count", a.count},
+            {"max_deg", a.max_rad * kRadToDeg},
+            {"warp", warp_name(a.warp)},
+            {"node_formula", a.warp == AxisWarp::Square ? "angle = max * (i/(count-1))^2"
+                                                        : "angle = max * i/(count-1)"}};
+}
+
+Result<TableAxis> axis_from_json(const nlohmann::json& header, const char* name,
+                                 std::string_view file) {
+    auto fail = [&](const std::string& what) {
+        return unexpected(ErrorCode::Malformed,
+                          std::string(file) + ": header axis '" + name + "' " + what);
+    };
+    if (!header.contains("axes") || !header["axes"].is_object() || !header["axes"].contains(name))
+        return fail("is missing");
+    const nlohmann::json& a = header["axes"][name];
+    if (!a.is_object() || !a.contains("count") || !a["count"].is_number_integer() ||
+        !a.contains("max_deg") || !a["max_deg"].is_number() || !a.contains("warp") ||
+        !a["warp"].is_string())
+        return fail("needs integer 'count', number 'max_deg' and string 'warp'");
+    const int64_t count = a["count"].get<int64_t>();
+    if (count < 2 || count > kMaxAxisNodes)
+        return unexpected(ErrorCode::LimitExceeded,
+                          std::string(file) + ": header axis '" + name + "' has " +
+                              std::to_string(count) + " nodes; allowed 2.." +
+                              std::to_string(kMaxAxisNodes));
+    const double max_deg = a["max_deg"].get<double>();
+    if (!(max_deg > 0 && max_deg <= 360)) return fail("has max_deg outside (0, 360]");
+    const std::string warp = a["warp"].get<std::string>();
+    if (warp != "linear" && warp != "square")
+        return unexpected(ErrorCode::Unsupported, std::string(file) + ": header axis '" + name +
+                                                      "' has unknown warp '" + warp + "'");
+    return TableAxis{int(count), max_deg / kRadToDeg,
+                     warp == "square" ? AxisWarp::Square : AxisWarp::Linear};
+}
+
+Result<void> validate(const TableGrid& g, const std::vector<TableBand>& bands, size_t values) {
+    for (const TableAxis* a : {&g.sigma, &g.vartheta, &g.phi}) {
+        if (a->count < 2 || a->count > kMaxAxisNodes)
+            return unexpected(ErrorCode::InvalidArgument,
+                              "table axis with " + std::to_string(a->count) + " nodes; allowed 2.." +
+                                  std::to_string(kMaxAxisNodes));
+        if (!(a->max_rad > 0) || !std::isfinite(a->max_rad))
+            return unexpected(ErrorCode::InvalidArgument, "table axis with a non-positive extent");
+    }
+    if (bands.empty() || int(bands.size()) > kMaxTableBands)
+        return unexpected(ErrorCode::InvalidArgument,
+                          "table with " + std::to_string(bands.size()) + " bands; allowed 1.." +
+                              std::to_string(kMaxTableBands));
+    const int64_t expected = g.node_count() * int64_t(bands.size());
+    if (expected > kMaxTableValues)
+        return unexpected(ErrorCode::InvalidArgument, "table of " + std::to_string(expected) +
+                                                          " values exceeds the cap of " +
+                                                          std::to_string(kMaxTableValues));
+    if (int64_t(values) != expected)
+        return unexpected(ErrorCode::InvalidArgument,
+                          "table grid " + g.to_string() + " with " + std::to_string(bands.size()) +
+                              " bands needs " + std::to_string(expected) + " values, got " +
+                              std::to_string(values));
+    return {};
+}
+
+}  // namespace
+
+double TableAxis::node(int i) const {
+    const double u = double(i) / double(count - 1);
+    return warp == AxisWarp::Square ? max_rad * u * u : max_rad * u;
+}
+
+double TableAxis::continuous_index(double angle) const {
+    const double t = std::clamp(angle / max_rad, 0.0, 1.0);
+    const double u = warp == AxisWarp::Square ? std::sqrt(t) : t;
+    return u * double(count - 1);
+}
+
+std::string TableGrid::to_string() const {
+    std::string s = std::to_string(sigma.count) + "x" + std::to_string(vartheta.count) + "x" +
+                    std::to_string(phi.count);
+    s += std::string(" (sigma ") + warp_name(sigma.warp) + ", vartheta " + warp_name(vartheta.warp) +
+         ", phi " + warp_name(phi.warp) + ")";
+    return s;
+}
+
+namespace {
+TableGrid grid_of(int ns, int nv, int np) {
+    return {TableAxis{ns, std::numbers::pi / 2, AxisWarp::Linear},
+            TableAxis{nv, std::numbers::pi, AxisWarp::Square},
+            TableAxis{np, std::numbers::pi, AxisWarp::Linear}};
+}
+}  // namespace
+
+TableGrid table_grid_preset_balanced() { return grid_of(45, 32, 16); }
+
+Result<TableGrid> parse_table_grid(std::string_view spec) {
+    if (spec == "fast") return grid_of(23, 16, 8);
+    if (spec == "balanced") return grid_of(45, 32, 16);
+    if (spec == "accurate") return grid_of(90, 64, 32);
+    int n[3] = {0, 0, 0};
+    const char* p = spec.data();
+    const char* end = spec.data() + spec.size();
+    for (int k = 0; k < 3; ++k) {
+        auto [next, ec] = std::from_chars(p, end, n[k]);
+        if (ec != std::errc() || (k < 2 && (next == end || *next != 'x')) || (k == 2 && next != end))
+            return unexpected(ErrorCode::InvalidArgument,
+                              "grid '" + std::string(spec) +
+                                  "' is neither fast, balanced, accurate nor NsigmaxNvarthetaxNphi");
+        p = next + 1;
+    }
+    for (int k = 0; k < 3; ++k)
+        if (n[k] < 2 || n[k] > kMaxAxisNodes)
+            return unexpected(ErrorCode::InvalidArgument,
+                              "grid '" + std::string(spec) + "': each axis needs 2.." +
+                                  std::to_string(kMaxAxisNodes) + " nodes");
+    return grid_of(n[0], n[1], n[2]);
+}
+
+std::vector<TableBand> rgb_bands() { return {{"r", 0}, {"g", 0}, {"b", 0}}; }
+
+Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands,
+                                    std::vector<float> values, nlohmann::json metadata) {
+    BRDFKIT_TRY(validate(grid, bands, values.size()));
+    for (size_t k = 0; k < values.size(); ++k) {
+        if (!std::isfinite(values[k]) || values[k] < 0) {
+            const size_t nb = bands.size();
+            const size_t node = k / nb;
+            const size_t ip = node % size_t(grid.phi.count);
+            const size_t iv = (node / size_t(grid.phi.count)) % size_t(grid.vartheta.count);
+            const size_t is = node / (size_t(grid.phi.count) * size_t(grid.vartheta.count));
+            return unexpected(ErrorCode::InvalidArgument,
+                              "table value at node (sigma " + std::to_string(is) + ", vartheta " +
+                                  std::to_string(iv) + ", phi " + std::to_string(ip) + ") band '" +
+                                  bands[k % nb].name + "' is " + std::to_string(values[k]) +
+                                  "; a BRDF value must be finite and >= 0");
+        }
+    }
+    BrdfTable t;
+    t.grid_ = grid;
+    t.bands_ = std::move(bands);
+    t.values_ = std::move(values);
+    t.metadata_ = metadata.is_null() ? nlohmann::json::object() : std::move(metadata);
+    return t;
+}
+
+void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
+    BRDFKIT_CHECK(int(out.size()) == band_count());
+    const double fs = grid_.sigma.continuous_index(c.sigma);
+    const double fv = grid_.vartheta.continuous_index(c.vartheta);
+    const double fp = grid_.phi.continuous_index(fold_phi(c.phi));
+    const int is = std::min(int(fs), grid_.sigma.count - 2);
+    const int iv = std::min(int(fv), grid_.vartheta.count - 2);
+    const int ip = std::min(int(fp), grid_.phi.count - 2);
+    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    const int nb = band_count();
+    for (int b = 0; b < nb; ++b) out[size_t(b)] = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        const double w = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+        if (w == 0) continue;
+        const float* v = values_.data() + index(is + ds, iv + dv, ip + dp, 0);
+        for (int b = 0; b < nb; ++b) out[size_t(b)] += float(w * v[b]);
+    }
+}
+
+float BrdfTable::eval(const SpecularCoordsd& c, int band) const {
+    BRDFKIT_CHECK(band >= 0 && band < band_count());
+    float buf[kMaxTableBands];
+    eval(c, std::span<float>(buf, size_t(band_count())));
+    return buf[band];
+}
+
+BrdfTable::Stats BrdfTable::stats(int band) const {
+    Stats s;
+    s.min = INFINITY;
+    s.max = -INFINITY;
+    double sum = 0;
+    for (int is = 0; is < grid_.sigma.count; ++is)
+        for (int iv = 0; iv < grid_.vartheta.count; ++iv)
+            for (int ip = 0; ip < grid_.phi.count; ++ip) {
+                const SpecularCoordsd c{grid_.sigma.node(is), grid_.vartheta.node(iv),
+                                        grid_.phi.node(ip)};
+                if (cos_theta_o(c) < 0) continue;
+                const double v = at(is, iv, ip, band);
+                s.min = std::min(s.min, v);
+                s.max = std::max(s.max, v);
+                sum += v;
+                ++s.nodes_in_domain;
+            }
+    s.mean = s.nodes_in_domain ? sum / double(s.nodes_in_domain) : 0;
+    if (!s.nodes_in_domain) s.min = s.max = 0;
+    return s;
+}
+
+std::string BrdfTable::to_string() const {
+    std::string s = "BrdfTable " + grid_.to_string() + ", bands [";
+    for (size_t b = 0; b < bands_.size(); ++b) s += (b ? "," : "") + bands_[b].name;
+    return s + "], 1/sr";
+}
+
+bool looks_like_brdf_table(std::string_view bytes) {
+    return bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0;
+}
+
+std::string serialize_brdf_table(const BrdfTable& table) {
+    nlohmann::json bands = nlohmann::json::array();
+    for (const TableBand& b : table.bands()) bands.push_back({{"name", b.name}, {"center_nm", b.center_nm}});
+    const nlohmann::json header = {
+        {"format", "brdfkit-table"},
+        {"axes",
+         {{"sigma", axis_json(table.grid().sigma)},
+          {"vartheta", axis_json(table.grid().vartheta)},
+          {"phi", axis_json(table.grid().phi)}}},
+        {"order", "sigma,vartheta,phi,band"},
+        {"bands", bands},
+        {"units", "1/sr"},
+        {"cosine_factor", false},
+        {"interpolation", "trilinear in node index"},
+        {"domain", "cos(theta_o) = cos(vartheta) cos(sigma) + sin(vartheta) sin(sigma) cos(phi) >= 0;"
+                   " values outside are extrapolated, not measured"},
+        {"provenance", table.metadata()}};
+    const std::string json = header.dump();
+    std::string out;
+    out.reserve(32 + json.size() + table.values().size() * 4);
+    out.append(kMagic, sizeof kMagic);
+    put<uint32_t>(out, kVersion);
+    put<uint32_t>(out, uint32_t(json.size()));
+    out += json;
+    put<uint64_t>(out, uint64_t(table.values().size()));
+    out.append(reinterpret_cast<const char*>(table.values().data()), table.values().size() * 4);
+    put<uint32_t>(out, crc32_of(out));
+    return out;
+}
+
+Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
+    const std::string file(name);
+    auto malformed = [&](const std::string& what) {
+        return unexpected(ErrorCode::Malformed, file + ": " + what);
+    };
+    if (bytes.size() < 16) {
+        if (std::memcmp(bytes.data(), kMagic, std::min<size_t>(8, bytes.size())) != 0)
+            return malformed("not a brdfkit table (bad magic)");
+        return malformed("truncated: " + std::to_string(bytes.size()) +
+                         " bytes, shorter than the 16-byte preamble");
+    }
+    if (!looks_like_brdf_table(bytes)) return malformed("not a brdfkit table (bad magic)");
+    const uint32_t version = get<uint32_t>(bytes, 8);
+    if (version != kVersion)
+        return unexpected(ErrorCode::Unsupported, file + ": table format version " +
+                                                      std::to_string(version) + ", this build reads version " +
+                                                      std::to_string(kVersion));
+    const uint32_t header_len = get<uint32_t>(bytes, 12);
+    if (header_len > kMaxHeaderBytes)
+        return unexpected(ErrorCode::LimitExceeded, file + ": header length " + std::to_string(header_len) +
+                                                        " exceeds the cap of " + std::to_string(kMaxHeaderBytes));
+    const size_t header_end = 16 + size_t(header_len);
+    if (bytes.size() < header_end + 8)
+        return malformed("truncated: the header needs " + std::to_string(header_len) +
+                         " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
+    nlohmann::json header = nlohmann::json::parse(bytes.substr(16, header_len), nullptr, false);
+    if (header.is_discarded() || !header.is_object()) return malformed("header is not a JSON object");
+    if (header.value("format", "") != "brdfkit-table") return malformed("header 'format' is not 'brdfkit-table'");
+    if (header.contains("units") && header["units"] != "1/sr")
+        return unexpected(ErrorCode::Unsupported, file + ": units " + header["units"].dump() + ", expected \"1/sr\"");
+
+    TableGrid grid;
+    {
+        auto s = axis_from_json(header, "sigma", file);
+        if (!s) return s.error();
+        auto v = axis_from_json(header, "vartheta", file);
+        if (!v) return v.error();
+        auto p = axis_from_json(header, "phi", file);
+        if (!p) return p.error();
+        grid = {*s, *v, *p};
+    }
+    if (!header.contains("bands") || !header["bands"].is_array() || header["bands"].empty())
+        return malformed("header 'bands' must be a non-empty array");
+    if (header["bands"].size() > size_t(kMaxTableBands))
+        return unexpected(ErrorCode::LimitExceeded, file + ": header lists " +
+                                                        std::to_string(header["bands"].size()) +
+                                                        " bands, cap " + std::to_string(kMaxTableBands));
+    std::vector<TableBand> bands;
+    for (const nlohmann::json& b : header["bands"]) {
+        if (!b.is_object() || !b.contains("name") || !b["name"].is_string())
+            return malformed("header band without a string 'name'");
+        const double c = b.contains("center_nm") && b["center_nm"].is_number() ? b["center_nm"].get<double>() : 0.0;
+        bands.push_back({b["name"].get<std::string>(), c});
+    }
+    const int64_t expected = grid.node_count() * int64_t(bands.size());
+    if (expected > kMaxTableValues)
+        return unexpected(ErrorCode::LimitExceeded, file + ": header describes " + std::to_string(expected) +
+                                                        " values, cap " + std::to_string(kMaxTableValues));
+    const uint64_t count = get<uint64_t>(bytes, header_end);
+    if (count != uint64_t(expected))
+        return malformed("value count " + std::to_string(count) + " disagrees with the header's grid " +
+                         grid.to_string() + " x " + std::to_string(bands.size()) + " bands = " +
+                         std::to_string(expected));
+    const size_t values_begin = header_end + 8;
+    const size_t total = values_begin + size_t(expected) * 4 + 4;
+    if (bytes.size() < total)
+        return malformed("truncated: header says " + std::to_string(expected) + " values (" +
+                         std::to_string(total) + " bytes in all), file holds " + std::to_string(bytes.size()));
+    if (bytes.size() > total)
+        return malformed(std::to_string(bytes.size() - total) + " unexpected bytes after the checksum");
+    const uint32_t stored_crc = get<uint32_t>(bytes, total - 4);
+    const uint32_t crc = crc32_of(bytes.substr(0, total - 4));
+    if (crc != stored_crc) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt",
+                      stored_crc, crc);
+        return malformed(buf);
+    }
+    std::vector<float> values(static_cast<size_t>(expected));
+    std::memcpy(values.data(), bytes.data() + values_begin, values.size() * 4);
+    nlohmann::json provenance = header.contains("provenance") ? header["provenance"] : nlohmann::json::object();
+    auto table = BrdfTable::create(grid, std::move(bands), std::move(values), std::move(provenance));
+    if (!table) return malformed(table.error().message);
+    return table;
+}
+
+Result<BrdfTable> read_brdf_table(const std::filesystem::path& file) {
+    // A table is at most kMaxTableValues floats plus a bounded header.
+    auto bytes = read_file_bytes(file, uint64_t(kMaxTableValues) * 4 + kMaxHeaderBytes + 64);
+    if (!bytes) return bytes.error();
+    auto table = parse_brdf_table(*bytes, file.string());
+    if (table) kLog.debug(str("read ", file.string(), ": ", table->to_string()));
+    return table;
+}
+
+Result<void> write_brdf_table(const BrdfTable& table, const std::filesystem::path& file) {
+    return write_file_atomic(file, serialize_brdf_table(table));
+}
+
+}  // namespace brdfkit

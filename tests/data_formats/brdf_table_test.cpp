@@ -1,0 +1,231 @@
+#include <brdfkit/data_formats/brdf_table.h>
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <random>
+#include <functional>
+
+#include <zlib.h>
+
+namespace brdfkit {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A table whose value is a known linear function of the node indices, so trilinear
+// interpolation must reproduce it exactly between nodes.
+BrdfTable linear_table(TableGrid grid, int bands = 3) {
+    std::vector<float> values;
+    for (int is = 0; is < grid.sigma.count; ++is)
+        for (int iv = 0; iv < grid.vartheta.count; ++iv)
+            for (int ip = 0; ip < grid.phi.count; ++ip)
+                for (int b = 0; b < bands; ++b)
+                    values.push_back(float(1 + is + 2 * iv + 0.5 * ip + 10 * b));
+    std::vector<TableBand> names;
+    for (int b = 0; b < bands; ++b) names.push_back({"b" + std::to_string(b), 400.0 + 10 * b});
+    return BrdfTable::create(grid, names, values, {{"source", "test"}}).value();
+}
+
+TableGrid small_grid() { return parse_table_grid("5x7x4").value(); }
+
+TEST(TableAxis, SquareWarpNodesAndInverse) {
+    const TableAxis a{64, kPi, AxisWarp::Square};
+    EXPECT_EQ(a.node(0), 0.0);
+    EXPECT_DOUBLE_EQ(a.node(63), kPi);
+    EXPECT_NEAR(a.node(1), kPi / (63.0 * 63.0), 1e-15);
+    for (int i = 0; i < 64; ++i) EXPECT_NEAR(a.continuous_index(a.node(i)), i, 1e-9);
+    EXPECT_EQ(a.continuous_index(-1.0), 0.0);
+    EXPECT_EQ(a.continuous_index(10.0), 63.0);
+}
+
+TEST(TableGrid, ParsesPresetsAndCustomSizes) {
+    EXPECT_EQ(parse_table_grid("fast")->node_count(), 23 * 16 * 8);
+    EXPECT_EQ(parse_table_grid("balanced")->node_count(), 45 * 32 * 16);
+    const TableGrid acc = parse_table_grid("accurate").value();
+    EXPECT_EQ(acc.sigma.count, 90);
+    EXPECT_EQ(acc.vartheta.count, 64);
+    EXPECT_EQ(acc.phi.count, 32);
+    EXPECT_EQ(acc.vartheta.warp, AxisWarp::Square);
+    EXPECT_EQ(parse_table_grid("60x48x24")->vartheta.count, 48);
+    for (const char* bad : {"", "fastest", "10x10", "10x10x", "1x10x10", "10x10x10x", "5000x2x2", "axbxc"})
+        EXPECT_FALSE(parse_table_grid(bad)) << bad;
+}
+
+TEST(BrdfTable, InterpolatesTrilinearFunctionsExactly) {
+    const BrdfTable t = linear_table(small_grid());
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<double> u(0, 1);
+    const TableGrid& g = t.grid();
+    for (int k = 0; k < 1000; ++k) {
+        const double fs = u(rng) * (g.sigma.count - 1), fv = u(rng) * (g.vartheta.count - 1),
+                     fp = u(rng) * (g.phi.count - 1);
+        // Angles at fractional node positions, through the inverse warp.
+        const double sigma = g.sigma.max_rad * fs / (g.sigma.count - 1);
+        const double uv = fv / (g.vartheta.count - 1);
+        const double vartheta = g.vartheta.max_rad * uv * uv;
+        const double phi = g.phi.max_rad * fp / (g.phi.count - 1);
+        for (int b = 0; b < 3; ++b)
+            EXPECT_NEAR(t.eval({sigma, vartheta, phi}, b), 1 + fs + 2 * fv + 0.5 * fp + 10 * b, 1e-4);
+    }
+}
+
+TEST(BrdfTable, FoldsPhiByIsotropy) {
+    const BrdfTable t = linear_table(small_grid());
+    EXPECT_FLOAT_EQ(t.eval({0.3, 0.7, -1.2}, 0), t.eval({0.3, 0.7, 1.2}, 0));
+    EXPECT_FLOAT_EQ(t.eval({0.3, 0.7, 2 * kPi - 0.4}, 1), t.eval({0.3, 0.7, 0.4}, 1));
+}
+
+TEST(BrdfTable, CreateRejectsBadValues) {
+    const TableGrid g = small_grid();
+    std::vector<float> v(size_t(g.node_count() * 3), 1.0f);
+    EXPECT_TRUE(BrdfTable::create(g, rgb_bands(), v));
+    v[17] = NAN;
+    auto nan = BrdfTable::create(g, rgb_bands(), v);
+    ASSERT_FALSE(nan);
+    EXPECT_NE(nan.error().message.find("finite"), std::string::npos) << nan.error().message;
+    v[17] = -1;
+    EXPECT_FALSE(BrdfTable::create(g, rgb_bands(), v));
+    v.pop_back();
+    EXPECT_FALSE(BrdfTable::create(g, rgb_bands(), v));
+}
+
+TEST(BrdfTable, RoundTripsThroughFile) {
+    test::TempDir dir;
+    const BrdfTable t = linear_table(parse_table_grid("fast").value(), 31);
+    ASSERT_TRUE(write_brdf_table(t, dir / "t.bkt"));
+    auto back = read_brdf_table(dir / "t.bkt");
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->grid().to_string(), t.grid().to_string());
+    ASSERT_EQ(back->band_count(), 31);
+    EXPECT_EQ(back->bands()[30].name, "b30");
+    EXPECT_DOUBLE_EQ(back->bands()[30].center_nm, 700.0);
+    EXPECT_EQ(back->metadata()["source"], "test");
+    ASSERT_EQ(back->values().size(), t.values().size());
+    EXPECT_EQ(std::memcmp(back->values().data(), t.values().data(), t.values().size() * 4), 0);
+}
+
+void expect_error_contains(const Result<BrdfTable>& r, const std::string& needle) {
+    ASSERT_FALSE(r) << "accepted a bad file";
+    EXPECT_NE(r.error().message.find(needle), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("bad.bkt"), std::string::npos) << r.error().message;
+}
+
+TEST(BrdfTable, RejectsTruncationAtEveryByte) {
+    const std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    for (size_t n = 0; n < bytes.size(); ++n) {
+        auto r = parse_brdf_table(std::string_view(bytes).substr(0, n), "bad.bkt");
+        ASSERT_FALSE(r) << "accepted a file truncated to " << n << " bytes";
+        ASSERT_NE(r.error().message.find("bad.bkt"), std::string::npos);
+    }
+    EXPECT_TRUE(parse_brdf_table(bytes, "good.bkt"));
+}
+
+TEST(BrdfTable, RejectsEveryFlippedByte) {
+    const std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    for (size_t k = 0; k < bytes.size(); ++k) {
+        std::string damaged = bytes;
+        damaged[k] = char(damaged[k] ^ 0x10);
+        ASSERT_FALSE(parse_brdf_table(damaged, "bad.bkt")) << "accepted a flip at byte " << k;
+    }
+}
+
+TEST(BrdfTable, RejectsBadMagicVersionAndTrailingBytes) {
+    std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    std::string magic = bytes;
+    magic[1] = 'X';
+    expect_error_contains(parse_brdf_table(magic, "bad.bkt"), "magic");
+    expect_error_contains(parse_brdf_table("hello world, not a table", "bad.bkt"), "magic");
+    std::string version = bytes;
+    version[8] = 2;
+    auto v = parse_brdf_table(version, "bad.bkt");
+    ASSERT_FALSE(v);
+    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
+    expect_error_contains(parse_brdf_table(bytes + "x", "bad.bkt"), "unexpected bytes");
+}
+
+// Rebuilds a file around an edited header, with a valid checksum, so only the edit is wrong.
+std::string with_header(const std::string& bytes, const std::function<void(nlohmann::json&)>& edit,
+                        int64_t value_count_override = -1) {
+    uint32_t len;
+    std::memcpy(&len, bytes.data() + 12, 4);
+    nlohmann::json header = nlohmann::json::parse(bytes.substr(16, len));
+    edit(header);
+    const std::string json = header.dump();
+    std::string out = bytes.substr(0, 12);
+    const uint32_t new_len = uint32_t(json.size());
+    out.append(reinterpret_cast<const char*>(&new_len), 4);
+    out += json;
+    uint64_t count;
+    std::memcpy(&count, bytes.data() + 16 + len, 8);
+    if (value_count_override >= 0) count = uint64_t(value_count_override);
+    out.append(reinterpret_cast<const char*>(&count), 8);
+    out += bytes.substr(16 + len + 8, bytes.size() - (16 + len + 8) - 4);
+    const uint32_t crc = uint32_t(::crc32(0, reinterpret_cast<const unsigned char*>(out.data()), unsigned(out.size())));
+    out.append(reinterpret_cast<const char*>(&crc), 4);
+    return out;
+}
+
+TEST(BrdfTable, RejectsHeaderSizeDisagreement) {
+    const std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    ASSERT_TRUE(parse_brdf_table(with_header(bytes, [](nlohmann::json&) {}), "good.bkt"));
+    expect_error_contains(parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                               h["axes"]["phi"]["count"] = 5;
+                                           }), "bad.bkt"),
+                          "disagrees");
+    expect_error_contains(parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                               h["axes"]["phi"]["count"] = 5;
+                                           }, 5 * 7 * 5 * 3), "bad.bkt"),
+                          "truncated");
+    expect_error_contains(parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                               h["axes"].erase("vartheta");
+                                           }), "bad.bkt"),
+                          "vartheta");
+    expect_error_contains(parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                               h["axes"]["sigma"]["warp"] = "cubic";
+                                           }), "bad.bkt"),
+                          "cubic");
+}
+
+TEST(BrdfTable, RejectsAbsurdDimensionsBeforeAllocating) {
+    const std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    // 4096³ × 3 floats would be 824 GB; the reader must refuse from the header alone.
+    auto r = parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                  for (const char* a : {"sigma", "vartheta", "phi"}) h["axes"][a]["count"] = 4096;
+                              }, int64_t(4096) * 4096 * 4096 * 3), "bad.bkt");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::LimitExceeded) << r.error().message;
+    auto huge_axis = parse_brdf_table(with_header(bytes, [](nlohmann::json& h) {
+                                          h["axes"]["sigma"]["count"] = 1000000000;
+                                      }), "bad.bkt");
+    ASSERT_FALSE(huge_axis);
+    EXPECT_EQ(huge_axis.error().code, ErrorCode::LimitExceeded);
+}
+
+TEST(BrdfTable, RejectsChecksumMismatchAndNaNValues) {
+    const BrdfTable t = linear_table(small_grid());
+    std::string bytes = serialize_brdf_table(t);
+    std::string flipped = bytes;
+    flipped[bytes.size() - 40] ^= 0x01;  // inside the values
+    expect_error_contains(parse_brdf_table(flipped, "bad.bkt"), "checksum");
+    // A NaN written with a valid checksum (a buggy writer) is still refused.
+    std::string nan_file = bytes;
+    const float nan = NAN;
+    std::memcpy(nan_file.data() + bytes.size() - 8, &nan, 4);
+    nan_file = with_header(nan_file, [](nlohmann::json&) {});
+    expect_error_contains(parse_brdf_table(nan_file, "bad.bkt"), "finite");
+}
+
+TEST(BrdfTable, ReportsMissingFile) {
+    auto r = read_brdf_table("/nonexistent/brdfkit/bad.bkt");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::NotFound);
+    EXPECT_NE(r.error().message.find("bad.bkt"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace brdfkit
