@@ -168,6 +168,20 @@ TEST(SpecularCoords, FoldPhiIntoZeroPi) {
     EXPECT_NEAR(fold_phi(-1.5 * kPi), 0.5 * kPi, 1e-15);
 }
 
+// 45as15 looks 15° from the specular direction toward the normal: θo = 30°, on the mirror side;
+// 45as110 ends up on the light's side at θo = 65°; 45as-15 at θo = 60° on the mirror side.
+TEST(SpecularCoords, AspecularGeometriesOfTheMultiAngleSet) {
+    const double deg = kPi / 180;
+    auto view = [&](double as) { return from_specular(aspecular_coords(45 * deg, as * deg)).wo; };
+    EXPECT_NEAR(spherical_theta(view(15)), 30 * deg, 1e-12);
+    EXPECT_LT(view(15).x, 0);
+    EXPECT_NEAR(spherical_theta(view(110)), 65 * deg, 1e-12);
+    EXPECT_GT(view(110).x, 0);
+    EXPECT_NEAR(spherical_theta(view(-15)), 60 * deg, 1e-12);
+    EXPECT_LT(view(-15).x, 0);
+    EXPECT_NEAR(std::abs(view(45).y), 0, 1e-15);
+}
+
 TEST(HalfDiffCoords, RoundTripsRandomPairs) {
     std::mt19937_64 rng(13);
     double max_err = 0;

@@ -98,6 +98,14 @@ T fold_phi(T phi) {
     return p > std::numbers::pi_v<T> ? T(2) * std::numbers::pi_v<T> - p : p;
 }
 
+// The car-paint industry's multi-angle geometries ("45as15": light at 45°, view 15° from the
+// specular direction). Aspecular angles are positive toward the normal / the light (φ = 0) and
+// negative toward grazing (φ = π), all in the plane of incidence.
+template <typename T>
+SpecularCoords<T> aspecular_coords(T incidence, T aspecular) {
+    return {incidence, std::abs(aspecular), aspecular >= T(0) ? T(0) : std::numbers::pi_v<T>};
+}
+
 // Rusinkiewicz (1998) half/difference angles, the parameterisation of MERL files.
 template <typename T>
 struct HalfDiffCoords {
