@@ -1,0 +1,574 @@
+// measured_import.cpp — Cornell (pbrt-v2 irregular isotropic), ALTA text and ASTM E1392 readers
+// (measured_import.h). All three share one line scanner that keeps line numbers for the errors.
+#include <brdfkit/data_formats/measured_import.h>
+
+#include <brdfkit/core/log.h>
+#include <brdfkit/data_formats/file_io.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace brdfkit {
+namespace {
+
+constexpr Logger kLog("data_formats");
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+// Angles a hair beyond the horizon (90.00000000000001° from a radians→degrees round trip in the
+// source) are rounding, not data: clamp within this, refuse beyond it.
+constexpr double kHorizonSlackDeg = 1e-6;
+
+std::string_view trim(std::string_view s) {
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+    return s;
+}
+
+std::string upper(std::string_view s) {
+    std::string u(s);
+    std::transform(u.begin(), u.end(), u.begin(), [](unsigned char c) { return char(std::toupper(c)); });
+    return u;
+}
+
+std::vector<std::string_view> split_ws(std::string_view s) {
+    std::vector<std::string_view> out;
+    size_t i = 0;
+    while (i < s.size()) {
+        while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+        size_t j = i;
+        while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+        if (j > i) out.push_back(s.substr(i, j - i));
+        i = j;
+    }
+    return out;
+}
+
+std::vector<std::string_view> split_commas(std::string_view s) {
+    std::vector<std::string_view> out;
+    size_t start = 0;
+    while (true) {
+        const size_t pos = s.find(',', start);
+        out.push_back(trim(s.substr(start, pos == std::string_view::npos ? std::string_view::npos : pos - start)));
+        if (pos == std::string_view::npos) return out;
+        start = pos + 1;
+    }
+}
+
+std::string shown(std::string_view s) {
+    constexpr size_t kMax = 60;
+    return "'" + std::string(s.substr(0, kMax)) + (s.size() > kMax ? "...'" : "'");
+}
+
+// A finite double filling the whole token (from_chars: no locale, no leading '+').
+bool to_finite(std::string_view t, double& v) {
+    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    if (t.empty()) return false;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    return r.ec == std::errc() && r.ptr == t.data() + t.size() && std::isfinite(v);
+}
+bool to_int(std::string_view t, long long& v) {
+    if (t.empty()) return false;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    return r.ec == std::errc() && r.ptr == t.data() + t.size();
+}
+
+// Lines of a text file with 1-based numbers; '\r' of CRLF files is removed.
+struct Line {
+    int64_t number;
+    std::string_view text;
+};
+std::vector<Line> lines_of(std::string_view text) {
+    std::vector<Line> out;
+    size_t pos = 0;
+    int64_t n = 1;
+    while (pos < text.size()) {
+        size_t eol = text.find('\n', pos);
+        if (eol == std::string_view::npos) eol = text.size();
+        std::string_view l = text.substr(pos, eol - pos);
+        if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+        out.push_back({n++, l});
+        pos = eol + 1;
+    }
+    return out;
+}
+
+class Context {
+  public:
+    explicit Context(const std::filesystem::path& file) : name_(file.string()) {}
+    Unexpected malformed(int64_t line, const std::string& what) const {
+        return unexpected(ErrorCode::Malformed, str(name_, ": line ", line, ": ", what));
+    }
+    Unexpected malformed(const std::string& what) const {
+        return unexpected(ErrorCode::Malformed, str(name_, ": ", what));
+    }
+    Unexpected unsupported(int64_t line, const std::string& what) const {
+        return unexpected(ErrorCode::Unsupported, str(name_, ": line ", line, ": ", what));
+    }
+    const std::string& name() const { return name_; }
+
+  private:
+    std::string name_;
+};
+
+Sample make_sample(int64_t index, double ti, double pi, double to, double po, size_t bands) {
+    Sample s;
+    s.index = index;
+    s.theta_i_deg = ti;
+    s.phi_i_deg = pi;
+    s.theta_o_deg = to;
+    s.phi_o_deg = po;
+    s.f.assign(bands, 0.0);
+    s.u.assign(bands, kNaN);
+    fill_specular_coords(s);
+    return s;
+}
+
+// θ in degrees within [0, 90] after clamping rounding slack; false if it is really outside.
+bool polar_ok(double& theta_deg) {
+    if (theta_deg < 0 && theta_deg > -kHorizonSlackDeg) theta_deg = 0;
+    if (theta_deg > 90 && theta_deg < 90 + kHorizonSlackDeg) theta_deg = 90;
+    return theta_deg >= 0 && theta_deg <= 90;
+}
+
+nlohmann::json base_metadata(const std::filesystem::path& file, const char* format) {
+    return nlohmann::json{{"source_file", file.filename().string()}, {"source_format", format},
+                          {"units", "1/sr"}};
+}
+
+Result<std::string> load(const std::filesystem::path& file) {
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return bytes.error();
+    if (trim(*bytes).empty())
+        return unexpected(ErrorCode::Malformed, file.string() + ": the file is empty");
+    return bytes;
+}
+
+}  // namespace
+
+// --- Cornell ------------------------------------------------------------------------------------
+
+Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
+    auto text = load(file);
+    if (!text) return text.error();
+    const Context ctx(file);
+
+    std::vector<std::string> comments;
+    std::vector<double> wavelengths;
+    long long count = -1;
+    SampleSet set;
+    int64_t index = 0;
+    for (const Line& line : lines_of(*text)) {
+        const std::string_view t = trim(line.text);
+        if (t.empty()) continue;
+        if (t.front() == '#') {
+            // Comments before the band count describe the material; later ones label sections.
+            if (count < 0) {
+                const std::string c(trim(t.substr(1)));
+                if (!c.empty() && c != "num wls") comments.push_back(c);
+            }
+            continue;
+        }
+        const auto tokens = split_ws(t);
+        size_t k = 0;
+        if (count < 0) {
+            if (!to_int(tokens[0], count) || count < 1 || count > kMaxSampleBands)
+                return ctx.malformed(line.number, str("the band count ", shown(tokens[0]),
+                                                      " is not an integer in [1, ", kMaxSampleBands, "]"));
+            k = 1;
+        }
+        if (wavelengths.size() < size_t(count)) {
+            for (; k < tokens.size() && wavelengths.size() < size_t(count); ++k) {
+                double wl;
+                if (!to_finite(tokens[k], wl) || wl <= 0)
+                    return ctx.malformed(line.number, "wavelength " + shown(tokens[k]) + " is not a positive number");
+                if (!wavelengths.empty() && wl <= wavelengths.back())
+                    return ctx.malformed(line.number, str("wavelengths must increase: ", wl, " nm after ",
+                                                          wavelengths.back(), " nm"));
+                wavelengths.push_back(wl);
+            }
+            if (k < tokens.size())
+                return ctx.malformed(line.number, str("more wavelengths than the declared ", count));
+            if (wavelengths.size() == size_t(count)) {
+                for (double wl : wavelengths) set.bands.push_back(spectral_band(wl));
+            }
+            continue;
+        }
+        // A sample: theta_i phi_i theta_s phi_s v_1..v_N, angles in radians.
+        const size_t expected = 4 + size_t(count);
+        if (tokens.size() != expected)
+            return ctx.malformed(line.number, str("the row has ", tokens.size(), " values, expected ", expected,
+                                                  " (theta_i phi_i theta_s phi_s and ", count, " spectral values)"));
+        double v[4];
+        static constexpr const char* kNames[4] = {"theta_i", "phi_i", "theta_s", "phi_s"};
+        for (size_t i = 0; i < 4; ++i)
+            if (!to_finite(tokens[i], v[i]))
+                return ctx.malformed(line.number, str(kNames[i], " ", shown(tokens[i]), " is not a finite number"));
+        double ti = v[0] * kDegPerRad, to = v[2] * kDegPerRad;
+        if (!polar_ok(ti)) return ctx.malformed(line.number, str("theta_i ", v[0], " rad is outside [0, pi/2]"));
+        if (!polar_ok(to)) return ctx.malformed(line.number, str("theta_s ", v[2], " rad is outside [0, pi/2]"));
+        Sample s = make_sample(index++, ti, v[1] * kDegPerRad, to, v[3] * kDegPerRad, size_t(count));
+        for (size_t b = 0; b < size_t(count); ++b)
+            if (!to_finite(tokens[4 + b], s.f[b]))
+                return ctx.malformed(line.number, str("value ", b + 1, " (", set.bands[b].name, ") ",
+                                                      shown(tokens[4 + b]), " is not a finite number"));
+        set.samples.push_back(std::move(s));
+    }
+    if (count < 0) return ctx.malformed("no band count found (expected '# num wls' then a number)");
+    if (wavelengths.size() < size_t(count))
+        return ctx.malformed(str("the file ends after ", wavelengths.size(), " of ", count, " wavelengths"));
+    if (set.samples.empty()) return ctx.malformed("the file has no samples after the wavelengths");
+
+    nlohmann::json m = base_metadata(file, "cornell-brdf (pbrt-v2 irregular isotropic)");
+    m["units_note"] = "the file does not state units; 1/sr is inferred from pbrt-v2's use of these values";
+    m["angles_note"] = "source angles in radians, converted to degrees";
+    m["header_comments"] = comments;
+    // The first comment line credits the lab; the lines after it name the material. With a single
+    // line (no separate credit) that line is the material.
+    std::string material;
+    for (size_t i = comments.size() > 1 ? 1 : 0; i < comments.size(); ++i) {
+        // Section labels such as "theta i, phi i, ..." are not part of the description.
+        if (comments[i].rfind("wls", 0) == 0 || comments[i].rfind("theta", 0) == 0) continue;
+        material += (material.empty() ? "" : "; ") + comments[i];
+    }
+    if (!material.empty()) m["material"] = material;
+    if (comments.size() > 1) m["credit"] = comments[0];
+    m["import"] = {{"rows_read", set.samples.size()}};
+    set.metadata = std::move(m);
+    return set;
+}
+
+// --- ALTA ---------------------------------------------------------------------------------------
+
+namespace {
+
+enum class AltaIn { IsotropicTlTvProjDphi, CosTh };
+enum class AltaOut { InvSteradian, InvSteradianCosine, Rgb, Xyz };
+
+}  // namespace
+
+Result<SampleSet> read_alta(const std::filesystem::path& file) {
+    auto text = load(file);
+    if (!text) return text.error();
+    const Context ctx(file);
+
+    nlohmann::json header = nlohmann::json::object();
+    std::vector<std::string> comments;
+    long long nin = -1, nout = -1, vs = 0;
+    std::string param_in, param_out;
+    int64_t in_line = 0, out_line = 0;
+    AltaIn pin{};
+    AltaOut pout{};
+    bool data_started = false;
+    size_t extra = 0;  // confidence columns per row
+    SampleSet set;
+    int64_t rows_read = 0, dropped_grazing = 0;
+
+    for (const Line& line : lines_of(*text)) {
+        const std::string_view t = trim(line.text);
+        if (t.empty()) continue;
+        if (t.front() == '#') {
+            const std::string_view body = t.substr(1);
+            if (body.empty() || std::isspace(static_cast<unsigned char>(body.front()))) {
+                if (!data_started) comments.emplace_back(trim(body));
+                continue;
+            }
+            if (data_started) continue;  // ALTA skips '#' lines inside the data too
+            const auto parts = split_ws(body);
+            const std::string key = upper(parts[0]);
+            const std::string_view value = trim(body.substr(parts[0].size()));
+            header[key] = std::string(value);
+            if (key == "DIM") {
+                if (parts.size() != 3 || !to_int(parts[1], nin) || !to_int(parts[2], nout) || nin < 1 ||
+                    nin > 6 || nout < 1 || nout > kMaxSampleBands)
+                    return ctx.malformed(line.number, "#DIM must be two integers 'nin nout' (nin 1..6, nout 1.." +
+                                                          std::to_string(kMaxSampleBands) + "), got " + shown(value));
+            } else if (key == "VS") {
+                if (parts.size() != 2 || !to_int(parts[1], vs) || vs < 0 || vs > 2)
+                    return ctx.malformed(line.number, "#VS must be 0, 1 or 2, got " + shown(value));
+            } else if (key == "PARAM_IN") {
+                param_in = upper(value);
+                in_line = line.number;
+            } else if (key == "PARAM_OUT") {
+                param_out = upper(value);
+                out_line = line.number;
+            } else if (key == "FORMAT" && upper(value) != "TEXT") {
+                return ctx.unsupported(line.number, "ALTA #FORMAT " + shown(value) + " is not supported (text only)");
+            }
+            continue;
+        }
+        if (!data_started) {
+            // The header is complete: check it once, before the first data row.
+            if (nin < 0) return ctx.malformed(line.number, "data before a '#DIM nin nout' line");
+            if (param_in.empty()) return ctx.malformed(line.number, "data before a '#PARAM_IN' line");
+            if (param_out.empty()) return ctx.malformed(line.number, "data before a '#PARAM_OUT' line");
+            long long want_in = 0;
+            if (param_in == "ISOTROPIC_TL_TV_PROJ_DPHI") {
+                pin = AltaIn::IsotropicTlTvProjDphi;
+                want_in = 3;
+            } else if (param_in == "COS_TH") {
+                pin = AltaIn::CosTh;
+                want_in = 1;
+            } else {
+                return ctx.unsupported(in_line, "ALTA #PARAM_IN " + shown(param_in) +
+                                                    " is not supported (ISOTROPIC_TL_TV_PROJ_DPHI, COS_TH)");
+            }
+            long long want_out = 0;
+            if (param_out == "INV_STERADIAN") {
+                pout = AltaOut::InvSteradian;
+                want_out = 1;
+                set.bands = {{"y", 0}};
+            } else if (param_out == "INV_STERADIAN_COSINE_FACTOR") {
+                pout = AltaOut::InvSteradianCosine;
+                want_out = 1;
+                set.bands = {{"y", 0}};
+            } else if (param_out == "RGB_COLOR") {
+                pout = AltaOut::Rgb;
+                want_out = 3;
+                set.bands = {{"r", 0}, {"g", 0}, {"b", 0}};
+            } else if (param_out == "XYZ_COLOR") {
+                pout = AltaOut::Xyz;
+                want_out = 3;
+                set.bands = {{"x", 0}, {"y", 0}, {"z", 0}};
+            } else {
+                return ctx.unsupported(out_line, "ALTA #PARAM_OUT " + shown(param_out) +
+                                                     " is not supported (INV_STERADIAN, INV_STERADIAN_COSINE_FACTOR, "
+                                                     "RGB_COLOR, XYZ_COLOR)");
+            }
+            if (nin != want_in || nout != want_out)
+                return ctx.malformed(line.number, str("#DIM ", nin, " ", nout, " does not fit #PARAM_IN ", param_in,
+                                                      " (", want_in, " inputs) and #PARAM_OUT ", param_out, " (",
+                                                      want_out, " outputs)"));
+            extra = size_t(vs) * size_t(nout);
+            data_started = true;
+        }
+        const auto tokens = split_ws(t);
+        const size_t expected = size_t(nin + nout) + extra;
+        if (tokens.size() != expected)
+            return ctx.malformed(line.number, str("the row has ", tokens.size(), " values, expected ", expected, " (", nin,
+                                                  " inputs, ", nout, " outputs, ", extra, " #VS ", vs, " columns)"));
+        std::vector<double> v(expected);
+        for (size_t i = 0; i < expected; ++i)
+            if (!to_finite(tokens[i], v[i]))
+                return ctx.malformed(line.number, str("value ", i + 1, " ", shown(tokens[i]), " is not a finite number"));
+        ++rows_read;
+
+        double ti, pi = 0, to, po;
+        if (pin == AltaIn::IsotropicTlTvProjDphi) {
+            ti = v[0] * kDegPerRad;
+            to = std::hypot(v[1], v[2]) * kDegPerRad;
+            po = (v[1] == 0 && v[2] == 0) ? 0.0 : std::atan2(v[2], v[1]) * kDegPerRad;
+        } else {
+            if (v[0] < 0 || v[0] > 1)
+                return ctx.malformed(line.number, str("COS_TH ", v[0], " is outside [0, 1]"));
+            // θh from its cosine without acos's loss near 1: atan2(sin, cos).
+            const double theta_h = std::atan2(std::sqrt((1 - v[0]) * (1 + v[0])), v[0]) * kDegPerRad;
+            ti = to = theta_h;
+            po = 0;
+        }
+        if (!polar_ok(ti)) return ctx.malformed(line.number, str("theta_l ", ti, " deg is outside [0, 90]"));
+        if (!polar_ok(to)) return ctx.malformed(line.number, str("theta_v ", to, " deg is outside [0, 90]"));
+        double scale = 1;
+        if (pout == AltaOut::InvSteradianCosine) {
+            const double cos_o = std::cos(to / kDegPerRad);
+            if (cos_o < kAltaMinCosThetaO) {
+                ++dropped_grazing;
+                continue;
+            }
+            scale = 1 / cos_o;
+        }
+        Sample s = make_sample(int64_t(set.samples.size()), ti, pi, to, po, size_t(nout));
+        for (size_t b = 0; b < size_t(nout); ++b) {
+            const double y = v[size_t(nin) + b];
+            s.f[b] = y * scale;
+            if (vs == 1) {
+                const double half = v[size_t(nin + nout) + b];
+                if (half < 0) return ctx.malformed(line.number, str("#VS 1 half-width ", half, " is negative"));
+                s.u[b] = half * scale;
+            } else if (vs == 2) {
+                const double lo = v[size_t(nin + nout) + 2 * b], hi = v[size_t(nin + nout) + 2 * b + 1];
+                if (hi < lo) return ctx.malformed(line.number, str("#VS 2 interval [", lo, ", ", hi, "] is reversed"));
+                s.u[b] = 0.5 * (hi - lo) * scale;
+            }
+        }
+        set.samples.push_back(std::move(s));
+    }
+    if (!data_started) return ctx.malformed("the file has a header but no data rows");
+    if (set.samples.empty())
+        return ctx.malformed(str("all ", rows_read, " rows are at grazing view (cos theta_o < ", kAltaMinCosThetaO, ")"));
+    if (dropped_grazing > 0)
+        kLog.warning(str(ctx.name(), ": dropped ", dropped_grazing, " of ", rows_read,
+                         " rows at grazing view (cos theta_o < ", kAltaMinCosThetaO,
+                         "), where f*cos(theta_o) cannot be divided back to f"));
+
+    nlohmann::json m = base_metadata(file, "alta");
+    m["alta_header"] = header;
+    if (!comments.empty()) m["header_comments"] = comments;
+    if (header.contains("SAMPLE")) {
+        std::string sample = header["SAMPLE"].get<std::string>();
+        if (sample.size() >= 2 && sample.front() == '"' && sample.back() == '"') sample = sample.substr(1, sample.size() - 2);
+        m["material"] = sample;
+    }
+    if (pout == AltaOut::InvSteradianCosine)
+        m["units_note"] = "ALTA INV_STERADIAN_COSINE_FACTOR values (f*cos theta_o) divided by cos theta_o";
+    else if (pout == AltaOut::InvSteradian)
+        m["units_note"] = "ALTA INV_STERADIAN; single unspecified channel stored as band y";
+    else
+        m["units_note"] = "ALTA " + param_out + " values taken as f in 1/sr";
+    if (pin == AltaIn::CosTh)
+        m["geometry_note"] = "COS_TH slice read as theta_d = 0 (ALTA's conversion): theta_i = theta_o = theta_h, phi 0";
+    else
+        m["geometry_note"] = "ISOTROPIC_TL_TV_PROJ_DPHI: light at phi_i = 0, view azimuth atan2(y, x), radians in";
+    if (vs == 0) m["uncertainty_note"] = "#VS 0: no uncertainties (u unknown)";
+    else m["uncertainty_note"] = "#VS interval half-width taken as one standard uncertainty (coverage not stated)";
+    m["import"] = {{"rows_read", rows_read}, {"rows_dropped_grazing", dropped_grazing}};
+    set.metadata = std::move(m);
+    return set;
+}
+
+// --- ASTM E1392 ---------------------------------------------------------------------------------
+
+Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions& options) {
+    auto text = load(file);
+    if (!text) return text.error();
+    const Context ctx(file);
+
+    nlohmann::json header = nlohmann::json::object();
+    bool have_vars = false;
+    long long num_points = -1;
+    int64_t num_points_line = 0;
+    size_t channels = 0;
+    SampleSet set;
+    const double to_deg = options.angle_unit == AngleUnit::Degrees ? 1.0 : kDegPerRad;
+    for (const Line& line : lines_of(*text)) {
+        const std::string_view t = trim(line.text);
+        if (t.empty() || t.front() == '#') continue;
+        if (!have_vars) {
+            const auto parts = split_ws(t);
+            const std::string key = upper(parts[0]);
+            const std::string_view value = trim(t.substr(parts[0].size()));
+            if (key == "VARS") {
+                const auto vars = split_commas(value);
+                static constexpr const char* kAngles[4] = {"THETA_I", "PHI_I", "THETA_S", "PHI_S"};
+                if (vars.size() < 5)
+                    return ctx.malformed(line.number, "VARS needs theta_i,phi_i,theta_s,phi_s and at least one channel, got " +
+                                                          shown(value));
+                for (size_t i = 0; i < 4; ++i)
+                    if (upper(vars[i]) != kAngles[i])
+                        return ctx.malformed(line.number, str("VARS column ", i + 1, " is ", shown(vars[i]),
+                                                              ", expected ", kAngles[i]));
+                channels = vars.size() - 4;
+                if (channels > size_t(kMaxSampleBands))
+                    return unexpected(ErrorCode::LimitExceeded, str(ctx.name(), ": line ", line.number, ": ",
+                                                                    channels, " channels, above the limit of ",
+                                                                    kMaxSampleBands));
+                for (size_t c = 0; c < channels; ++c) {
+                    const std::string v = upper(vars[4 + c]);
+                    Band band;
+                    if (v == "R" || v == "G" || v == "B" || v == "X" || v == "Y" || v == "Z") {
+                        band = {std::string(1, char(std::tolower(static_cast<unsigned char>(v[0])))), 0};
+                    } else if (v == "BRDF" && channels == 1) {
+                        band = {"y", 0};
+                    } else {
+                        std::string_view num = vars[4 + c];
+                        if (num.size() > 2 && upper(num.substr(num.size() - 2)) == "NM") num = trim(num.substr(0, num.size() - 2));
+                        double nm;
+                        if (!to_finite(num, nm) || nm <= 0)
+                            return ctx.unsupported(line.number, "channel " + shown(vars[4 + c]) +
+                                                                    " is not R, G, B, X, Y, Z, BRDF or a wavelength like 550nm");
+                        band = spectral_band(nm);
+                    }
+                    for (const Band& prev : set.bands)
+                        if (prev.name == band.name)
+                            return ctx.malformed(line.number, "channel " + shown(vars[4 + c]) + " appears twice");
+                    set.bands.push_back(band);
+                }
+                have_vars = true;
+                continue;
+            }
+            if (std::isdigit(static_cast<unsigned char>(t.front())) || t.front() == '-' || t.front() == '.')
+                return ctx.malformed(line.number, "data before the 'VARS theta_i,phi_i,theta_s,phi_s,...' line");
+            if (key == "NUM_POINTS") {
+                if (!to_int(value, num_points) || num_points < 0)
+                    return ctx.malformed(line.number, "NUM_POINTS " + shown(value) + " is not a count");
+                num_points_line = line.number;
+            }
+            header[key] = std::string(value);
+            continue;
+        }
+        const auto fields = split_commas(t);
+        const size_t expected = 4 + channels;
+        if (fields.size() != expected)
+            return ctx.malformed(line.number, str("the row has ", fields.size(), " comma-separated values, expected ", expected));
+        std::vector<double> v(expected);
+        for (size_t i = 0; i < expected; ++i)
+            if (!to_finite(fields[i], v[i]))
+                return ctx.malformed(line.number, str("value ", i + 1, " ", shown(fields[i]), " is not a finite number"));
+        double ti = v[0] * to_deg, pi = v[1] * to_deg, to = v[2] * to_deg, po = v[3] * to_deg;
+        // In-plane scans write the far side as negative θ: the same direction as (|θ|, φ + 180°).
+        if (ti < 0) ti = -ti, pi += 180;
+        if (to < 0) to = -to, po += 180;
+        if (!polar_ok(ti) || !polar_ok(to))
+            return ctx.unsupported(line.number, str("theta_i ", v[0], " / theta_s ", v[2],
+                                                    " is beyond 90 deg (transmission is not supported; are the angles ",
+                                                    options.angle_unit == AngleUnit::Degrees ? "in radians?)" : "in degrees?)"));
+        Sample s = make_sample(int64_t(set.samples.size()), ti, pi, to, po, channels);
+        for (size_t c = 0; c < channels; ++c) s.f[c] = v[4 + c];
+        set.samples.push_back(std::move(s));
+    }
+    if (!have_vars) return ctx.malformed("no 'VARS theta_i,phi_i,theta_s,phi_s,...' line");
+    if (set.samples.empty()) return ctx.malformed("no data rows after the VARS line");
+    if (num_points >= 0 && size_t(num_points) != set.samples.size())
+        return ctx.malformed(num_points_line, str("NUM_POINTS says ", num_points, " but the file has ",
+                                                  set.samples.size(), " rows (truncated?)"));
+
+    nlohmann::json m = base_metadata(file, "astm-e1392");
+    m["astm_header"] = header;
+    if (header.contains("SAMPLE")) m["material"] = header["SAMPLE"];
+    m["angles_note"] = options.angle_unit == AngleUnit::Degrees ? "source angles read as degrees"
+                                                                 : "source angles read as radians, converted to degrees";
+    m["units_note"] = "values taken as f in 1/sr";
+    m["import"] = {{"rows_read", set.samples.size()}};
+    set.metadata = std::move(m);
+    return set;
+}
+
+// --- dispatch -----------------------------------------------------------------------------------
+
+Result<SampleSet> read_measured(const std::filesystem::path& file) {
+    const std::string name = file.filename().string();
+    auto ends_with = [&](std::string_view suffix) {
+        if (name.size() < suffix.size()) return false;
+        return upper(std::string_view(name).substr(name.size() - suffix.size())) == upper(suffix);
+    };
+    // read_sample_set logs a dropped torn row itself.
+    auto read_samples = [&]() -> Result<SampleSet> { return read_sample_set(file); };
+    if (ends_with(".samples.csv")) return read_samples();
+    const std::string ext = lower_extension(file);
+    if (ext == "brdf") return read_cornell_brdf(file);
+    if (ext == "alta" || ext == "dat") return read_alta(file);
+    if (ext == "astm") return read_astm(file);
+
+    // Unknown name: look at the first lines (64 KiB is plenty for any of the headers).
+    auto head = read_file_bytes(file);
+    if (!head) return head.error();
+    const std::string_view h = std::string_view(*head).substr(0, 64 * 1024);
+    if (h.substr(0, kSampleSetMagic.size()) == kSampleSetMagic) return read_samples();
+    for (const Line& line : lines_of(h)) {
+        const std::string_view t = trim(line.text);
+        if (t.rfind("#DIM", 0) == 0) return read_alta(file);
+        if (upper(t.substr(0, 5)) == "VARS ") return read_astm(file);
+        if (t == "# num wls") return read_cornell_brdf(file);
+        if (line.number > 200) break;
+    }
+    return unexpected(ErrorCode::Unsupported,
+                      file.string() + ": not a recognised measured-BRDF file (.samples.csv, Cornell .brdf, "
+                                      "ALTA .alta/.dat, ASTM .astm)");
+}
+
+}  // namespace brdfkit
