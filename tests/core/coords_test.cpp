@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <numbers>
 #include <random>
 
@@ -39,6 +40,8 @@ TEST(SpecularCoords, RoundTripsMillionRandomPairsDouble) {
                                   std::abs(c2.vartheta - c.vartheta),
                                   angle_diff(c2.phi, c.phi) * std::sin(c.vartheta)});
     }
+    std::cout << "double round trip over 1e6 pairs: max direction error " << max_dir_err
+              << " rad, max coordinate error " << max_coord_err << " rad\n";
     RecordProperty("max_direction_error_rad", std::to_string(max_dir_err));
     RecordProperty("max_coordinate_error_rad", std::to_string(max_coord_err));
     EXPECT_LE(max_dir_err, 1e-9);
@@ -55,6 +58,7 @@ TEST(SpecularCoords, RoundTripsRandomPairsFloat) {
         const DirectionPair<float> back = from_specular(c, std::atan2(wi.y, wi.x));
         max_err = std::max({max_err, angle_between(wi, back.wi), angle_between(wo, back.wo)});
     }
+    std::cout << "float round trip over 1e5 pairs: max direction error " << max_err << " rad\n";
     EXPECT_LE(max_err, 2e-6f);
 }
 

@@ -1,0 +1,60 @@
+// cli_util.h — what the subcommands share: the command registry, error reporting with the exit
+// codes of CONVENTIONS (0 ok, 1 runtime error, 2 usage), a progress bar on stderr, and BRDF
+// sources named on the command line (a table, a MERL file, or analytic:NAME).
+#pragma once
+#include <brdfkit/core/color.h>
+#include <brdfkit/core/progress.h>
+#include <brdfkit/core/result.h>
+#include <brdfkit/core/vec.h>
+#include <brdfkit/data_formats/merl.h>
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace brdfkit::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntimeError = 1;
+inline constexpr int kExitUsage = 2;
+
+// A subcommand: its CLI11 node and what to run when it was chosen.
+struct Command {
+    CLI::App* app = nullptr;
+    std::function<int()> run;
+};
+using CommandList = std::vector<Command>;
+
+void add_info_command(CLI::App& root, CommandList& commands);
+void add_convert_command(CLI::App& root, CommandList& commands);
+void add_eval_command(CLI::App& root, CommandList& commands);
+void add_demo_command(CLI::App& root, CommandList& commands);
+
+// Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
+int fail(const Error& error);
+int fail(const std::string& message);
+
+// A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
+ProgressCallback progress_bar();
+
+// Any BRDF the CLI can evaluate: `spec` is "analytic:NAME", a .bkt table or a MERL file.
+// eval() fills one value per band (1/sr) for unit directions above the horizon.
+class BrdfSource {
+  public:
+    virtual ~BrdfSource() = default;
+    virtual std::vector<std::string> band_names() const = 0;
+    virtual void eval(const Vec3d& wi, const Vec3d& wo, std::span<double> out) const = 0;
+    virtual std::string describe() const = 0;
+};
+[[nodiscard]] Result<std::unique_ptr<BrdfSource>> open_brdf_source(const std::string& spec,
+                                                                   MerlPositions positions);
+
+// The shared reference data folder: $BRDFKIT_SHARED_DATA, ../shared/data from the working
+// folder, or ../shared/data beside the checkout the binary was built in.
+std::filesystem::path shared_data_dir();
+
+}  // namespace brdfkit::cli

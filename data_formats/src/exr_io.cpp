@@ -1,0 +1,429 @@
+// exr_io.cpp — OpenEXR reading and writing through the OpenEXR 3.1 C++ library. Every OpenEXR
+// header stays in this file; every exception it throws is caught here and returned as an Error
+// naming the file. Files are read whole through read_file_bytes (bounded, consistent NotFound /
+// Io codes) and parsed from memory; writes go to memory and then through write_file_atomic.
+#include <brdfkit/core/log.h>
+#include <brdfkit/data_formats/file_io.h>
+#include <brdfkit/data_formats/hdr_image.h>
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfBoxAttribute.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfChromaticitiesAttribute.h>
+#include <OpenEXR/ImfCompression.h>
+#include <OpenEXR/ImfCompressionAttribute.h>
+#include <OpenEXR/ImfDoubleAttribute.h>
+#include <OpenEXR/ImfFloatAttribute.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfPartType.h>
+#include <OpenEXR/ImfRgbaFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfVecAttribute.h>
+#include <OpenEXR/Iex.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+
+namespace brdfkit {
+namespace {
+
+constexpr Logger kLog("data_formats");
+constexpr float kHalfMax = 65504.0f;
+
+std::string quoted(const std::filesystem::path& file) { return "'" + file.string() + "'"; }
+
+// OpenEXR checks a header's data window against these process-wide limits before it sizes any
+// table from it, so a crafted header cannot make the library allocate gigabytes. Setting them is
+// a process-wide side effect; brdfkit has no other OpenEXR user and the values are our own caps.
+void set_library_limits() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        Imf::Header::setMaxImageSize(kMaxHdrSide, kMaxHdrSide);
+        Imf::Header::setMaxTileSize(kMaxHdrSide, kMaxHdrSide);
+    });
+}
+
+// An Imf::IStream over bytes already in memory.
+class MemoryIStream final : public Imf::IStream {
+  public:
+    MemoryIStream(const std::string& name, std::string& bytes) : Imf::IStream(name.c_str()), bytes_(bytes) {}
+    bool isMemoryMapped() const override { return true; }
+    bool read(char c[], int n) override {
+        if (n < 0 || pos_ > bytes_.size() || bytes_.size() - pos_ < size_t(n))
+            throw Iex::InputExc("unexpected end of file");
+        std::memcpy(c, bytes_.data() + pos_, size_t(n));
+        pos_ += size_t(n);
+        return pos_ < bytes_.size();
+    }
+    char* readMemoryMapped(int n) override {
+        if (n < 0 || pos_ > bytes_.size() || bytes_.size() - pos_ < size_t(n))
+            throw Iex::InputExc("unexpected end of file");
+        char* p = bytes_.data() + pos_;
+        pos_ += size_t(n);
+        return p;
+    }
+    uint64_t tellg() override { return pos_; }
+    void seekg(uint64_t pos) override { pos_ = pos; }  // checked on the next read
+
+  private:
+    std::string& bytes_;
+    uint64_t pos_ = 0;
+};
+
+// An Imf::OStream into a growing string (OpenEXR seeks back to patch the offset table).
+class MemoryOStream final : public Imf::OStream {
+  public:
+    explicit MemoryOStream(const std::string& name) : Imf::OStream(name.c_str()) {}
+    void write(const char c[], int n) override {
+        if (n <= 0) return;
+        if (bytes_.size() < pos_ + size_t(n)) bytes_.resize(pos_ + size_t(n));
+        std::memcpy(bytes_.data() + pos_, c, size_t(n));
+        pos_ += size_t(n);
+    }
+    uint64_t tellp() override { return pos_; }
+    void seekp(uint64_t pos) override { pos_ = pos; }
+    const std::string& bytes() const { return bytes_; }
+
+  private:
+    std::string bytes_;
+    uint64_t pos_ = 0;
+};
+
+struct CompressionName {
+    const char* name;
+    Imf::Compression value;
+};
+constexpr CompressionName kCompressions[] = {
+    {"none", Imf::NO_COMPRESSION},     {"rle", Imf::RLE_COMPRESSION},
+    {"zips", Imf::ZIPS_COMPRESSION},   {"zip", Imf::ZIP_COMPRESSION},
+    {"piz", Imf::PIZ_COMPRESSION},     {"pxr24", Imf::PXR24_COMPRESSION},
+    {"b44", Imf::B44_COMPRESSION},     {"b44a", Imf::B44A_COMPRESSION},
+    {"dwaa", Imf::DWAA_COMPRESSION},   {"dwab", Imf::DWAB_COMPRESSION},
+};
+
+std::string compression_name(Imf::Compression c) {
+    for (const auto& e : kCompressions)
+        if (e.value == c) return e.name;
+    return "unknown(" + std::to_string(int(c)) + ")";
+}
+
+const char* pixel_type_name(Imf::PixelType t) {
+    switch (t) {
+        case Imf::HALF: return "half";
+        case Imf::FLOAT: return "float";
+        case Imf::UINT: return "uint";
+        default: return "unknown";
+    }
+}
+
+std::string box_string(const Imath::Box2i& b) {
+    return str("(", b.min.x, ",", b.min.y, ")-(", b.max.x, ",", b.max.y, ")");
+}
+
+std::string attribute_line(const std::string& name, const Imf::Attribute& a) {
+    std::ostringstream os;
+    os << name << " (" << a.typeName() << ")";
+    if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&a)) {
+        os << " = " << s->value().substr(0, 200);
+    } else if (const auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a)) {
+        os << " = " << f->value();
+    } else if (const auto* d = dynamic_cast<const Imf::DoubleAttribute*>(&a)) {
+        os << " = " << d->value();
+    } else if (const auto* i = dynamic_cast<const Imf::IntAttribute*>(&a)) {
+        os << " = " << i->value();
+    } else if (const auto* b = dynamic_cast<const Imf::Box2iAttribute*>(&a)) {
+        os << " = " << box_string(b->value());
+    } else if (const auto* v = dynamic_cast<const Imf::V2fAttribute*>(&a)) {
+        os << " = (" << v->value().x << ", " << v->value().y << ")";
+    } else if (const auto* c = dynamic_cast<const Imf::CompressionAttribute*>(&a)) {
+        os << " = " << compression_name(c->value());
+    } else if (const auto* ch = dynamic_cast<const Imf::ChromaticitiesAttribute*>(&a)) {
+        const auto& chroma = ch->value();
+        os << " = r(" << chroma.red.x << "," << chroma.red.y << ") g(" << chroma.green.x << "," << chroma.green.y
+           << ") b(" << chroma.blue.x << "," << chroma.blue.y << ") w(" << chroma.white.x << "," << chroma.white.y << ")";
+    }
+    return os.str();
+}
+
+int64_t box_width(const Imath::Box2i& b) { return int64_t(b.max.x) - b.min.x + 1; }
+int64_t box_height(const Imath::Box2i& b) { return int64_t(b.max.y) - b.min.y + 1; }
+
+// Reads rows [y0, y1] of the data window intersected with the display window into `image`, in
+// blocks of rows so that a data window wider than the display window never costs more than
+// one block of temporary memory.
+void read_channels(Imf::InputFile& in, const Imath::Box2i& dw, const Imath::Box2i& disp,
+                   const std::vector<const char*>& names, bool grey, HdrImage& image) {
+    const int64_t dw_w = box_width(dw);
+    const int x0 = std::max(dw.min.x, disp.min.x), x1 = std::min(dw.max.x, disp.max.x);
+    const int y0 = std::max(dw.min.y, disp.min.y), y1 = std::min(dw.max.y, disp.max.y);
+    if (x0 > x1 || y0 > y1) return;  // no data inside the display window
+    const int nch = int(names.size());
+    const int64_t rows_per_block = std::clamp<int64_t>((int64_t(1) << 22) / (dw_w * nch), 1, 64);
+    std::vector<float> block(size_t(rows_per_block * dw_w * nch));
+    for (int by = y0; by <= y1; by += int(rows_per_block)) {
+        const int ey = int(std::min<int64_t>(y1, by + rows_per_block - 1));
+        Imf::FrameBuffer fb;
+        for (int c = 0; c < nch; ++c) {
+            fb.insert(names[size_t(c)],
+                      Imf::Slice::Make(Imf::FLOAT, block.data() + c, Imath::V2i(dw.min.x, by), dw_w,
+                                       ey - by + 1, sizeof(float) * size_t(nch),
+                                       sizeof(float) * size_t(nch) * size_t(dw_w), 1, 1,
+                                       /*fillValue=*/0.0));
+        }
+        in.setFrameBuffer(fb);
+        in.readPixels(by, ey);
+        for (int y = by; y <= ey; ++y) {
+            const float* row = block.data() + size_t(y - by) * size_t(dw_w) * size_t(nch);
+            for (int x = x0; x <= x1; ++x) {
+                const float* src = row + size_t(x - dw.min.x) * size_t(nch);
+                float* dst = &image.pixels[image.index(x - disp.min.x, y - disp.min.y, 0)];
+                if (grey) {
+                    dst[0] = dst[1] = dst[2] = src[0];
+                    if (nch == 2) dst[3] = src[1];
+                } else {
+                    for (int c = 0; c < nch; ++c) dst[c] = src[c];
+                }
+            }
+        }
+    }
+}
+
+// Luminance/chroma (Y, RY, BY) files: the library converts them to RGB at half precision.
+void read_luminance_chroma(Imf::IStream& stream, const Imath::Box2i& dw, const Imath::Box2i& disp,
+                           HdrImage& image) {
+    Imf::RgbaInputFile in(stream);
+    const int64_t dw_w = box_width(dw);
+    const int x0 = std::max(dw.min.x, disp.min.x), x1 = std::min(dw.max.x, disp.max.x);
+    const int y0 = std::max(dw.min.y, disp.min.y), y1 = std::min(dw.max.y, disp.max.y);
+    if (x0 > x1 || y0 > y1) return;
+    const int64_t rows_per_block = std::clamp<int64_t>((int64_t(1) << 20) / dw_w, 1, 64);
+    std::vector<Imf::Rgba> block(size_t(rows_per_block * dw_w));
+    for (int by = y0; by <= y1; by += int(rows_per_block)) {
+        const int ey = int(std::min<int64_t>(y1, by + rows_per_block - 1));
+        // Base pointer for pixel (0, 0), computed in integers as Slice::Make does, because
+        // the data window origin may lie far from zero.
+        const intptr_t base = reinterpret_cast<intptr_t>(block.data()) -
+                              (intptr_t(by) * intptr_t(dw_w) + intptr_t(dw.min.x)) *
+                                  intptr_t(sizeof(Imf::Rgba));
+        in.setFrameBuffer(reinterpret_cast<Imf::Rgba*>(base), 1, size_t(dw_w));
+        in.readPixels(by, ey);
+        for (int y = by; y <= ey; ++y)
+            for (int x = x0; x <= x1; ++x) {
+                const Imf::Rgba& p = block[size_t(y - by) * size_t(dw_w) + size_t(x - dw.min.x)];
+                float* dst = &image.pixels[image.index(x - disp.min.x, y - disp.min.y, 0)];
+                dst[0] = float(p.r);
+                dst[1] = float(p.g);
+                dst[2] = float(p.b);
+                if (image.channels == 4) dst[3] = float(p.a);
+            }
+    }
+}
+
+Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& file) {
+    const std::string name = quoted(file);
+    if (bytes.size() < 4 || !(uint8_t(bytes[0]) == 0x76 && uint8_t(bytes[1]) == 0x2f &&
+                              uint8_t(bytes[2]) == 0x31 && uint8_t(bytes[3]) == 0x01))
+        return unexpected(ErrorCode::Malformed,
+                          name + (bytes.empty() ? ": empty file, not an OpenEXR image"
+                                                : ": not an OpenEXR image (bad magic number)"));
+    set_library_limits();
+    MemoryIStream stream(file.string(), bytes);
+    Imf::InputFile in(stream);
+    const Imf::Header& header = in.header();
+    if (header.hasType() && Imf::isDeepData(header.type()))
+        return unexpected(ErrorCode::Unsupported, name + ": deep OpenEXR data is not supported");
+
+    const Imath::Box2i disp = header.displayWindow();
+    const Imath::Box2i dw = header.dataWindow();
+    const int64_t w = box_width(disp), h = box_height(disp);
+    if (w < 1 || h < 1 || box_width(dw) < 1 || box_height(dw) < 1)
+        return unexpected(ErrorCode::Malformed, name + ": empty display or data window");
+    if (w > kMaxHdrSide || h > kMaxHdrSide || w * h > kMaxHdrPixels || box_width(dw) > kMaxHdrSide ||
+        box_height(dw) > kMaxHdrSide)
+        return unexpected(ErrorCode::LimitExceeded,
+                          str(name, ": display window ", w, "x", h, " / data window ", box_width(dw), "x",
+                              box_height(dw), " is above the reader's limit of ", kMaxHdrSide,
+                              " per side and ", kMaxHdrPixels, " pixels"));
+
+    HdrImage image;
+    HdrSourceInfo& info = image.source;
+    info.format = HdrFormat::OpenExr;
+    info.compression = compression_name(header.compression());
+    for (auto it = header.begin(); it != header.end(); ++it)
+        info.header_lines.push_back(attribute_line(it.name(), it.attribute()));
+
+    const Imf::ChannelList& channels = header.channels();
+    bool has[6] = {};
+    const char* const wanted[6] = {"R", "G", "B", "A", "Y", "RY"};
+    bool has_by = false;
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+        info.file_channels.emplace_back(it.name());
+        for (int k = 0; k < 6; ++k)
+            if (std::strcmp(it.name(), wanted[k]) == 0) has[k] = true;
+        if (std::strcmp(it.name(), "BY") == 0) has_by = true;
+    }
+    const bool rgb = has[0] || has[1] || has[2];
+    const bool alpha = has[3];
+    std::vector<const char*> names;
+    bool grey = false;
+    if (rgb) {
+        names = {"R", "G", "B"};
+        if (!(has[0] && has[1] && has[2]))
+            kLog.warning(name + ": not all of R, G, B present; the missing ones read as 0");
+    } else if (has[4]) {
+        grey = true;
+        names = {"Y"};
+    } else {
+        std::string list;
+        for (const auto& c : info.file_channels) list += (list.empty() ? "" : ", ") + c;
+        return unexpected(ErrorCode::Unsupported,
+                          name + ": no R, G, B or Y channel (channels: " + (list.empty() ? "none" : list) + ")");
+    }
+    if (alpha) names.push_back("A");
+
+    // The pixel types of the channels we read (missing ones are filled, not read).
+    std::string type;
+    for (const char* n : names)
+        if (const Imf::Channel* c = channels.findChannel(n)) {
+            const std::string t = pixel_type_name(c->type);
+            type = type.empty() || type == t ? t : "mixed";
+            if (c->xSampling != 1 || c->ySampling != 1)
+                return unexpected(ErrorCode::Unsupported,
+                                  str(name, ": channel ", n, " is subsampled (", c->xSampling, "x",
+                                      c->ySampling, ")"));
+        }
+    info.pixel_type = type;
+
+    image.width = int(w);
+    image.height = int(h);
+    image.channels = alpha ? 4 : 3;
+    image.pixels.assign(size_t(w) * size_t(h) * size_t(image.channels), 0.0f);
+    if (grey && (has[5] || has_by)) {
+        MemoryIStream chroma_stream(file.string(), bytes);
+        read_luminance_chroma(chroma_stream, dw, disp, image);
+    } else {
+        read_channels(in, dw, disp, names, grey, image);
+    }
+    return image;
+}
+
+}  // namespace
+
+Result<HdrImage> read_exr(const std::filesystem::path& file) {
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return bytes.error();
+    try {
+        return decode_exr(*bytes, file);
+    } catch (const std::bad_alloc&) {
+        return unexpected(ErrorCode::LimitExceeded, quoted(file) + ": out of memory while reading");
+    } catch (const std::exception& e) {
+        return unexpected(ErrorCode::Malformed, quoted(file) + ": corrupt or unreadable OpenEXR file: " + e.what());
+    } catch (...) {
+        return unexpected(ErrorCode::Malformed, quoted(file) + ": corrupt or unreadable OpenEXR file");
+    }
+}
+
+Result<void> write_exr(const HdrImage& image, const std::filesystem::path& file,
+                       const ExrWriteOptions& options) {
+    const std::string name = quoted(file);
+    if (auto ok = image.validate(); !ok)
+        return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": " + ok.error().message);
+
+    std::string wanted = options.compression;
+    std::transform(wanted.begin(), wanted.end(), wanted.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    const CompressionName* compression = nullptr;
+    for (const auto& e : kCompressions)
+        if (wanted == e.name) compression = &e;
+    if (!compression) {
+        std::string valid;
+        for (const auto& e : kCompressions) valid += std::string(valid.empty() ? "" : ", ") + e.name;
+        return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": unknown EXR compression '" +
+                                                          options.compression + "' (valid: " + valid + ")");
+    }
+
+    ExrPixelType pixel_type = options.pixel_type;
+    bool clamp_half = false;
+    if (pixel_type == ExrPixelType::Half) {
+        int64_t overflow = 0;
+        float largest = 0;
+        for (float v : image.pixels)
+            if (std::isfinite(v) && std::abs(v) > kHalfMax) {
+                ++overflow;
+                largest = std::max(largest, std::abs(v));
+            }
+        if (overflow > 0) {
+            const std::string what = str(overflow, " finite values exceed half's range of 65504 (largest ", largest, ")");
+            switch (options.half_overflow) {
+                case HalfOverflow::Error:
+                    return unexpected(ErrorCode::InvalidArgument,
+                                      "cannot write " + name + " as half: " + what + "; write float instead");
+                case HalfOverflow::Clamp:
+                    kLog.warning(name + ": " + what + "; clamped to 65504");
+                    clamp_half = true;
+                    break;
+                case HalfOverflow::PromoteToFloat:
+                    kLog.warning(name + ": " + what + "; writing float instead of half");
+                    pixel_type = ExrPixelType::Float;
+                    break;
+            }
+        }
+    }
+
+    const int nch = image.channels;
+    const char* const names[4] = {"R", "G", "B", "A"};
+    try {
+        set_library_limits();
+        Imf::Header header(image.width, image.height);
+        header.compression() = compression->value;
+        header.insert("software", Imf::StringAttribute("brdfkit"));
+        const Imf::PixelType type = pixel_type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
+        for (int c = 0; c < nch; ++c) header.channels().insert(names[c], Imf::Channel(type));
+
+        std::vector<half> halves;
+        Imf::FrameBuffer fb;
+        const size_t row = size_t(image.width) * size_t(nch);
+        if (type == Imf::HALF) {
+            halves.resize(image.pixels.size());
+            for (size_t i = 0; i < halves.size(); ++i) {
+                float v = image.pixels[i];
+                if (clamp_half && std::isfinite(v)) v = std::clamp(v, -kHalfMax, kHalfMax);
+                halves[i] = half(v);
+            }
+            for (int c = 0; c < nch; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + c),
+                                               sizeof(half) * size_t(nch), sizeof(half) * row));
+        } else {
+            // OpenEXR's Slice takes a non-const pointer for reading and writing alike; it only
+            // reads through it here.
+            char* base = reinterpret_cast<char*>(const_cast<float*>(image.pixels.data()));
+            for (int c = 0; c < nch; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + sizeof(float) * size_t(c),
+                                               sizeof(float) * size_t(nch), sizeof(float) * row));
+        }
+        MemoryOStream stream(file.string());
+        {
+            Imf::OutputFile out(stream, header);
+            out.setFrameBuffer(fb);
+            out.writePixels(image.height);
+        }  // the destructor writes the line offset table
+        return write_file_atomic(file, stream.bytes());
+    } catch (const std::bad_alloc&) {
+        return unexpected(ErrorCode::LimitExceeded, "cannot write " + name + ": out of memory");
+    } catch (const std::exception& e) {
+        return unexpected(ErrorCode::Io, "cannot write " + name + ": OpenEXR: " + e.what());
+    } catch (...) {
+        return unexpected(ErrorCode::Io, "cannot write " + name + ": unknown OpenEXR error");
+    }
+}
+
+}  // namespace brdfkit

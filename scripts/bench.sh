@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# bench.sh — build (Release-like RelWithDebInfo) and run every benchmark in bench/.
+#   scripts/bench.sh [--benchmark_filter=REGEX] ...   (arguments go to each benchmark binary)
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$repo/scripts/setup.sh"
+for b in "$repo"/build/bench/*_bench; do
+  [ -x "$b" ] || continue
+  echo "== $(basename "$b")"
+  "$b" "$@"
+done
