@@ -29,6 +29,7 @@ include(GoogleTest)
 
 add_subdirectory(core)
 add_subdirectory(data_formats)
+add_subdirectory(acquisition)
 add_subdirectory(cli)
 add_subdirectory(tests)
 add_subdirectory(bench)

@@ -6,6 +6,7 @@
 #include <brdfkit/core/progress.h>
 #include <brdfkit/core/result.h>
 #include <brdfkit/core/vec.h>
+#include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/merl.h>
 
 #include <CLI/CLI.hpp>
@@ -40,18 +41,6 @@ int fail(const std::string& message);
 
 // A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
 ProgressCallback progress_bar();
-
-// Any BRDF the CLI can evaluate: `spec` is "analytic:NAME", a .bkt table or a MERL file.
-// eval() fills one value per band (1/sr) for unit directions above the horizon.
-class BrdfSource {
-  public:
-    virtual ~BrdfSource() = default;
-    virtual std::vector<std::string> band_names() const = 0;
-    virtual void eval(const Vec3d& wi, const Vec3d& wo, std::span<double> out) const = 0;
-    virtual std::string describe() const = 0;
-};
-[[nodiscard]] Result<std::unique_ptr<BrdfSource>> open_brdf_source(const std::string& spec,
-                                                                   MerlPositions positions);
 
 // The shared reference data folder: $BRDFKIT_SHARED_DATA, ../shared/data from the working
 // folder, or ../shared/data beside the checkout the binary was built in.

@@ -4,72 +4,27 @@
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
-#include <mutex>
 #include <random>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 namespace brdfkit {
 namespace {
 
-class TempDir {
-  public:
-    TempDir() {
-        static std::atomic<int> counter{0};
-        path_ = std::filesystem::temp_directory_path() /
-                ("brdfkit_exr_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        std::filesystem::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        std::filesystem::remove_all(path_, ec);
-    }
-    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
-  private:
-    std::filesystem::path path_;
-};
-
-class LogCapture {
-  public:
-    LogCapture() {
-        set_log_sink([this](LogLevel level, std::string_view, std::string_view message) {
-            std::lock_guard lock(mutex_);
-            if (level >= LogLevel::Warning) warnings_ += std::string(message) + "\n";
-        });
-    }
-    ~LogCapture() { set_log_sink(nullptr); }
-    std::string warnings() {
-        std::lock_guard lock(mutex_);
-        return warnings_;
-    }
-
-  private:
-    std::mutex mutex_;
-    std::string warnings_;
-};
-
-void write_bytes(const std::filesystem::path& file, const std::string& bytes) {
-    std::ofstream out(file, std::ios::binary);
-    out.write(bytes.data(), std::streamsize(bytes.size()));
-}
-
-std::string read_bytes(const std::filesystem::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using test::LogCapture;
+using test::read_bytes;
+using test::TempDir;
+using test::write_bytes;
 
 // ---- a minimal EXR writer (uncompressed scanlines, little-endian) -----------------------------
 

@@ -2,10 +2,11 @@
 // statistics, HdrImage validation and the read/write dispatch.
 #include <brdfkit/data_formats/hdr_image.h>
 
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,31 +14,12 @@
 #include <numbers>
 #include <random>
 
-#include <unistd.h>
-
 namespace brdfkit {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// A fresh folder under the system temp dir, removed with everything in it at scope exit.
-class TempDir {
-  public:
-    TempDir() {
-        static std::atomic<int> counter{0};
-        path_ = std::filesystem::temp_directory_path() /
-                ("brdfkit_hdr_image_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        std::filesystem::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        std::filesystem::remove_all(path_, ec);
-    }
-    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
-  private:
-    std::filesystem::path path_;
-};
+using test::TempDir;
 
 Vec3d random_sphere(std::mt19937_64& rng) {
     std::uniform_real_distribution<double> u(-1.0, 1.0);

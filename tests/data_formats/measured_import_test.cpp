@@ -5,20 +5,18 @@
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <numbers>
 #include <random>
 #include <set>
-#include <sstream>
 #include <string>
-
-#include <unistd.h>
 
 namespace brdfkit {
 namespace {
@@ -26,44 +24,11 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kRad = std::numbers::pi / 180;
 
-class QuietLog {
-  public:
-    QuietLog() : saved_(log_level()) { set_log_level(LogLevel::Error); }
-    ~QuietLog() { set_log_level(saved_); }
-
-  private:
-    LogLevel saved_;
-};
-
 fs::path shared(const std::string& name) { return fs::path(BRDFKIT_SHARED_DATA_DIR) / "brdf" / name; }
 
-class TempDir {
-  public:
-    TempDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        path_ = fs::temp_directory_path() / (std::string("brdfkit_import_") + info->test_suite_name() + "_" +
-                                             info->name() + "_" + std::to_string(::getpid()));
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempDir() { fs::remove_all(path_); }
-    fs::path write(const std::string& name, const std::string& text) const {
-        const fs::path p = path_ / name;
-        std::ofstream(p, std::ios::binary | std::ios::trunc) << text;
-        return p;
-    }
-    fs::path operator/(const std::string& name) const { return path_ / name; }
-
-  private:
-    fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream os;
-    os << in.rdbuf();
-    return os.str();
-}
+using test::QuietLog;
+using test::read_bytes;
+using test::TempDir;
 
 // Every row's σ/ϑ/φ must describe the same direction pair as its θ/φ angles.
 void expect_coords_consistent(const SampleSet& set) {
@@ -422,10 +387,10 @@ TEST(MeasuredImport, CorruptedInputsNeverCrash) {
     SampleSet felt = *read_alta(shared("alta_pink-felt-1d.alta"));
     ASSERT_TRUE(write_sample_set(felt, dir / "felt.samples.csv"));
     const std::vector<std::pair<std::string, std::string>> sources = {
-        {"x.brdf", slurp(shared("cornell_garnet_red.brdf")).substr(0, 20000)},
-        {"x.alta", slurp(shared("alta_pink-felt-1d.alta"))},
+        {"x.brdf", read_bytes(shared("cornell_garnet_red.brdf")).substr(0, 20000)},
+        {"x.alta", read_bytes(shared("alta_pink-felt-1d.alta"))},
         {"x.astm", kAstmRgb},
-        {"x.samples.csv", slurp(dir / "felt.samples.csv")},
+        {"x.samples.csv", read_bytes(dir / "felt.samples.csv")},
     };
     int ok = 0, errors = 0;
     for (const auto& [name, text] : sources) {
@@ -470,7 +435,7 @@ TEST(ReadMeasured, DispatchesByNameAndContent) {
     ASSERT_TRUE(alta);
     EXPECT_EQ(alta->samples.size(), 90u);
     // Unknown extensions are sniffed.
-    dir.write("felt.txt", slurp(shared("alta_pink-felt-1d.alta")));
+    dir.write("felt.txt", read_bytes(shared("alta_pink-felt-1d.alta")));
     auto sniffed = read_measured(dir / "felt.txt");
     ASSERT_TRUE(sniffed) << sniffed.error().to_string();
     EXPECT_EQ(sniffed->samples.size(), 90u);

@@ -4,18 +4,16 @@
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <string>
-
-#include <unistd.h>
 
 namespace brdfkit {
 namespace {
@@ -23,34 +21,10 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// A fresh folder per test, removed afterwards.
-class TempDir {
-  public:
-    TempDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        path_ = fs::temp_directory_path() /
-                (std::string("brdfkit_samples_") + info->test_suite_name() + "_" + info->name() + "_" +
-                 std::to_string(::getpid()));
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempDir() { fs::remove_all(path_); }
-    fs::path operator/(const std::string& name) const { return path_ / name; }
-
-  private:
-    fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream os;
-    os << in.rdbuf();
-    return os.str();
-}
-void spit(const fs::path& p, const std::string& s) {
-    std::ofstream out(p, std::ios::binary | std::ios::trunc);
-    out << s;
-}
+using test::QuietLog;
+using test::read_bytes;
+using test::TempDir;
+using test::write_bytes;
 
 // Bitwise equality, so NaN == NaN and -0 != +0.
 bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -126,7 +100,7 @@ TEST(SampleSet, WriteReadRoundTripIsExact) {
     for (size_t i = 0; i < set.samples.size(); ++i) expect_same_sample(back->samples[i], set.samples[i]);
 
     // The first line is one line, and the header row is exactly the specified columns.
-    const std::string text = slurp(file);
+    const std::string text = read_bytes(file);
     const size_t eol1 = text.find('\n');
     EXPECT_EQ(text.rfind("# brdfkit-samples v1 {", 0), 0u);
     const size_t eol2 = text.find('\n', eol1 + 1);
@@ -137,32 +111,22 @@ TEST(SampleSet, WriteReadRoundTripIsExact) {
     EXPECT_NE(text.find(",0.3333333333333333,,"), std::string::npos);
     // Writing what was read gives the same bytes.
     ASSERT_TRUE(write_sample_set(*back, dir / "b.samples.csv"));
-    EXPECT_EQ(slurp(dir / "b.samples.csv"), text);
+    EXPECT_EQ(read_bytes(dir / "b.samples.csv"), text);
 }
-
-// Silences the reader's torn-row warnings for tests that provoke hundreds of them.
-class QuietLog {
-  public:
-    QuietLog() : saved_(log_level()) { set_log_level(LogLevel::Error); }
-    ~QuietLog() { set_log_level(saved_); }
-
-  private:
-    LogLevel saved_;
-};
 
 TEST(SampleSet, TornLastRowAtEveryByteOffset) {
     TempDir dir;
-    QuietLog quiet;
+    QuietLog quiet;  // every cut provokes a torn-row warning
     const SampleSet set = small_set(5);
     const fs::path full = dir / "full.samples.csv";
     ASSERT_TRUE(write_sample_set(set, full));
-    const std::string text = slurp(full);
+    const std::string text = read_bytes(full);
     ASSERT_EQ(text.back(), '\n');
     const size_t last_start = text.rfind('\n', text.size() - 2) + 1;
     int torn_seen = 0;
     for (size_t cut = last_start; cut <= text.size(); ++cut) {
         const fs::path file = dir / "cut.samples.csv";
-        spit(file, text.substr(0, cut));
+        write_bytes(file, text.substr(0, cut));
         SampleReadReport report;
         auto back = read_sample_set(file, &report);
         ASSERT_TRUE(back) << "cut at " << cut << ": " << back.error().to_string();
@@ -185,7 +149,7 @@ TEST(SampleSet, LastRowWithNewlineButWrongFieldsIsTorn) {
     TempDir dir;
     const fs::path file = dir / "x.samples.csv";
     ASSERT_TRUE(write_sample_set(small_set(3), file));
-    spit(file, slurp(file) + "3,1,2\n");
+    write_bytes(file, read_bytes(file) + "3,1,2\n");
     SampleReadReport report;
     auto back = read_sample_set(file, &report);
     ASSERT_TRUE(back);
@@ -196,14 +160,14 @@ TEST(SampleSet, LastRowWithNewlineButWrongFieldsIsTorn) {
 
 // Replaces the first occurrence of `from` in line `line_no` (1-based) of the file.
 void edit_line(const fs::path& file, int line_no, const std::string& from, const std::string& to) {
-    std::string text = slurp(file);
+    std::string text = read_bytes(file);
     size_t pos = 0;
     for (int i = 1; i < line_no; ++i) pos = text.find('\n', pos) + 1;
     const size_t at = text.find(from, pos);
     ASSERT_NE(at, std::string::npos);
     ASSERT_LT(at, text.find('\n', pos));
     text.replace(at, from.size(), to);
-    spit(file, text);
+    write_bytes(file, text);
 }
 
 struct BadCase {
@@ -249,13 +213,13 @@ TEST(SampleSet, RejectsMalformedFilesWithFileLineAndColumn) {
 TEST(SampleSet, RejectsEmptyAndHeaderOnlyCutFiles) {
     TempDir dir;
     const fs::path file = dir / "e.samples.csv";
-    spit(file, "");
+    write_bytes(file, "");
     auto r = read_sample_set(file);
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("empty"), std::string::npos);
     ASSERT_TRUE(write_sample_set(small_set(1), file));
-    const std::string text = slurp(file);
-    spit(file, text.substr(0, text.find('\n') + 5));  // cut inside the header row
+    const std::string text = read_bytes(file);
+    write_bytes(file, text.substr(0, text.find('\n') + 5));  // cut inside the header row
     r = read_sample_set(file);
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("line 2"), std::string::npos) << r.error().message;
@@ -356,7 +320,7 @@ TEST(SampleJournal, CreateAppendResume) {
     SampleSet whole = ref;
     whole.metadata = {{"material", "journal paint"}};
     ASSERT_TRUE(write_sample_set(whole, dir / "whole.samples.csv"));
-    EXPECT_EQ(slurp(file), slurp(dir / "whole.samples.csv"));
+    EXPECT_EQ(read_bytes(file), read_bytes(dir / "whole.samples.csv"));
 }
 
 TEST(SampleJournal, ResumeTruncatesTornTail) {
@@ -368,8 +332,8 @@ TEST(SampleJournal, ResumeTruncatesTornTail) {
         ASSERT_TRUE(j);
         for (int i = 0; i < 3; ++i) ASSERT_TRUE(j->append(ref.samples[size_t(i)]));
     }
-    const std::string good = slurp(file);
-    spit(file, good + "3,15,0,37,15");  // a crash in the middle of the fourth row
+    const std::string good = read_bytes(file);
+    write_bytes(file, good + "3,15,0,37,15");  // a crash in the middle of the fourth row
     {
         SampleReadReport report;
         auto j = SampleJournal::open_append(file, &report);
@@ -390,7 +354,7 @@ TEST(SampleJournal, ResumeTruncatesTornTail) {
 TEST(SampleJournal, OpenAppendRejectsNonJournals) {
     TempDir dir;
     EXPECT_EQ(SampleJournal::open_append(dir / "none.samples.csv").error().code, ErrorCode::NotFound);
-    spit(dir / "x.samples.csv", "hello\n");
+    write_bytes(dir / "x.samples.csv", "hello\n");
     EXPECT_EQ(SampleJournal::open_append(dir / "x.samples.csv").error().code, ErrorCode::Malformed);
     EXPECT_EQ(SampleJournal::create(dir / "y.samples.csv", nlohmann::json::object(), {{"q", 0}}).error().code,
               ErrorCode::InvalidArgument);
