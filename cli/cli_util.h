@@ -34,6 +34,7 @@ void add_info_command(CLI::App& root, CommandList& commands);
 void add_convert_command(CLI::App& root, CommandList& commands);
 void add_eval_command(CLI::App& root, CommandList& commands);
 void add_demo_command(CLI::App& root, CommandList& commands);
+void add_devices_command(CLI::App& root, CommandList& commands);
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

@@ -7,3 +7,73 @@ if(TARGET cli_tests)
   add_dependencies(cli_tests brdfkit)
   target_compile_definitions(cli_tests PRIVATE BRDFKIT_CLI="$<TARGET_FILE:brdfkit>")
 endif()
+
+# ---- umockdev integration tests: the real libusb path (issue 3) ------------------------------
+# tests/acquisition/umockdev/*_test.cpp form their own executable, acquisition_umockdev_tests:
+# they link libumockdev and must run under libumockdev-preload, so they are taken out of
+# acquisition_tests' recursive glob here. Every test process builds its own testbed.
+# Without umockdev (pkg-config umockdev-1.0 or umockdev-wrapper missing) a placeholder test
+# reports SKIPPED, never passed. Under BRDFKIT_SANITIZE libasan must come first in LD_PRELOAD
+# (umockdev-wrapper would put libumockdev-preload first), so the preload is set by hand.
+# See docs/usb_testing.md.
+set(BRDFKIT_UMOCKDEV_TEST_DIR "${CMAKE_CURRENT_SOURCE_DIR}/acquisition/umockdev")
+if(TARGET acquisition_tests)
+  get_target_property(_brdfkit_acq_sources acquisition_tests SOURCES)
+  list(FILTER _brdfkit_acq_sources EXCLUDE REGEX "/acquisition/umockdev/")
+  if(NOT _brdfkit_acq_sources)
+    # Only umockdev tests exist so far: keep acquisition_tests a valid (empty) suite.
+    set(_brdfkit_acq_placeholder "${CMAKE_CURRENT_BINARY_DIR}/acquisition_tests_placeholder.cpp")
+    file(WRITE "${_brdfkit_acq_placeholder}" "// No acquisition unit tests yet.\n")
+    set(_brdfkit_acq_sources "${_brdfkit_acq_placeholder}")
+  endif()
+  set_property(TARGET acquisition_tests PROPERTY SOURCES ${_brdfkit_acq_sources})
+endif()
+file(GLOB _brdfkit_umockdev_tests CONFIGURE_DEPENDS "${BRDFKIT_UMOCKDEV_TEST_DIR}/*_test.cpp")
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+find_program(BRDFKIT_UMOCKDEV_WRAPPER umockdev-wrapper)
+if(_brdfkit_umockdev_tests AND UMOCKDEV_FOUND AND BRDFKIT_UMOCKDEV_WRAPPER)
+  add_executable(acquisition_umockdev_tests ${_brdfkit_umockdev_tests}
+                 "${BRDFKIT_UMOCKDEV_TEST_DIR}/umockdev_bench.cpp")
+  target_link_libraries(acquisition_umockdev_tests PRIVATE brdfkit::acquisition PkgConfig::UMOCKDEV
+                        PkgConfig::LIBUSB GTest::gtest GTest::gtest_main)
+  target_compile_definitions(acquisition_umockdev_tests PRIVATE
+      BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}")
+  target_include_directories(acquisition_umockdev_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  brdfkit_warnings(acquisition_umockdev_tests)
+  if(BRDFKIT_SANITIZE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE _brdfkit_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(_brdfkit_umockdev_runner env "LD_PRELOAD=${_brdfkit_libasan}:libumockdev-preload.so.0")
+  else()
+    set(_brdfkit_umockdev_runner "${BRDFKIT_UMOCKDEV_WRAPPER}")
+  endif()
+  # gtest_discover_tests runs the executable (to list and to run each test) through this.
+  set_target_properties(acquisition_umockdev_tests PROPERTIES CROSSCOMPILING_EMULATOR "${_brdfkit_umockdev_runner}")
+  gtest_discover_tests(acquisition_umockdev_tests
+                       PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+                       DISCOVERY_TIMEOUT 60)
+  # gtest_discover_tests flattens a two-element LABELS list, so the labels are set by a CTest
+  # include file that runs after the discovered tests are defined.
+  set(_brdfkit_umockdev_labels "${CMAKE_CURRENT_BINARY_DIR}/acquisition_umockdev_labels.cmake")
+  file(WRITE "${_brdfkit_umockdev_labels}"
+       "file(GLOB _files \"${CMAKE_CURRENT_BINARY_DIR}/acquisition_umockdev_tests*_tests.cmake\")\n"
+       "foreach(_f IN LISTS _files)\n"
+       "  file(STRINGS \"\${_f}\" _lines REGEX \"^add_test\\\\(\")\n"
+       "  foreach(_l IN LISTS _lines)\n"
+       "    if(_l MATCHES \"^add_test\\\\(\\\\[=\\\\[([^]]+)\\\\]=\\\\]\")\n"
+       "      set_tests_properties(\"\${CMAKE_MATCH_1}\" PROPERTIES LABELS \"unit;umockdev\")\n"
+       "    endif()\n"
+       "  endforeach()\n"
+       "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_brdfkit_umockdev_labels}")
+elseif(_brdfkit_umockdev_tests)
+  if(NOT UMOCKDEV_FOUND)
+    set(_brdfkit_umockdev_why "pkg-config cannot find umockdev-1.0 (install libumockdev-dev)")
+  else()
+    set(_brdfkit_umockdev_why "umockdev-wrapper not found (install umockdev)")
+  endif()
+  add_test(NAME acquisition_umockdev_tests_unavailable
+           COMMAND sh -c "echo 'umockdev integration tests skipped: ${_brdfkit_umockdev_why}'; exit 77")
+  set_tests_properties(acquisition_umockdev_tests_unavailable PROPERTIES SKIP_RETURN_CODE 77 LABELS "unit;umockdev")
+endif()
+# ---- end of umockdev integration tests --------------------------------------------------------
