@@ -6,6 +6,7 @@
 #include "cli_util.h"
 
 #include <brdfkit/core/coords.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 
 #include <charconv>
@@ -19,18 +20,13 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
+// The fields of one IN.csv line. Owned strings: the header row outlives the getline buffer.
+// Only spaces are trimmed, plus the '\r' a CRLF file leaves at the end of a line (hence '\r'
+// only on the right); a tab stays part of its field, so "\t45" is reported as not a number.
 std::vector<std::string> split_csv_line(std::string_view line) {
     std::vector<std::string> fields;
-    size_t start = 0;
-    while (true) {
-        const size_t comma = line.find(',', start);
-        std::string f(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
-        while (!f.empty() && (f.back() == ' ' || f.back() == '\r')) f.pop_back();
-        while (!f.empty() && f.front() == ' ') f.erase(0, 1);
-        fields.push_back(std::move(f));
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
-    }
+    for (std::string_view f : split(line, ','))
+        fields.emplace_back(trim_left(trim_right(f, " \r"), " "));
     return fields;
 }
 

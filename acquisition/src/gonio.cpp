@@ -1,5 +1,6 @@
 #include <brdfkit/acquisition/gonio.h>
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/text.h>
 
 #include "usbtmc_protocol.h"
 
@@ -43,26 +44,16 @@ std::string short_form(GonioAxis a) {
     return s;
 }
 
+// A SCPI number such as "+1.5E+01". Only spaces around it are stripped (the reply terminator
+// is removed before this); any other stray byte, a tab included, makes it "not a number".
 Result<double> parse_number(std::string_view s, std::string_view what) {
-    while (!s.empty() && s.front() == ' ') s.remove_prefix(1);
-    while (!s.empty() && s.back() == ' ') s.remove_suffix(1);
-    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    s = trim(s, " ");
     double v = 0;
-    const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (s.empty() || ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v))
+    if (!parse_double(s, v)) {
+        if (!s.empty() && s.front() == '+') s.remove_prefix(1);  // the message shows the unsigned text
         return unexpected(ErrorCode::Protocol, std::string(what) + ": '" + std::string(s) + "' is not a number");
-    return v;
-}
-
-std::vector<std::string_view> split_commas(std::string_view s) {
-    std::vector<std::string_view> out;
-    size_t start = 0;
-    while (true) {
-        const size_t c = s.find(',', start);
-        out.push_back(s.substr(start, c == std::string_view::npos ? std::string_view::npos : c - start));
-        if (c == std::string_view::npos) return out;
-        start = c + 1;
     }
+    return v;
 }
 
 }  // namespace
@@ -74,7 +65,7 @@ std::string GonioIdentity::to_string() const {
 std::string ScpiError::to_string() const { return std::to_string(code) + ",\"" + message + "\""; }
 
 Result<GonioIdentity> parse_identity(std::string_view reply) {
-    const auto f = split_commas(reply);
+    const auto f = split(reply, ',');
     if (f.size() != 4 || f[0].empty() || f[1].empty())
         return unexpected(ErrorCode::Protocol,
                           "*IDN? reply '" + std::string(reply) + "' is not 'manufacturer,model,serial,firmware'");
@@ -482,7 +473,7 @@ Result<bool> Gonio::busy() {
 Result<GonioPose> Gonio::position() {
     auto r = query("POS?");
     if (!r) return r.error();
-    const auto f = split_commas(*r);
+    const auto f = split(*r, ',');
     if (f.size() != size_t(kGonioAxisCount))
         return unexpected(ErrorCode::Protocol, describe() + ": POS? answered '" + *r + "', expected 4 positions");
     GonioPose p;

@@ -1,5 +1,6 @@
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/acquisition/gonio_sim.h>
+#include <brdfkit/core/text.h>
 
 #include "usbtmc_protocol.h"
 
@@ -43,12 +44,6 @@ std::string upper(std::string_view s) {
     return r;
 }
 
-std::string_view trim(std::string_view s) {
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-    return s;
-}
-
 // SCPI mnemonic match: `token` (upper case) equals the short form (the upper-case letters of
 // `mnemonic`) or the whole long form.
 bool match(std::string_view token, std::string_view mnemonic) {
@@ -56,18 +51,6 @@ bool match(std::string_view token, std::string_view mnemonic) {
     for (char c : mnemonic)
         if (std::isupper(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c))) short_form += c;
     return token == short_form || token == upper(mnemonic);
-}
-
-std::vector<std::string_view> split(std::string_view s, char sep) {
-    std::vector<std::string_view> parts;
-    size_t start = 0;
-    while (true) {
-        const size_t end = s.find(sep, start);
-        parts.push_back(s.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
-        if (end == std::string_view::npos) break;
-        start = end + 1;
-    }
-    return parts;
 }
 
 const char* kHelpHeaders =

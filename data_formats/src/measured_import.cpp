@@ -3,6 +3,7 @@
 #include <brdfkit/data_formats/measured_import.h>
 
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 
 #include <algorithm>
@@ -24,40 +25,10 @@ constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 // source) are rounding, not data: clamp within this, refuse beyond it.
 constexpr double kHorizonSlackDeg = 1e-6;
 
-std::string_view trim(std::string_view s) {
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-    return s;
-}
-
 std::string upper(std::string_view s) {
     std::string u(s);
     std::transform(u.begin(), u.end(), u.begin(), [](unsigned char c) { return char(std::toupper(c)); });
     return u;
-}
-
-std::vector<std::string_view> split_ws(std::string_view s) {
-    std::vector<std::string_view> out;
-    size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
-        size_t j = i;
-        while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
-        if (j > i) out.push_back(s.substr(i, j - i));
-        i = j;
-    }
-    return out;
-}
-
-std::vector<std::string_view> split_commas(std::string_view s) {
-    std::vector<std::string_view> out;
-    size_t start = 0;
-    while (true) {
-        const size_t pos = s.find(',', start);
-        out.push_back(trim(s.substr(start, pos == std::string_view::npos ? std::string_view::npos : pos - start)));
-        if (pos == std::string_view::npos) return out;
-        start = pos + 1;
-    }
 }
 
 std::string shown(std::string_view s) {
@@ -65,13 +36,6 @@ std::string shown(std::string_view s) {
     return "'" + std::string(s.substr(0, kMax)) + (s.size() > kMax ? "...'" : "'");
 }
 
-// A finite double filling the whole token (from_chars: no locale, no leading '+').
-bool to_finite(std::string_view t, double& v) {
-    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
-    if (t.empty()) return false;
-    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-    return r.ec == std::errc() && r.ptr == t.data() + t.size() && std::isfinite(v);
-}
 bool to_int(std::string_view t, long long& v) {
     if (t.empty()) return false;
     const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
@@ -174,7 +138,7 @@ Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
             }
             continue;
         }
-        const auto tokens = split_ws(t);
+        const auto tokens = split_whitespace(t);
         size_t k = 0;
         if (count < 0) {
             if (!to_int(tokens[0], count) || count < 1 || count > kMaxSampleBands)
@@ -185,7 +149,7 @@ Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
         if (wavelengths.size() < size_t(count)) {
             for (; k < tokens.size() && wavelengths.size() < size_t(count); ++k) {
                 double wl;
-                if (!to_finite(tokens[k], wl) || wl <= 0)
+                if (!parse_double(tokens[k], wl) || wl <= 0)
                     return ctx.malformed(line.number, "wavelength " + shown(tokens[k]) + " is not a positive number");
                 if (!wavelengths.empty() && wl <= wavelengths.back())
                     return ctx.malformed(line.number, str("wavelengths must increase: ", wl, " nm after ",
@@ -207,14 +171,14 @@ Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
         double v[4];
         static constexpr const char* kNames[4] = {"theta_i", "phi_i", "theta_s", "phi_s"};
         for (size_t i = 0; i < 4; ++i)
-            if (!to_finite(tokens[i], v[i]))
+            if (!parse_double(tokens[i], v[i]))
                 return ctx.malformed(line.number, str(kNames[i], " ", shown(tokens[i]), " is not a finite number"));
         double ti = v[0] * kDegPerRad, to = v[2] * kDegPerRad;
         if (!polar_ok(ti)) return ctx.malformed(line.number, str("theta_i ", v[0], " rad is outside [0, pi/2]"));
         if (!polar_ok(to)) return ctx.malformed(line.number, str("theta_s ", v[2], " rad is outside [0, pi/2]"));
         Sample s = make_sample(index++, ti, v[1] * kDegPerRad, to, v[3] * kDegPerRad, size_t(count));
         for (size_t b = 0; b < size_t(count); ++b)
-            if (!to_finite(tokens[4 + b], s.f[b]))
+            if (!parse_double(tokens[4 + b], s.f[b]))
                 return ctx.malformed(line.number, str("value ", b + 1, " (", set.bands[b].name, ") ",
                                                       shown(tokens[4 + b]), " is not a finite number"));
         set.samples.push_back(std::move(s));
@@ -279,7 +243,7 @@ Result<SampleSet> read_alta(const std::filesystem::path& file) {
                 continue;
             }
             if (data_started) continue;  // ALTA skips '#' lines inside the data too
-            const auto parts = split_ws(body);
+            const auto parts = split_whitespace(body);
             const std::string key = upper(parts[0]);
             const std::string_view value = trim(body.substr(parts[0].size()));
             header[key] = std::string(value);
@@ -347,14 +311,14 @@ Result<SampleSet> read_alta(const std::filesystem::path& file) {
             extra = size_t(vs) * size_t(nout);
             data_started = true;
         }
-        const auto tokens = split_ws(t);
+        const auto tokens = split_whitespace(t);
         const size_t expected = size_t(nin + nout) + extra;
         if (tokens.size() != expected)
             return ctx.malformed(line.number, str("the row has ", tokens.size(), " values, expected ", expected, " (", nin,
                                                   " inputs, ", nout, " outputs, ", extra, " #VS ", vs, " columns)"));
         std::vector<double> v(expected);
         for (size_t i = 0; i < expected; ++i)
-            if (!to_finite(tokens[i], v[i]))
+            if (!parse_double(tokens[i], v[i]))
                 return ctx.malformed(line.number, str("value ", i + 1, " ", shown(tokens[i]), " is not a finite number"));
         ++rows_read;
 
@@ -449,11 +413,11 @@ Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions
         const std::string_view t = trim(line.text);
         if (t.empty() || t.front() == '#') continue;
         if (!have_vars) {
-            const auto parts = split_ws(t);
+            const auto parts = split_whitespace(t);
             const std::string key = upper(parts[0]);
             const std::string_view value = trim(t.substr(parts[0].size()));
             if (key == "VARS") {
-                const auto vars = split_commas(value);
+                const auto vars = split_trimmed(value, ',');
                 static constexpr const char* kAngles[4] = {"THETA_I", "PHI_I", "THETA_S", "PHI_S"};
                 if (vars.size() < 5)
                     return ctx.malformed(line.number, "VARS needs theta_i,phi_i,theta_s,phi_s and at least one channel, got " +
@@ -478,7 +442,7 @@ Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions
                         std::string_view num = vars[4 + c];
                         if (num.size() > 2 && upper(num.substr(num.size() - 2)) == "NM") num = trim(num.substr(0, num.size() - 2));
                         double nm;
-                        if (!to_finite(num, nm) || nm <= 0)
+                        if (!parse_double(num, nm) || nm <= 0)
                             return ctx.unsupported(line.number, "channel " + shown(vars[4 + c]) +
                                                                     " is not R, G, B, X, Y, Z, BRDF or a wavelength like 550nm");
                         band = spectral_band(nm);
@@ -501,13 +465,13 @@ Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions
             header[key] = std::string(value);
             continue;
         }
-        const auto fields = split_commas(t);
+        const auto fields = split_trimmed(t, ',');
         const size_t expected = 4 + channels;
         if (fields.size() != expected)
             return ctx.malformed(line.number, str("the row has ", fields.size(), " comma-separated values, expected ", expected));
         std::vector<double> v(expected);
         for (size_t i = 0; i < expected; ++i)
-            if (!to_finite(fields[i], v[i]))
+            if (!parse_double(fields[i], v[i]))
                 return ctx.malformed(line.number, str("value ", i + 1, " ", shown(fields[i]), " is not a finite number"));
         double ti = v[0] * to_deg, pi = v[1] * to_deg, to = v[2] * to_deg, po = v[3] * to_deg;
         // In-plane scans write the far side as negative θ: the same direction as (|θ|, φ + 180°).

@@ -15,6 +15,7 @@
 //   old-style RLE  flat pixels where (1, 1, 1, n) repeats the previous pixel n << shift times,
 //                  shift growing by 8 for each consecutive repeat record.
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
@@ -38,13 +39,6 @@ constexpr int kMaxRleLength = 0x7fff;  // Radiance's MAXELEN
 const double kMaxRgbeValue = std::ldexp(255.0, 255 - 136);
 
 std::string quoted(const std::filesystem::path& file) { return "'" + file.string() + "'"; }
-
-std::string trim(std::string_view s) {
-    size_t b = 0, e = s.size();
-    while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-    while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-    return std::string(s.substr(b, e - b));
-}
 
 // Parses a finite positive double that fills all of `text` (after trimming).
 bool parse_positive(const std::string& text, double& out) {
@@ -185,7 +179,7 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
     if (bytes.size() < 2 || bytes[0] != '#' || bytes[1] != '?')
         return malformed("not a Radiance picture (no '#?RADIANCE' or '#?RGBE' magic)");
     if (!next_line(line)) return malformed("file ends inside the magic line");
-    const std::string magic = trim(line);
+    const std::string magic(trim(line));
     if (magic != "#?RADIANCE" && magic != "#?RGBE")
         return malformed("unknown magic '" + magic.substr(0, 40) + "', expected #?RADIANCE or #?RGBE");
 
@@ -201,7 +195,7 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
         if (trim(line).empty()) break;
         const std::string text(line);
         if (text.rfind("FORMAT=", 0) == 0) {
-            const std::string value = trim(text.substr(7));
+            const std::string value(trim(std::string_view(text).substr(7)));
             if (value == "32-bit_rle_xyze")
                 return unexpected(ErrorCode::Unsupported,
                                   name + ": FORMAT=32-bit_rle_xyze (CIE XYZ pixels) is not supported; "
@@ -212,7 +206,7 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
             have_format = true;
         } else if (text.rfind("EXPOSURE=", 0) == 0) {
             double e = 0;
-            if (!parse_positive(trim(text.substr(9)), e))
+            if (!parse_positive(std::string(trim(std::string_view(text).substr(9))), e))
                 return malformed(str("header line ", line_no, ": EXPOSURE must be a positive number, got '",
                                      text.substr(0, 60), "'"));
             info.exposure *= e;  // Radiance: exposures accumulate multiplicatively

@@ -133,6 +133,27 @@ TEST(Cli, ConvertsMeasuredDataAndImages) {
     EXPECT_NE(cannot.err.find("cannot convert"), std::string::npos) << cannot.err;
 }
 
+TEST(Cli, DevicesListsTheSimulatedInstruments) {
+    test::TempDir dir;
+    RunResult sim = run(dir, "devices --sim");
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    EXPECT_NE(sim.out.find("gonioreflectometer"), std::string::npos) << sim.out;
+    EXPECT_NE(sim.out.find("GONIO-0001"), std::string::npos) << sim.out;
+    EXPECT_NE(sim.out.find("CAM-0001"), std::string::npos) << sim.out;
+    RunResult json = run(dir, "devices --sim --json");
+    ASSERT_EQ(json.exit_code, 0) << json.err;
+    const nlohmann::json j = nlohmann::json::parse(json.out);
+    ASSERT_EQ(j.size(), 2u);
+    EXPECT_EQ(j[0]["kind"], "gonioreflectometer");
+    EXPECT_EQ(j[1]["kind"], "camera");
+    // This machine has no such USB devices: the plain listing says so and still succeeds.
+    RunResult usb = run(dir, "devices");
+    if (usb.exit_code == 0 && usb.out.find("no gonioreflectometer") == std::string::npos)
+        GTEST_SKIP() << "real instruments are connected: " << usb.out;
+    EXPECT_EQ(usb.exit_code, 0) << usb.err;
+    EXPECT_NE(usb.out.find("1209:b0a1"), std::string::npos) << usb.out;
+}
+
 TEST(Cli, DemoQuickWritesItsReport) {
     test::TempDir dir;
     RunResult r = run(dir, "demo --quick --out " + quoted(dir / "demo"));
