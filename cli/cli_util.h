@@ -35,6 +35,7 @@ void add_convert_command(CLI::App& root, CommandList& commands);
 void add_eval_command(CLI::App& root, CommandList& commands);
 void add_demo_command(CLI::App& root, CommandList& commands);
 void add_devices_command(CLI::App& root, CommandList& commands);
+void add_plan_command(CLI::App& root, CommandList& commands);
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

@@ -154,6 +154,23 @@ TEST(Cli, DevicesListsTheSimulatedInstruments) {
     EXPECT_NE(usb.out.find("1209:b0a1"), std::string::npos) << usb.out;
 }
 
+TEST(Cli, PlanWritesAnOrderedPlanAndReportsUnreachable) {
+    test::TempDir dir;
+    RunResult ma = run(dir, "plan --kind multiangle --out " + quoted(dir / "ma.csv"));
+    ASSERT_EQ(ma.exit_code, 0) << ma.err;
+    EXPECT_NE(ma.out.find("11 positions, 0 unreachable"), std::string::npos) << ma.out;
+    EXPECT_NE(test::read_bytes(dir / "ma.csv").find("45as110"), std::string::npos);
+    RunResult uniform = run(dir, "plan --out " + quoted(dir / "u.csv"));
+    ASSERT_EQ(uniform.exit_code, 0) << uniform.err;
+    EXPECT_NE(uniform.out.find("unreachable u-"), std::string::npos) << "retro-reflection is reported: " << uniform.out;
+    RunResult again = run(dir, "plan --kind file --from " + quoted(dir / "ma.csv") + " --out " + quoted(dir / "ma2.csv"));
+    EXPECT_EQ(again.exit_code, 0) << again.err;
+    test::write_bytes(dir / "bad.csv", "not a plan\n");
+    RunResult bad = run(dir, "plan --kind file --from " + quoted(dir / "bad.csv") + " --out " + quoted(dir / "x.csv"));
+    EXPECT_EQ(bad.exit_code, 1);
+    EXPECT_NE(bad.err.find("bad.csv"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, DemoQuickWritesItsReport) {
     test::TempDir dir;
     RunResult r = run(dir, "demo --quick --out " + quoted(dir / "demo"));
