@@ -23,12 +23,6 @@ struct DevicesOptions {
     bool json = false;
 };
 
-std::string vid_pid(uint16_t vid, uint16_t pid) {
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "%04x:%04x", vid, pid);
-    return buf;
-}
-
 nlohmann::json identify_gonio(Result<std::unique_ptr<Transport>> transport) {
     if (!transport) return {{"error", transport.error().message}};
     const std::string where = (*transport)->describe();
@@ -102,7 +96,7 @@ int run_devices(const DevicesOptions& o) {
     if (found.empty()) {
         std::printf("no gonioreflectometer (%s) or camera (%s) connected; `brdfkit devices --sim` lists the "
                     "simulated ones\n",
-                    vid_pid(kGonioVendorId, kGonioProductId).c_str(), vid_pid(kCameraVendorId, kCameraProductId).c_str());
+                    usb_id_string(kGonioVendorId, kGonioProductId).c_str(), usb_id_string(kCameraVendorId, kCameraProductId).c_str());
         return kExitOk;
     }
     bool all_ok = true;

@@ -1,5 +1,6 @@
 // camera.cpp — the U3V-style camera driver (camera.h). Wire formats in u3v_protocol.h.
 #include <brdfkit/acquisition/camera.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/core/log.h>
 
 #include "u3v_protocol.h"
@@ -27,12 +28,6 @@ constexpr uint32_t kMaxLeaderCap = 4096;
 constexpr uint32_t kMaxTrailerCap = 4096;
 constexpr uint64_t kMaxPayloadCap = 256ull << 20;
 constexpr int kMaxSensorSide = 65536;
-
-std::string hex(uint64_t v, int digits = 0) {
-    char buf[24];
-    std::snprintf(buf, sizeof buf, "0x%0*llx", digits, static_cast<unsigned long long>(v));
-    return buf;
-}
 
 std::string register_label(uint64_t address) {
     if (const char* n = u3v::feature::name(address)) return hex(address) + " (" + n + ")";

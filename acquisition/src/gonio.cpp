@@ -24,12 +24,6 @@ constexpr size_t kMaxCommandBytes = 4096;
 constexpr int kMaxReplyMessages = 4096;  // bound on DEV_DEP_MSG_IN parts of one reply
 constexpr int kMaxErrorReads = 32;       // SYST:ERR? reads per drain (the queue holds 16)
 
-std::string hex2(unsigned v) {
-    char buf[8];
-    std::snprintf(buf, sizeof buf, "0x%02x", v);
-    return buf;
-}
-
 std::string deg_text(double rad) {
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.3f°", rad / kDegToRad);
@@ -147,7 +141,7 @@ Result<void> Gonio::get_capabilities() {
         return unexpected(ErrorCode::Protocol,
                           describe() + ": GET_CAPABILITIES returned " + std::to_string(*n) + " bytes, expected 24");
     if (buf[0] != tmc::kStatusSuccess)
-        return unexpected(ErrorCode::Protocol, describe() + ": GET_CAPABILITIES answered status " + hex2(buf[0]));
+        return unexpected(ErrorCode::Protocol, describe() + ": GET_CAPABILITIES answered status " + hex(buf[0], 2));
     capabilities_.bcd_usbtmc = uint16_t(buf[2] | buf[3] << 8);
     capabilities_.interface_capabilities = buf[4];
     capabilities_.device_capabilities = buf[5];
@@ -193,7 +187,7 @@ Result<void> Gonio::send_command(std::string_view command, int timeout_ms) {
     for (char c : command)
         if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e)
             return unexpected(ErrorCode::InvalidArgument, describe() + ": SCPI command contains byte " +
-                                                              hex2(static_cast<unsigned char>(c)));
+                                                              hex(static_cast<unsigned char>(c), 2));
     std::string payload(command);
     payload += '\n';
     const auto* p = reinterpret_cast<const uint8_t*>(payload.data());
@@ -209,11 +203,11 @@ Result<void> Gonio::abort_bulk_in(uint8_t tag) {
     if (!n) return n.error();
     if (*n < 1) return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_IN returned no status");
     if (st[0] == tmc::kStatusFailed || st[0] == tmc::kStatusTransferNotInProgress) {
-        kLog.debug(describe() + ": nothing to abort on bulk-IN (status " + hex2(st[0]) + ")");
+        kLog.debug(describe() + ": nothing to abort on bulk-IN (status " + hex(st[0], 2) + ")");
         return {};
     }
     if (st[0] != tmc::kStatusSuccess)
-        return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_IN answered status " + hex2(st[0]));
+        return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_IN answered status " + hex(st[0], 2));
 
     // Drain until a short packet: skipping this leaves the aborted reply's tail in the pipe
     // (python-usbtmc issue #49).
@@ -241,7 +235,7 @@ Result<void> Gonio::abort_bulk_in(uint8_t tag) {
         if (!c) return c.error();
         if (cs[0] == tmc::kStatusSuccess) return {};
         if (cs[0] != tmc::kStatusPending)
-            return unexpected(ErrorCode::Protocol, describe() + ": CHECK_ABORT_BULK_IN_STATUS answered " + hex2(cs[0]));
+            return unexpected(ErrorCode::Protocol, describe() + ": CHECK_ABORT_BULK_IN_STATUS answered " + hex(cs[0], 2));
         if (cs[1] & tmc::kAbortBulkInFifoHasData) BRDFKIT_TRY(drain());
     }
     return unexpected(ErrorCode::Protocol, describe() + ": bulk-IN abort still PENDING after " +
@@ -262,13 +256,13 @@ Result<void> Gonio::abort_bulk_out(uint8_t tag) {
             if (cs[0] == tmc::kStatusSuccess) break;
             if (cs[0] != tmc::kStatusPending)
                 return unexpected(ErrorCode::Protocol,
-                                  describe() + ": CHECK_ABORT_BULK_OUT_STATUS answered " + hex2(cs[0]));
+                                  describe() + ": CHECK_ABORT_BULK_OUT_STATUS answered " + hex(cs[0], 2));
             options_.sleep_ms(50);
         }
         if (i == options_.max_abort_polls)
             return unexpected(ErrorCode::Protocol, describe() + ": bulk-OUT abort still PENDING");
     } else if (*n >= 1 && st[0] != tmc::kStatusFailed && st[0] != tmc::kStatusTransferNotInProgress) {
-        return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_OUT answered status " + hex2(st[0]));
+        return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_OUT answered status " + hex(st[0], 2));
     }
     // Either way the endpoint's data toggle must be reset before the next message.
     auto c = transport_->clear_halt(ep);
@@ -385,7 +379,7 @@ Result<std::string> Gonio::read_reply(std::string_view command, int timeout_ms) 
     for (size_t i = 0; i < reply.size(); ++i) {
         const auto c = static_cast<unsigned char>(reply[i]);
         if ((c < 0x20 || c > 0x7e) && c != '\n' && c != '\r' && c != '\t')
-            return unexpected(ErrorCode::Protocol, describe() + ": " + what + " contains non-text byte " + hex2(c) +
+            return unexpected(ErrorCode::Protocol, describe() + ": " + what + " contains non-text byte " + hex(c, 2) +
                                                        " at offset " + std::to_string(i) + " (garbled reply)");
     }
     while (!reply.empty() && (reply.back() == '\n' || reply.back() == '\r')) reply.pop_back();

@@ -5,10 +5,15 @@
 
 namespace brdfkit {
 
-std::string UsbDeviceSelector::to_string() const {
-    char buf[32];
+std::string usb_id_string(uint16_t vendor_id, uint16_t product_id) {
+    char buf[16];
     std::snprintf(buf, sizeof buf, "%04x:%04x", vendor_id, product_id);
-    return serial.empty() ? std::string(buf) : std::string(buf) + " serial " + serial;
+    return buf;
+}
+
+std::string UsbDeviceSelector::to_string() const {
+    const std::string id = usb_id_string(vendor_id, product_id);
+    return serial.empty() ? id : id + " serial " + serial;
 }
 
 std::string UsbDeviceInfo::to_string() const {

@@ -14,6 +14,7 @@
 // - After LIBUSB_ERROR_NO_DEVICE the handle is closed at once and never touched again: every
 //   later call fails with NotConnected and the caller re-opens by VID:PID and serial.
 #include <brdfkit/acquisition/transport.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/core/log.h>
 
 #include <libusb.h>
@@ -42,17 +43,6 @@ constexpr int kStringDescriptorTimeoutMs = 500;
 // Linux's default usbfs memory limit (usbcore.usbfs_memory_mb) when the parameter is unreadable.
 constexpr long kDefaultUsbfsMemoryMb = 16;
 
-std::string hex4(uint16_t v) {
-    char buf[8];
-    std::snprintf(buf, sizeof buf, "%04x", v);
-    return buf;
-}
-
-std::string hex_endpoint(uint8_t endpoint) {
-    char buf[8];
-    std::snprintf(buf, sizeof buf, "0x%02x", endpoint);
-    return buf;
-}
 
 std::string libusb_error_text(int code) {
     return std::string(libusb_error_name(code)) + " (" + libusb_strerror(static_cast<libusb_error>(code)) + ")";
@@ -139,7 +129,7 @@ UsbDeviceInfo describe_device(libusb_device* dev, const libusb_device_descriptor
     if (!handle) {
         const int r = libusb_open(dev, &handle);
         if (r != LIBUSB_SUCCESS) {
-            kLog.debug(str("usb ", port_path(dev), " ", hex4(d.idVendor), ":", hex4(d.idProduct),
+            kLog.debug(str("usb ", port_path(dev), " ", usb_id_string(d.idVendor, d.idProduct),
                            ": cannot open to read its strings: ", libusb_error_text(r)));
             return info;
         }
@@ -156,7 +146,7 @@ class LibusbTransport final : public Transport {
     LibusbTransport(std::unique_ptr<LibusbContext> context, libusb_device_handle* handle, UsbDeviceInfo info,
                     std::string port)
         : context_(std::move(context)), handle_(handle), info_(std::move(info)) {
-        describe_ = "usb " + port + " " + hex4(info_.vendor_id) + ":" + hex4(info_.product_id);
+        describe_ = "usb " + port + " " + usb_id_string(info_.vendor_id, info_.product_id);
         if (!info_.serial.empty()) describe_ += " serial " + info_.serial;
         usbfs_limit_bytes_ = usbfs_memory_limit_bytes();
     }
@@ -216,9 +206,9 @@ class LibusbTransport final : public Transport {
         // toggle (Aravis issue #301); clearing the halt resets both.
         for (uint8_t ep : bulk_endpoints) {
             r = libusb_clear_halt(handle_, ep);
-            if (r == LIBUSB_ERROR_NO_DEVICE) return dead("clearing the halt on endpoint " + hex_endpoint(ep));
+            if (r == LIBUSB_ERROR_NO_DEVICE) return dead("clearing the halt on endpoint " + hex(ep, 2));
             if (r != LIBUSB_SUCCESS)
-                kLog.warning(describe_ + ": clearing the halt on endpoint " + hex_endpoint(ep) +
+                kLog.warning(describe_ + ": clearing the halt on endpoint " + hex(ep, 2) +
                              " at open failed: " + libusb_error_text(r));
         }
         return {};
@@ -227,7 +217,7 @@ class LibusbTransport final : public Transport {
     Result<void> bulk_out(uint8_t endpoint, std::span<const uint8_t> data, int timeout_ms) override {
         if (auto e = check_usable()) return *e;
         if (endpoint & LIBUSB_ENDPOINT_IN)
-            return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk OUT on IN endpoint " + hex_endpoint(endpoint));
+            return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk OUT on IN endpoint " + hex(endpoint, 2));
         if (data.size() > static_cast<size_t>(std::numeric_limits<int>::max()))
             return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk OUT of " + std::to_string(data.size()) + " bytes is too large");
         warn_usbfs_limit(data.size());
@@ -238,7 +228,7 @@ class LibusbTransport final : public Transport {
                                                static_cast<int>(data.size()), &transferred, clamp_timeout_ms(timeout_ms));
             if (r == LIBUSB_SUCCESS) {
                 if (static_cast<size_t>(transferred) != data.size())
-                    return unexpected(ErrorCode::Transfer, describe_ + ": bulk OUT on " + hex_endpoint(endpoint) + " sent " +
+                    return unexpected(ErrorCode::Transfer, describe_ + ": bulk OUT on " + hex(endpoint, 2) + " sent " +
                                                                std::to_string(transferred) + " of " +
                                                                std::to_string(data.size()) + " bytes");
                 return {};
@@ -246,7 +236,7 @@ class LibusbTransport final : public Transport {
             // Repeating an OUT is safe only when nothing of it reached the device.
             if (r == LIBUSB_ERROR_INTERRUPTED && transferred == 0 && attempt < kMaxInterruptedRetries) continue;
             if (r == LIBUSB_ERROR_TIMEOUT)
-                return unexpected(ErrorCode::Timeout, describe_ + ": bulk OUT on " + hex_endpoint(endpoint) +
+                return unexpected(ErrorCode::Timeout, describe_ + ": bulk OUT on " + hex(endpoint, 2) +
                                                           " timed out after " + std::to_string(timeout_ms) + " ms (" +
                                                           std::to_string(transferred) + " of " +
                                                           std::to_string(data.size()) + " bytes sent)");
@@ -257,7 +247,7 @@ class LibusbTransport final : public Transport {
     Result<size_t> bulk_in(uint8_t endpoint, std::span<uint8_t> buffer, int timeout_ms) override {
         if (auto e = check_usable()) return *e;
         if (!(endpoint & LIBUSB_ENDPOINT_IN))
-            return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk IN on OUT endpoint " + hex_endpoint(endpoint));
+            return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk IN on OUT endpoint " + hex(endpoint, 2));
         if (buffer.size() > static_cast<size_t>(std::numeric_limits<int>::max()))
             return unexpected(ErrorCode::InvalidArgument, describe_ + ": bulk IN of " + std::to_string(buffer.size()) + " bytes is too large");
         warn_usbfs_limit(buffer.size());
@@ -270,7 +260,7 @@ class LibusbTransport final : public Transport {
             if (r == LIBUSB_ERROR_TIMEOUT && transferred > 0) return static_cast<size_t>(transferred);
             if (r == LIBUSB_ERROR_INTERRUPTED && transferred == 0 && attempt < kMaxInterruptedRetries) continue;
             if (r == LIBUSB_ERROR_TIMEOUT)
-                return unexpected(ErrorCode::Timeout, describe_ + ": no data on endpoint " + hex_endpoint(endpoint) +
+                return unexpected(ErrorCode::Timeout, describe_ + ": no data on endpoint " + hex(endpoint, 2) +
                                                           " within " + std::to_string(timeout_ms) + " ms");
             return transfer_error(r, "bulk IN", endpoint);
         }
@@ -294,7 +284,7 @@ class LibusbTransport final : public Transport {
                                                           " timed out after " + std::to_string(timeout_ms) + " ms");
             if (r == LIBUSB_ERROR_PIPE)
                 return unexpected(ErrorCode::Transfer, describe_ + ": control request " + std::to_string(setup.request) +
-                                                           " (bmRequestType " + hex_endpoint(setup.request_type) +
+                                                           " (bmRequestType " + hex(setup.request_type, 2) +
                                                            ") stalled: the device refused it");
             return transfer_error(r, "control", 0);
         }
@@ -355,7 +345,7 @@ class LibusbTransport final : public Transport {
     }
 
     Error transfer_error(int r, const char* what, uint8_t endpoint) {
-        const std::string where = std::string(what) + " on endpoint " + hex_endpoint(endpoint);
+        const std::string where = std::string(what) + " on endpoint " + hex(endpoint, 2);
         switch (r) {
             case LIBUSB_ERROR_NO_DEVICE: return dead(where);
             case LIBUSB_ERROR_PIPE:

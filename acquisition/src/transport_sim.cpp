@@ -1,4 +1,5 @@
 #include <brdfkit/acquisition/transport_sim.h>
+#include <brdfkit/core/text.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -33,12 +34,12 @@ class SimulatedTransport final : public Transport {
         const UsbTransferStatus status = model_->bulk_in(endpoint, buffer.size(), deadline, scratch_);
         if (status == UsbTransferStatus::NotReady) {
             clock.advance_to(deadline);
-            return unexpected(ErrorCode::Timeout, describe() + ": no data on endpoint " + hex(endpoint) + " within " +
+            return unexpected(ErrorCode::Timeout, describe() + ": no data on endpoint " + hex(endpoint, 2) + " within " +
                                                       std::to_string(timeout_ms) + " ms");
         }
         if (auto r = map(status, endpoint, "bulk IN"); !r) return r.error();
         if (scratch_.size() > buffer.size())
-            return unexpected(ErrorCode::Transfer, describe() + ": overflow on endpoint " + hex(endpoint));
+            return unexpected(ErrorCode::Transfer, describe() + ": overflow on endpoint " + hex(endpoint, 2));
         std::memcpy(buffer.data(), scratch_.data(), scratch_.size());
         return scratch_.size();
     }
@@ -72,17 +73,11 @@ class SimulatedTransport final : public Transport {
     void close() override { closed_ = true; }
     const UsbDeviceInfo& info() const override { return info_; }
     std::string describe() const override {
-        char buf[16];
-        std::snprintf(buf, sizeof buf, "%04x:%04x", info_.vendor_id, info_.product_id);
-        return std::string("sim ") + buf + (info_.serial.empty() ? "" : " serial " + info_.serial);
+        return "sim " + usb_id_string(info_.vendor_id, info_.product_id) +
+               (info_.serial.empty() ? "" : " serial " + info_.serial);
     }
 
   private:
-    static std::string hex(uint8_t endpoint) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "0x%02x", endpoint);
-        return buf;
-    }
     std::optional<Error> check_open() const {
         if (closed_) return Error{ErrorCode::NotConnected, describe() + ": transport is closed"};
         if (!model_->connected()) return Error{ErrorCode::NotConnected, describe() + ": device unplugged"};
@@ -92,9 +87,9 @@ class SimulatedTransport final : public Transport {
         switch (status) {
             case UsbTransferStatus::Ok: return {};
             case UsbTransferStatus::NotReady:
-                return unexpected(ErrorCode::Timeout, describe() + ": " + what + " on " + hex(endpoint) + " timed out");
+                return unexpected(ErrorCode::Timeout, describe() + ": " + what + " on " + hex(endpoint, 2) + " timed out");
             case UsbTransferStatus::Stall:
-                return unexpected(ErrorCode::Transfer, describe() + ": " + what + " on endpoint " + hex(endpoint) +
+                return unexpected(ErrorCode::Transfer, describe() + ": " + what + " on endpoint " + hex(endpoint, 2) +
                                                            " stalled (clear the halt and retry)");
             case UsbTransferStatus::NoDevice:
                 return unexpected(ErrorCode::NotConnected, describe() + ": device unplugged during " + what);
@@ -113,9 +108,9 @@ class SimulatedTransport final : public Transport {
 Result<std::unique_ptr<Transport>> open_simulated_transport(std::shared_ptr<UsbDeviceModel> model) {
     if (!model) return unexpected(ErrorCode::InvalidArgument, "no simulated device given");
     if (!model->connected()) {
-        char buf[16];
-        std::snprintf(buf, sizeof buf, "%04x:%04x", model->descriptors().vendor_id, model->descriptors().product_id);
-        return unexpected(ErrorCode::NotFound, std::string("sim ") + buf + ": simulated device is unplugged");
+        return unexpected(ErrorCode::NotFound,
+                          "sim " + usb_id_string(model->descriptors().vendor_id, model->descriptors().product_id) +
+                              ": simulated device is unplugged");
     }
     return std::unique_ptr<Transport>(new SimulatedTransport(std::move(model)));
 }

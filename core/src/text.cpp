@@ -1,5 +1,7 @@
 #include <brdfkit/core/text.h>
 
+#include <cstdio>
+
 #include <charconv>
 #include <cmath>
 #include <system_error>
@@ -60,6 +62,12 @@ bool parse_double(std::string_view s, double& out) {
     if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v)) return false;
     out = v;
     return true;
+}
+
+std::string hex(uint64_t value, int min_digits) {
+    char buf[24];
+    std::snprintf(buf, sizeof buf, "0x%0*llx", min_digits, static_cast<unsigned long long>(value));
+    return buf;
 }
 
 }  // namespace brdfkit

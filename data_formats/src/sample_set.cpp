@@ -659,29 +659,21 @@ namespace {
 
 using Matrix3 = std::array<std::array<double, 3>, 3>;
 
-// The matrix of a linear map, from its action on the unit vectors.
-Matrix3 rgb_to_xyz_matrix() {
+// The matrix of a linear map between colour triples (Rgb, Xyz), from its action on the unit
+// vectors.
+template <typename In, typename Map>
+Matrix3 matrix_of(Map map) {
     Matrix3 m{};
-    for (int c = 0; c < 3; ++c) {
-        Rgb e{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0};
-        const Xyz x = linear_rec709_to_xyz(e);
-        m[0][size_t(c)] = x.x;
-        m[1][size_t(c)] = x.y;
-        m[2][size_t(c)] = x.z;
+    for (size_t c = 0; c < 3; ++c) {
+        const auto [v0, v1, v2] = map(In{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0});
+        m[0][c] = v0;
+        m[1][c] = v1;
+        m[2][c] = v2;
     }
     return m;
 }
-Matrix3 xyz_to_rgb_matrix() {
-    Matrix3 m{};
-    for (int c = 0; c < 3; ++c) {
-        Xyz e{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0};
-        const Rgb r = xyz_to_linear_rec709(e);
-        m[0][size_t(c)] = r.r;
-        m[1][size_t(c)] = r.g;
-        m[2][size_t(c)] = r.b;
-    }
-    return m;
-}
+Matrix3 rgb_to_xyz_matrix() { return matrix_of<Rgb>(linear_rec709_to_xyz); }
+Matrix3 xyz_to_rgb_matrix() { return matrix_of<Xyz>(xyz_to_linear_rec709); }
 
 bool names_are(const std::vector<Band>& bands, std::string_view a, std::string_view b, std::string_view c) {
     return bands.size() == 3 && bands[0].name == a && bands[1].name == b && bands[2].name == c;

@@ -152,3 +152,17 @@ TEST(Text, ParseDoubleRejectsAndLeavesOutputUnchanged) {
 
 }  // namespace
 }  // namespace brdfkit
+
+namespace brdfkit {
+namespace {
+
+TEST(Text, HexPadsToMinimumDigits) {
+    EXPECT_EQ(hex(0x82, 2), "0x82");
+    EXPECT_EQ(hex(5, 2), "0x05");
+    EXPECT_EQ(hex(0x10000), "0x10000");
+    EXPECT_EQ(hex(0), "0x0");
+    EXPECT_EQ(hex(0xffffffffffffffffull, 2), "0xffffffffffffffff");
+}
+
+}  // namespace
+}  // namespace brdfkit

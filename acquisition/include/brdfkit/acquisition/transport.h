@@ -20,6 +20,9 @@
 
 namespace brdfkit {
 
+// "1209:b0a1": how VID:PID pairs are written in every message.
+std::string usb_id_string(uint16_t vendor_id, uint16_t product_id);
+
 // What to open: VID:PID and, when several such devices are connected, the serial number.
 struct UsbDeviceSelector {
     uint16_t vendor_id = 0;

@@ -7,6 +7,8 @@
 // and keep the pieces). Inputs are already bounded by the callers (file or message size caps);
 // split() yields at most s.size() + 1 views.
 #pragma once
+#include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -46,5 +48,9 @@ std::vector<std::string_view> split_whitespace(std::string_view s);
 // Returns true and writes `out` on success; returns false and leaves `out` unchanged otherwise.
 // Callers trim first if their format allows surrounding blanks.
 [[nodiscard]] bool parse_double(std::string_view s, double& out);
+
+// "0x" and lower-case hex digits, zero-padded to at least `min_digits`: hex(0x82, 2) = "0x82",
+// hex(5, 2) = "0x05" — endpoint addresses, status bytes and register addresses in messages.
+std::string hex(uint64_t value, int min_digits = 0);
 
 }  // namespace brdfkit
