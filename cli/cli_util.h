@@ -36,6 +36,9 @@ void add_eval_command(CLI::App& root, CommandList& commands);
 void add_demo_command(CLI::App& root, CommandList& commands);
 void add_devices_command(CLI::App& root, CommandList& commands);
 void add_plan_command(CLI::App& root, CommandList& commands);
+void add_capture_command(CLI::App& root, CommandList& commands);  // cmd_capture.cpp (issue 4)
+void add_fit_command(CLI::App& root, CommandList& commands);      // cmd_fit.cpp (issue 5)
+void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.cpp (issue 6)
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

@@ -13,6 +13,14 @@ endfunction()
 # are its sources.
 function(brdfkit_library name)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+  if(NOT sources)
+    # A module whose first sources are still being written: an interface target keeps the
+    # dependency graph valid until they land.
+    add_library(${name} INTERFACE)
+    add_library(brdfkit::${name} ALIAS ${name})
+    target_include_directories(${name} INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/include")
+    return()
+  endif()
   add_library(${name} STATIC ${sources})
   add_library(brdfkit::${name} ALIAS ${name})
   target_include_directories(${name} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"

@@ -10,3 +10,8 @@ find_package(ZLIB REQUIRED)
 find_package(TBB REQUIRED)
 find_package(GTest REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+# fitting/ (issue 5) and render/ (issue 6).
+find_package(Ceres 2.1 REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)

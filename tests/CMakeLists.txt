@@ -1,6 +1,8 @@
 brdfkit_test_suite(core_tests "${CMAKE_CURRENT_SOURCE_DIR}/core" brdfkit::core)
 brdfkit_test_suite(data_formats_tests "${CMAKE_CURRENT_SOURCE_DIR}/data_formats" brdfkit::data_formats ZLIB::ZLIB)
 brdfkit_test_suite(acquisition_tests "${CMAKE_CURRENT_SOURCE_DIR}/acquisition" brdfkit::acquisition)
+brdfkit_test_suite(fitting_tests "${CMAKE_CURRENT_SOURCE_DIR}/fitting" brdfkit::fitting)
+brdfkit_test_suite(render_tests "${CMAKE_CURRENT_SOURCE_DIR}/render" brdfkit::render)
 # The CLI tests run the real binary: exit codes, messages and files, as a user sees them.
 brdfkit_test_suite(cli_tests "${CMAKE_CURRENT_SOURCE_DIR}/cli" brdfkit::data_formats)
 if(TARGET cli_tests)
