@@ -23,8 +23,11 @@ ProgressCallback progress_bar() {
     return [tty, last_decile, start](const Progress& p) {
         if (p.total <= 0) return;
         const double frac = double(p.done) / double(p.total);
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
-        const double eta = frac > 0 ? elapsed * (1 - frac) / frac : 0;
+        const double elapsed = p.elapsed_s >= 0
+                                   ? p.elapsed_s
+                                   : std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
+        const int64_t this_run = p.done - p.resumed_from;
+        const double eta = this_run > 0 ? elapsed * double(p.total - p.done) / double(this_run) : 0;
         if (tty) {
             const int width = 30, filled = int(frac * width);
             std::fprintf(stderr, "\r%.*s [%-*s] %3d%% eta %.0fs", int(p.stage.size()), p.stage.data(), width,

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <numbers>
 #include <cstdlib>
 #include <cstring>
 #include <random>
@@ -623,21 +624,33 @@ std::optional<DirectionPair<double>> CameraSimulator::current_geometry() const {
     return fixed_geometry_;
 }
 
-double CameraSimulator::spot_photon_rate(const DirectionPair<double>& g, int filter, double* brdf_value) const {
+double CameraSimulator::spot_photon_rate(const DirectionPair<double>& g, int filter, double* brdf_value,
+                                         SampleSlot slot) const {
     const int fi = std::clamp(filter, 0, 3);
     const Vec3d wi = normalize(g.wi), wo = normalize(g.wo);
     if (brdf_value) *brdf_value = 0;
     if (!(wi.z > 0) || !(wo.z > 0)) return 0;
-    std::vector<double> bands(truth_->band_names().size());
-    truth_->eval(wi, wo, bands);
     double f = 0;
-    for (int b : band_of_filter_[fi]) f += bands[size_t(b)];
-    f /= double(band_of_filter_[fi].size());
+    if (slot == SampleSlot::WhiteReference) {
+        // The reference tile: a Lambertian standard, spectrally flat (Spectralon-like).
+        f = config_.white_reference_reflectance / std::numbers::pi;
+    } else {
+        std::vector<double> bands(truth_->band_names().size());
+        truth_->eval(wi, wo, bands);
+        for (int b : band_of_filter_[fi]) f += bands[size_t(b)];
+        f /= double(band_of_filter_[fi].size());
+    }
     if (!std::isfinite(f) || f < 0) f = 0;
     if (brdf_value) *brdf_value = f;
     // L = f E cos θi (photons/s/m²/sr); photons per pixel per second = L · G.
     const double radiance = f * config_.light.photon_irradiance(fi) * wi.z;
     return radiance * config_.optics.pixel_etendue_m2_sr(config_.sensor.pixel_pitch_um);
+}
+
+void CameraSimulator::set_noise_key(std::optional<uint64_t> key) {
+    std::lock_guard lock(mutex_);
+    noise_key_ = key;
+    frames_since_key_ = 0;
 }
 
 void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double exposure_s, double temperature_c,
@@ -661,7 +674,7 @@ void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double ex
     if (flat_field_) {
         spot_rate = *flat_field_;
     } else if (const auto g = current_geometry()) {
-        spot_rate = spot_photon_rate(*g, filter);
+        spot_rate = spot_photon_rate(*g, filter, nullptr, geometry_ ? geometry_->target() : SampleSlot::Sample);
         spot = spot_rate > 0;
         wi = normalize(g->wi);
         wo = normalize(g->wo);
@@ -677,7 +690,11 @@ void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double ex
     const double m = config_.optics.magnification;
     const double r2 = std::pow(config_.light.beam_diameter_mm * 0.5e-3, 2);
 
-    std::mt19937_64 rng(splitmix64(seed_ * 0x9E3779B97F4A7C15ull + block_id + 1));
+    // The noise of a frame comes from (seed, block id), or from (seed, key, frames since the key
+    // was set) when a host simulation asked for reproducible streams (set_noise_key).
+    const uint64_t stream = noise_key_ ? splitmix64(*noise_key_ ^ 0xD1B54A32D192ED03ull) + frames_since_key_++
+                                       : block_id + 1;
+    std::mt19937_64 rng(splitmix64(seed_ * 0x9E3779B97F4A7C15ull + stream));
     std::normal_distribution<double> read_noise(0, sm.read_noise_e > 0 ? sm.read_noise_e : 1);
     std::poisson_distribution<int64_t> dark(mu_dark > 0 ? mu_dark : 1);
     for (size_t y = 0; y < h; ++y) {

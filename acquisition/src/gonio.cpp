@@ -495,6 +495,47 @@ Result<void> Gonio::home() {
     return {};
 }
 
+Result<void> Gonio::set_shutter(bool open) {
+    const char* command = open ? "SOUR:SHUT OPEN" : "SOUR:SHUT CLOS";
+    BRDFKIT_TRY(write(command));
+    BRDFKIT_TRY(check_refusals(command));
+    auto state = shutter_open();
+    if (!state) return state.error();
+    if (*state != open)
+        return unexpected(ErrorCode::Io, describe() + ": the lamp shutter did not " + (open ? "open" : "close"));
+    return {};
+}
+
+Result<bool> Gonio::shutter_open() {
+    auto r = query("SOUR:SHUT?");
+    if (!r) return r.error();
+    if (*r != "0" && *r != "1")
+        return unexpected(ErrorCode::Protocol, describe() + ": SOUR:SHUT? answered '" + *r + "', expected 0 or 1");
+    return *r == "1";
+}
+
+Result<void> Gonio::select_slot(SampleSlot slot) {
+    const char* command = slot == SampleSlot::WhiteReference ? "SAMP:SLOT REF" : "SAMP:SLOT SAMP";
+    // The changer refuses a new command while it moves (105): let an earlier change finish.
+    BRDFKIT_TRY(wait_complete(options_.homing_timeout_ms));
+    BRDFKIT_TRY(write(command));
+    BRDFKIT_TRY(check_refusals(command));
+    BRDFKIT_TRY(wait_complete(options_.homing_timeout_ms));
+    auto now = this->slot();
+    if (!now) return now.error();
+    if (*now != slot)
+        return unexpected(ErrorCode::Io, describe() + ": the sample changer did not reach the " + to_string(slot));
+    return {};
+}
+
+Result<SampleSlot> Gonio::slot() {
+    auto r = query("SAMP:SLOT?");
+    if (!r) return r.error();
+    if (*r == "SAMP") return SampleSlot::Sample;
+    if (*r == "REF") return SampleSlot::WhiteReference;
+    return unexpected(ErrorCode::Protocol, describe() + ": SAMP:SLOT? answered '" + *r + "', expected SAMP or REF");
+}
+
 Result<void> Gonio::check_refusals(std::string_view what) {
     auto errs = errors();
     if (!errs) return errs.error();
@@ -533,6 +574,10 @@ Result<void> Gonio::move_to(const GonioPose& pose) {
     auto stale = errors();
     if (!stale) return stale.error();
     for (const ScpiError& e : *stale) kLog.debug(describe() + ": stale device error " + e.to_string());
+    // A move starts from rest: an earlier move (one whose acknowledgement was lost, say) ends first.
+    auto moving = busy();
+    if (!moving) return moving.error();
+    if (*moving) BRDFKIT_TRY(wait_complete(options_.homing_timeout_ms));
 
     // Where are we? Unknown when not homed: then send every axis and let the device refuse.
     auto cur = position();

@@ -6,6 +6,11 @@
 
 namespace brdfkit {
 
+const char* to_string(SampleSlot slot) {
+    return slot == SampleSlot::WhiteReference ? "white reference" : "sample";
+}
+
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;

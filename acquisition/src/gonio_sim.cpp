@@ -61,7 +61,8 @@ const char* kHelpHeaders =
     ":DETector:HOMed?,"
     ":TILT:POSition <deg>,:TILT:POSition?,:TILT:LIMits?,:TILT:VELocity?,:TILT:ACCeleration?,:TILT:HOMed?,"
     ":ROTation:POSition <deg>,:ROTation:POSition?,:ROTation:LIMits?,:ROTation:VELocity?,:ROTation:ACCeleration?,"
-    ":ROTation:HOMed?";
+    ":ROTation:HOMed?,"
+    ":SOURce:SHUTter OPEN|CLOSe,:SOURce:SHUTter?,:SAMPle:SLOT SAMPle|REFerence,:SAMPle:SLOT?";
 
 }  // namespace
 
@@ -123,6 +124,10 @@ void GonioSimulator::power_on(bool first) {
         a.duration = 0;
         a.homed = a.homing = a.limit_hit = false;
     }
+    // The lamp shutter fails safe (closed without power); the sample changer stays where it was
+    // and knows it (end switches), finishing a change cut short by the power loss.
+    shutter_open_ = false;
+    slot_end_s_ = std::min(slot_end_s_, now);
     errors_.clear();
     output_.clear();
     halted_out_ = halted_in_ = false;
@@ -295,6 +300,36 @@ void GonioSimulator::execute_one(std::string command) {
         respond(r);
     } else if (query && is({"BUSY"})) {
         if (no_args()) respond(busy_unlocked() ? "1" : "0");
+    } else if (is({"SOURce", "SHUTter"})) {
+        if (query) {
+            if (no_args()) respond(shutter_open_ ? "1" : "0");
+            return;
+        }
+        const std::string a = upper(args);
+        if (a == "OPEN" || a == "ON" || a == "1")
+            shutter_open_ = true;
+        else if (match(a, "CLOSe") || a == "OFF" || a == "0")
+            shutter_open_ = false;
+        else
+            push_error(-224, "Illegal parameter value;expected OPEN or CLOSE, got '" + args + "'");
+    } else if (is({"SAMPle", "SLOT"})) {
+        if (query) {
+            if (no_args()) respond(slot_ == SampleSlot::WhiteReference ? "REF" : "SAMP");
+            return;
+        }
+        const std::string a = upper(args);
+        SampleSlot want;
+        if (match(a, "SAMPle"))
+            want = SampleSlot::Sample;
+        else if (match(a, "REFerence"))
+            want = SampleSlot::WhiteReference;
+        else
+            return push_error(-224, "Illegal parameter value;expected SAMPLE or REFERENCE, got '" + args + "'");
+        if (now < slot_end_s_) return push_error(105, "Axis busy;the sample changer is moving");
+        if (want != slot_) {
+            slot_ = want;
+            slot_end_s_ = now + options_.slot_change_s;
+        }
     } else if (nodes.size() == 2) {
         int axis = -1;
         for (GonioAxis a : kGonioAxes)
@@ -765,6 +800,7 @@ bool GonioSimulator::connected() const {
 std::optional<DirectionPair<double>> GonioSimulator::sample_geometry() const {
     std::lock_guard lock(mutex_);
     const double now = clock_->now_s();
+    if (!shutter_open_ || now < slot_end_s_) return std::nullopt;  // dark, or the changer moving
     GonioPose p;
     for (int i = 0; i < kGonioAxisCount; ++i) {
         const Axis& a = axes_[i];
@@ -837,15 +873,26 @@ double GonioSimulator::motion_end_time_s() const {
     return motion_end_unlocked();
 }
 
+SampleSlot GonioSimulator::target() const {
+    std::lock_guard lock(mutex_);
+    return slot_;
+}
+
+bool GonioSimulator::shutter_open() const {
+    std::lock_guard lock(mutex_);
+    return shutter_open_;
+}
+
 bool GonioSimulator::busy_unlocked() const {
     const double now = clock_->now_s();
+    if (now < slot_end_s_) return true;
     for (const Axis& a : axes_)
         if (now < a.end_time()) return true;
     return false;
 }
 
 double GonioSimulator::motion_end_unlocked() const {
-    double end = clock_->now_s();
+    double end = std::max(clock_->now_s(), slot_end_s_);
     for (const Axis& a : axes_) end = std::max(end, a.end_time());
     return end;
 }

@@ -240,6 +240,9 @@ const Preset kPresets[] = {
     {"glossy-black", [](const char* n) -> std::unique_ptr<AnalyticBrdf> {
          return std::make_unique<LayeredPaintBrdf>(solid({0.012, 0.012, 0.014}, 0.015), n);
      }},
+    {"clearcoat-sharp", [](const char* n) -> std::unique_ptr<AnalyticBrdf> {
+         return std::make_unique<LayeredPaintBrdf>(solid({0.45, 0.45, 0.45}, 0.01), n);
+     }},
 };
 
 }  // namespace

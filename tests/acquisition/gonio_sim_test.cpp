@@ -85,6 +85,7 @@ TEST(GonioSim, MoveTimesMatchTrapezoidalProfile) {
 TEST(GonioSim, ProfileMidpointAndBusy) {
     Bench b;
     ASSERT_TRUE(b.g().home());
+    ASSERT_TRUE(b.g().set_shutter(true));
     const double t0 = b.clock->now_s();
     ASSERT_TRUE(b.g().write("LIGH:POS 80"));
     const double T = trapezoidal_move_time(60 * kDegToRad, b.sim->options().arm);
@@ -101,6 +102,45 @@ TEST(GonioSim, ProfileMidpointAndBusy) {
     ASSERT_TRUE(busy);
     EXPECT_FALSE(*busy);
     EXPECT_TRUE(b.sim->sample_geometry().has_value());
+}
+
+TEST(GonioSim, ShutterAndSampleChanger) {
+    Bench b;
+    ASSERT_TRUE(b.g().home());
+    // Closed at power-up: no lit spot for the camera, although the arms are at rest.
+    auto open = b.g().shutter_open();
+    ASSERT_TRUE(open);
+    EXPECT_FALSE(*open);
+    EXPECT_EQ(b.sim->sample_geometry(), std::nullopt);
+    ASSERT_TRUE(b.g().set_shutter(true));
+    EXPECT_TRUE(b.sim->sample_geometry().has_value());
+    EXPECT_EQ(b.sim->target(), SampleSlot::Sample);
+
+    // The changer takes slot_change_s, during which nothing is imaged and BUSY? says so.
+    const double t0 = b.clock->now_s();
+    ASSERT_TRUE(b.g().write("SAMP:SLOT REF"));
+    EXPECT_EQ(b.sim->sample_geometry(), std::nullopt);
+    auto busy = b.g().busy();
+    ASSERT_TRUE(busy);
+    EXPECT_TRUE(*busy);
+    ASSERT_TRUE(b.g().wait_complete(5000));
+    EXPECT_NEAR(b.clock->now_s() - t0, b.sim->options().slot_change_s, 0.01);
+    EXPECT_EQ(b.sim->target(), SampleSlot::WhiteReference);
+    auto slot = b.g().slot();
+    ASSERT_TRUE(slot);
+    EXPECT_EQ(*slot, SampleSlot::WhiteReference);
+    ASSERT_TRUE(b.g().select_slot(SampleSlot::Sample));
+    EXPECT_EQ(b.sim->target(), SampleSlot::Sample);
+
+    // Bad arguments are SCPI errors, not crashes; a power cycle closes the shutter.
+    ASSERT_TRUE(b.g().write("SOUR:SHUT HALF"));
+    auto errs = b.g().errors();
+    ASSERT_TRUE(errs);
+    ASSERT_EQ(errs->size(), 1u);
+    EXPECT_EQ((*errs)[0].code, -224);
+    b.sim->unplug();
+    b.sim->replug();
+    EXPECT_FALSE(b.sim->shutter_open());
 }
 
 TEST(GonioSim, HomingRequiredAfterPowerUp) {
@@ -250,6 +290,7 @@ TEST(GonioSim, LostStepsDetectedByPositionCheck) {
 TEST(GonioSim, MoveToGeometryReachesIt) {
     Bench b;
     ASSERT_TRUE(b.g().home());
+    ASSERT_TRUE(b.g().set_shutter(true));
     // Exact: the simulator's own forward kinematics sees the requested pair.
     const SpecularCoords<double> c{45 * kDegToRad, 30 * kDegToRad, 60 * kDegToRad};
     const DirectionPair<double> want = from_specular(c, 0.7);

@@ -243,6 +243,7 @@ TEST_F(UmockdevGonio, MeasuresAFewPositionsWithTheCamera) {
     ASSERT_TRUE(camera->set_roi({64, 48, 288, 216}));
     ASSERT_TRUE(camera->set_exposure_us(2000));
     ASSERT_TRUE(gonio->home());
+    ASSERT_TRUE(gonio->set_shutter(true));
 
     struct Sample {
         double theta_i, theta_o, phi_o;

@@ -97,6 +97,9 @@ struct CameraSimConfig {
     double command_time_s = 200e-6;   // time to execute a register access
     double filter_slot_time_s = 0.150;  // filter wheel, per slot (shortest way round)
     uint32_t max_command_transfer = 1024, max_ack_transfer = 1024;  // SBRM, bytes with header
+    // The white reference tile the gonio's sample changer can put in the beam: Lambertian,
+    // spectrally flat, with this reflectance (a Spectralon standard: 0.99).
+    double white_reference_reflectance = 0.99;
 };
 
 // One transfer as the simulator saw it (for byte-level tests).
@@ -172,8 +175,15 @@ class CameraSimulator final : public UsbDeviceModel {
     const std::vector<float>& prnu_map() const { return prnu_; }
     // The photon rate a pixel inside the lit spot receives for `filter` at `geometry`
     // (photons/s; 0 outside the upper hemisphere), from the ground-truth BRDF and the stated
-    // light source and optics. Also the per-filter BRDF value used (1/sr).
-    double spot_photon_rate(const DirectionPair<double>& geometry, int filter, double* brdf_value = nullptr) const;
+    // light source and optics. Also the per-filter BRDF value used (1/sr). `slot`: the sample or
+    // the white reference tile (f = ρ/π).
+    double spot_photon_rate(const DirectionPair<double>& geometry, int filter, double* brdf_value = nullptr,
+                            SampleSlot slot = SampleSlot::Sample) const;
+    // Reproducible noise for host-side simulations: from now on each frame's noise comes from
+    // (seed, key, frames since this call) instead of (seed, block id), so a host that keys its
+    // measurements (a capture run keys by sample index) gets the same noise for the same
+    // measurement however the run was interrupted and resumed. Nothing: back to block ids.
+    void set_noise_key(std::optional<uint64_t> key);
 
     // Every transfer (bounded: the last 20000), oldest first.
     std::vector<SimTransfer> transfer_log() const;
@@ -224,6 +234,8 @@ class CameraSimulator final : public UsbDeviceModel {
     FaultInjector control_faults_, stream_faults_;
     DirectionPair<double> fixed_geometry_;
     std::optional<double> flat_field_;
+    std::optional<uint64_t> noise_key_;
+    uint64_t frames_since_key_ = 0;
 
     bool connected_ = true;
     bool halted_[3] = {false, false, false};  // 0x01, 0x81, 0x83

@@ -127,6 +127,14 @@ class Gonio {
     [[nodiscard]] Result<GonioPose> move_to_geometry(const DirectionPair<double>& sample_frame_dirs,
                                                      AzimuthMode mode = AzimuthMode::Isotropic);
 
+    // ---- light and sample changer ----
+    // The lamp shutter (closed at power-up): closed for dark frames. Verified by SOUR:SHUT?.
+    [[nodiscard]] Result<void> set_shutter(bool open);
+    [[nodiscard]] Result<bool> shutter_open();
+    // Puts the sample or the white reference tile in the beam and waits for the changer.
+    [[nodiscard]] Result<void> select_slot(SampleSlot slot);
+    [[nodiscard]] Result<SampleSlot> slot();
+
     const UsbtmcCapabilities& capabilities() const { return capabilities_; }
     const GonioKinematics& kinematics() const { return kinematics_; }
     // False once the device was reported unplugged (or the transport closed).

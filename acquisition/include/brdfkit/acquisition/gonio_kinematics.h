@@ -41,6 +41,11 @@ namespace brdfkit {
 
 inline constexpr double kDegToRad = std::numbers::pi / 180.0;
 
+// What the sample changer puts in the beam: the sample under test or the white reference tile
+// (a Lambertian standard) beside it.
+enum class SampleSlot { Sample, WhiteReference };
+const char* to_string(SampleSlot slot);  // "sample", "white reference"
+
 enum class GonioAxis { Light = 0, Detector = 1, Tilt = 2, Rotation = 3 };
 inline constexpr int kGonioAxisCount = 4;
 inline constexpr std::array<GonioAxis, 4> kGonioAxes = {GonioAxis::Light, GonioAxis::Detector, GonioAxis::Tilt,

@@ -24,7 +24,11 @@
 //     a zero-length packet the host must drain), INITIATE_CLEAR/CHECK_CLEAR_STATUS,
 //     GET_CAPABILITIES (TermChar supported). Unknown requests stall the control pipe.
 //   * SCPI: *IDN?, *RST, *CLS, *OPC?, *WAI, SYSTem:ERRor[:NEXT]?, SYSTem:HELP:HEADers?,
-//     SYSTem:SEParation?, HOMe, HOMe?, STOP, POSition?, BUSY?, and per axis (LIGHt, DETector,
+//     SYSTem:SEParation?, HOMe, HOMe?, STOP, POSition?, BUSY?, SOURce:SHUTter OPEN|CLOSe (the
+//     lamp shutter, closed at power-up; SOURce:SHUTter? answers 1/0), SAMPle:SLOT SAMPle|REFerence
+//     (a two-position changer that puts the sample or the white reference tile in the beam,
+//     slot_change_s per change, counted by BUSY? and *OPC?; SAMPle:SLOT? answers SAMP/REF), and
+//     per axis (LIGHt, DETector,
 //     TILT, ROTation) :POSition <deg>, :POSition?, :LIMits?, :VELocity?, :ACCeleration?, :HOMed?.
 //     Error queue (16 entries, -350 on overflow) with SCPI numbers (-113 undefined header, -222
 //     data out of range, ...) and device errors 101 not homed, 102 beyond travel, 103 arm
@@ -72,6 +76,7 @@ struct GonioSimOptions {
     AxisDynamics rotation{45 * kDegToRad, 90 * kDegToRad};  // 45°/s, 90°/s²
     GonioPose home{20 * kDegToRad, -20 * kDegToRad, 0, 0};  // where the home switches are
     double homing_search_s = 0.5;                           // extra time to find each index mark
+    double slot_change_s = 2.0;  // the sample changer's travel between the sample and the white tile
 
     // Real-device quirks the host must tolerate:
     size_t max_transfer_bytes = 0;  // > 0: no bulk-IN transfer carries more (63 mimics some devices)
@@ -122,8 +127,11 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
     bool connected() const override;
     VirtualClock& clock() override { return *clock_; }
 
-    // GeometrySource: forward kinematics of the true pose; nothing while moving or not homed.
+    // GeometrySource: forward kinematics of the true pose; nothing while moving, not homed, with
+    // the shutter closed or while the sample changer moves.
     std::optional<DirectionPair<double>> sample_geometry() const override;
+    SampleSlot target() const override;  // what the changer has in the beam
+    bool shutter_open() const;
 
     // ---- test hooks ----
     void unplug();   // connected() false; every transfer answers NoDevice
@@ -189,6 +197,9 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
 
     bool connected_ = true;
     Axis axes_[kGonioAxisCount];
+    bool shutter_open_ = false;
+    SampleSlot slot_ = SampleSlot::Sample;
+    double slot_end_s_ = 0;  // the changer moves until this virtual time
     std::deque<GonioSimError> errors_;
     std::deque<Response> output_;
 

@@ -167,6 +167,8 @@ class LayeredPaintBrdf : public AnalyticBrdf {
 //   metallic-blue     layered, blue flakes darkening toward the flop
 //   pearl-colorshift  layered, strong flake colour travel green-cyan → violet (the demo's paint)
 //   glossy-black      layered, near-black pigment under a very smooth coat
+//   clearcoat-sharp   layered, grey pigment under a clearcoat of α = 0.01 (a mirror peak about
+//                     10³ above the diffuse level: the bracketing test case)
 
 // Errors: NotFound, whose message lists the valid names.
 [[nodiscard]] Result<std::unique_ptr<AnalyticBrdf>> make_analytic_brdf(std::string_view preset_name);

@@ -1,0 +1,133 @@
+// brdfkit capture --device sim|usb --plan PLAN --out SESSION [--resume] [--seed N] — runs a
+// measurement plan on the gonio and the camera (real ones over USB, or the simulated bench) into a
+// session folder: calibrated absolute BRDF samples with uncertainties, journaled row by row so a
+// run cut off anywhere continues with --resume. Ctrl-C stops cleanly after the current geometry.
+#include "cli_util.h"
+
+#include <brdfkit/acquisition/capture.h>
+#include <brdfkit/acquisition/instruments.h>
+#include <brdfkit/acquisition/plan.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+namespace brdfkit::cli {
+namespace {
+
+std::atomic<bool> g_cancel{false};
+extern "C" void on_interrupt(int) { g_cancel.store(true); }
+
+struct CaptureCliOptions {
+    std::string device = "sim";
+    std::string plan, out;
+    bool resume = false;
+    uint64_t seed = 1;
+    std::string sim_material = "analytic:pearl-colorshift";
+    std::string gonio_faults, camera_faults, stream_faults;
+    bool sim_no_replug = false, sim_cooled = false;
+    std::string gonio_serial, camera_serial;
+    int reference_every = 200;
+    double reconnect_timeout_s = 10;
+};
+
+int run_capture_command(const CaptureCliOptions& o) {
+    std::unique_ptr<Instruments> instruments;
+    GonioSimOptions sim_gonio;
+    if (o.device == "usb") {
+        UsbInstrumentOptions uo;
+        uo.gonio_serial = o.gonio_serial;
+        uo.camera_serial = o.camera_serial;
+        uo.reconnect_timeout_s = o.reconnect_timeout_s;
+        instruments = make_usb_instruments(uo);
+    } else {
+        SimInstrumentOptions so;
+        so.seed = o.seed;
+        so.material = o.sim_material;
+        so.gonio_faults = o.gonio_faults;
+        so.camera_faults = o.camera_faults;
+        so.stream_faults = o.stream_faults;
+        so.replug_after_s = o.sim_no_replug ? -1 : 3;
+        so.cooled_sensor = o.sim_cooled;
+        if (!o.gonio_serial.empty()) so.gonio_serial = o.gonio_serial;
+        if (!o.camera_serial.empty()) so.camera_serial = o.camera_serial;
+        auto sim = SimInstruments::create(so);
+        if (!sim) return fail(sim.error());
+        sim_gonio = (*sim)->options().gonio;
+        instruments = std::move(*sim);
+    }
+
+    // The plan: given, or (on resume) the session's own copy.
+    const GonioKinematics kinematics(sim_gonio.kinematics);
+    const PlanMotion motion = plan_motion_from(sim_gonio);
+    Result<MeasurementPlan> plan = Error{};
+    if (!o.plan.empty()) {
+        plan = read_plan(o.plan, kinematics, motion);
+    } else if (o.resume) {
+        plan = read_session_plan(o.out, kinematics, motion);
+    } else {
+        return fail("--plan PLAN is required (make one with `brdfkit plan`)");
+    }
+    if (!plan) return fail(plan.error());
+    if (o.resume && !o.plan.empty()) {
+        auto stored = read_session_plan(o.out, kinematics, motion);
+        if (!stored) return fail(stored.error());
+        if (serialize_plan(*stored) != serialize_plan(*plan))
+            return fail(o.plan + ": differs from the plan of session " + o.out + " (omit --plan to use the session's)");
+    }
+
+    CaptureOptions co;
+    co.session = o.out;
+    co.resume = o.resume;
+    co.reference_every = o.reference_every;
+    co.progress = progress_bar();
+    co.cancel = &g_cancel;
+    co.extra_metadata = {{"device", o.device}, {"seed", o.seed}};
+    if (o.device == "sim") co.extra_metadata["sim_material"] = o.sim_material;
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+
+    std::fprintf(stderr, "capture: %zu positions on %s into %s%s\n", plan->positions.size(),
+                 instruments->describe().c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
+    CaptureSummary summary;
+    auto r = run_capture(*instruments, *plan, co, &summary);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (!r) {
+        std::fprintf(stderr, "capture: %s\n", summary.to_string().c_str());
+        return fail(r.error());
+    }
+    std::printf("capture: %s\n", r->to_string().c_str());
+    for (const auto& [fault, count] : r->faults) std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
+    std::printf("wrote %s\n", r->journal.string().c_str());
+    return kExitOk;
+}
+
+}  // namespace
+
+void add_capture_command(CLI::App& root, CommandList& commands) {
+    auto o = std::make_shared<CaptureCliOptions>();
+    CLI::App* app = root.add_subcommand("capture", "Measure a plan into a session folder (journaled, resumable)");
+    app->add_option("--device", o->device, "sim (the simulated bench, default) or usb")
+        ->check(CLI::IsMember({"sim", "usb"}));
+    app->add_option("--plan", o->plan, "Measurement plan (brdfkit plan); on --resume the session's own by default");
+    app->add_option("--out", o->out, "Session folder")->required();
+    app->add_flag("--resume", o->resume, "Continue a cut-off session: nothing lost, nothing measured twice");
+    app->add_option("--seed", o->seed, "Simulated bench: seed of the sensor maps, noise and faults");
+    app->add_option("--sim-material", o->sim_material,
+                    "Simulated bench: the sample's ground truth (analytic:NAME, a .bkt table or a MERL file)");
+    app->add_option("--sim-faults-gonio", o->gonio_faults, "Simulated bench: gonio faults, e.g. stall-in:0.01,unplug@40");
+    app->add_option("--sim-faults-camera", o->camera_faults, "Simulated bench: camera control-channel faults");
+    app->add_option("--sim-faults-stream", o->stream_faults, "Simulated bench: camera stream faults");
+    app->add_flag("--sim-no-replug", o->sim_no_replug, "Simulated bench: an unplugged device never comes back");
+    app->add_flag("--sim-cooled", o->sim_cooled, "Simulated bench: a cooled sensor (no dark-current drift)");
+    app->add_option("--gonio-serial", o->gonio_serial, "Serial of the gonio to use (default: the first found)");
+    app->add_option("--camera-serial", o->camera_serial, "Serial of the camera to use (default: the first found)");
+    app->add_option("--reference-every", o->reference_every, "Plan rows per calibration epoch")
+        ->check(CLI::PositiveNumber);
+    app->add_option("--reconnect-timeout", o->reconnect_timeout_s,
+                    "USB: seconds to wait for an unplugged device to come back");
+    commands.push_back({app, [o] { return run_capture_command(*o); }});
+}
+
+}  // namespace brdfkit::cli
