@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -119,6 +122,16 @@ struct Calibration {
     }
 };
 
+// fsync of a folder, so a rename inside it survives a power cut.
+Result<void> sync_directory(const std::filesystem::path& dir) {
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (fd < 0) return unexpected(ErrorCode::Io, dir.string() + ": cannot open the folder to sync it");
+    const int r = ::fsync(fd);
+    ::close(fd);
+    if (r != 0) return unexpected(ErrorCode::Io, dir.string() + ": fsync of the folder failed");
+    return {};
+}
+
 // One geometry's failure, classified for recovery.
 enum class Recovery { Retry, Reconnect, Rehome, Fatal };
 
@@ -218,20 +231,28 @@ Result<void> CaptureRun::open_session() {
     if (!o_.resume) {
         if (fs::exists(dir, ec) && !fs::is_empty(dir, ec))
             return unexpected(ErrorCode::Io, dir.string() + ": session folder exists and is not empty (use --resume to continue it)");
-        fs::create_directories(dir, ec);
-        if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot create the session folder: " + ec.message());
-        BRDFKIT_TRY(write_plan(plan_, dir / kSessionPlanName));
+        // Built beside the final name and renamed into place, so a run killed while creating
+        // its session leaves either nothing or a complete, resumable session.
+        fs::path partial = dir;
+        partial += ".partial";
+        fs::remove_all(partial, ec);
+        fs::create_directories(partial, ec);
+        if (ec) return unexpected(ErrorCode::Io, partial.string() + ": cannot create the session folder: " + ec.message());
+        BRDFKIT_TRY(write_plan(plan_, partial / kSessionPlanName));
+        const json quantities = {{"f", "BRDF, 1/sr"}, {"u", "standard uncertainty of f, 1/sr"}, {"angles", "deg"},
+                                 {"exposure_us", "longest exposure merged, us"},
+                                 {"t_s", "s since the session started"}};
         json meta = {{"session", dir.filename().string()},
                      {"plan", kSessionPlanName},
                      {"plan_kind", plan_.kind},
                      {"positions", plan_.positions.size()},
                      {"instruments", inst_.describe()},
                      {"white_reflectance", o_.white_reflectance},
-                     {"units", {{"f", "1/sr"}, {"u", "1/sr, standard uncertainty"}, {"angles", "deg"},
-                                {"exposure", "us"}, {"t", "s since the session started"}}}};
-        auto j = SampleJournal::create(journal_path, meta, bands_);
-        if (!j) return j.error();
-        journal_.emplace(std::move(*j));
+                     {"quantities", quantities}};
+        {
+            auto j = SampleJournal::create(partial / kSessionJournalName, meta, bands_);
+            if (!j) return j.error();
+        }
         session_ = {{"format", "brdfkit-session v1"},
                     {"plan", kSessionPlanName},
                     {"journal", kSessionJournalName},
@@ -243,11 +264,19 @@ Result<void> CaptureRun::open_session() {
                     {"white_reflectance_note", "calibration uncertainty of the white standard (< 1 % absolute) "
                                                "is a systematic common to the session and not in u"},
                     {"window_px", o_.window_px},
-                    {"units", meta["units"]},
+                    {"quantities", quantities},
                     {"metadata", o_.extra_metadata},
                     {"epochs", json::array()},
                     {"runs", json::array()}};
         for (const Band& b : bands_) session_["bands"].push_back(b.name);
+        BRDFKIT_TRY(write_file_atomic(partial / kSessionFileName, session_.dump(1) + "\n"));
+        fs::remove(dir, ec);  // an empty folder the user made
+        fs::rename(partial, dir, ec);
+        if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot move the new session into place: " + ec.message());
+        BRDFKIT_TRY(sync_directory(dir.parent_path().empty() ? fs::path(".") : dir.parent_path()));
+        auto j = SampleJournal::open_append(journal_path);
+        if (!j) return j.error();
+        journal_.emplace(std::move(*j));
     } else {
         auto text = read_file_bytes(dir / kSessionFileName, 64u << 20);
         if (!text) return unexpected(text.error().code, "cannot resume " + dir.string() + ": " + text.error().message);

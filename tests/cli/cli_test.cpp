@@ -4,6 +4,7 @@
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "cli_run.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -18,24 +19,10 @@
 namespace brdfkit {
 namespace {
 
-struct RunResult {
-    int exit_code = -1;
-    std::string out, err;
-};
+using test::quoted;
+using test::RunResult;
 
-// Runs `brdfkit ARGS` with stdout and stderr captured to files in `dir`.
-RunResult run(const test::TempDir& dir, const std::string& args) {
-    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-    const std::string cmd = std::string("'") + BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.out = test::read_bytes(out);
-    r.err = test::read_bytes(err);
-    return r;
-}
-
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+RunResult run(const test::TempDir& dir, const std::string& args) { return test::run_cli(dir, args); }
 
 TEST(Cli, UsageErrorsExitWithTwo) {
     test::TempDir dir;

@@ -1,0 +1,182 @@
+// brdfkit capture as a user runs it: no device, a simulated run, and SIGKILL at random moments
+// followed by --resume, ending with the same journal as an uninterrupted run.
+#include <brdfkit/data_formats/sample_set.h>
+
+#include "cli_run.h"
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <thread>
+
+namespace brdfkit {
+namespace {
+
+using test::quoted;
+using test::run_cli;
+
+TEST(CaptureCli, NoUsbDeviceFailsAtOnceNamingTheVidPid) {
+    test::TempDir dir;
+    ASSERT_EQ(run_cli(dir, "plan --n-sigma 3 --n-vartheta 3 --n-phi 2 --out " + quoted(dir / "plan.csv")).exit_code, 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    const test::RunResult r =
+        run_cli(dir, "capture --device usb --plan " + quoted(dir / "plan.csv") + " --out " + quoted(dir / "s"));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (r.exit_code == 0) GTEST_SKIP() << "a real gonio and camera are connected";
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_LT(seconds, 1.0);
+    EXPECT_NE(r.err.find("1209:b0a1"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "s")) << "no session folder for a run that never started";
+}
+
+TEST(CaptureCli, SimulatedCaptureWritesASession) {
+    test::TempDir dir;
+    ASSERT_EQ(run_cli(dir, "plan --n-sigma 3 --n-vartheta 4 --n-phi 2 --out " + quoted(dir / "plan.csv")).exit_code, 0);
+    const test::RunResult r = run_cli(dir, "capture --device sim --sim-material analytic:solid-red --plan " +
+                                                quoted(dir / "plan.csv") + " --out " + quoted(dir / "s"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("complete"), std::string::npos) << r.out;
+    auto set = read_sample_set(dir / "s" / "capture.samples.csv");
+    ASSERT_TRUE(set.has_value()) << set.error().to_string();
+    EXPECT_GT(set->samples.size(), 5u);
+    // Red paint: the red band dominates everywhere off the mirror direction.
+    for (const Sample& s : set->samples) {
+        if (s.vartheta_deg > 20 && s.theta_i_deg < 60) {  // (at grazing the clear coat reflects most)
+            EXPECT_GT(s.f[0], 3 * s.f[2]) << s.to_string();
+        }
+    }
+    // A second run into the same folder refuses; --resume of a finished session does nothing.
+    EXPECT_EQ(run_cli(dir, "capture --device sim --plan " + quoted(dir / "plan.csv") + " --out " + quoted(dir / "s"))
+                  .exit_code,
+              1);
+    const test::RunResult again = run_cli(dir, "capture --device sim --resume --out " + quoted(dir / "s"));
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_NE(again.out.find("0 rows measured"), std::string::npos) << again.out;
+}
+
+// Starts `brdfkit ARGS...` without a shell, output discarded; returns its pid.
+pid_t spawn(const std::vector<std::string>& args) {
+    std::fflush(nullptr);  // or the child would flush the parent's buffered output again
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        std::vector<char*> argv;
+        argv.push_back(const_cast<char*>(BRDFKIT_CLI));
+        for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        std::FILE* null = std::freopen("/dev/null", "w", stdout);
+        null = std::freopen("/dev/null", "w", stderr);
+        (void)null;
+        ::execv(BRDFKIT_CLI, argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+void expect_same_rows(const SampleSet& a, const SampleSet& b) {
+    ASSERT_EQ(a.samples.size(), b.samples.size());
+    std::vector<Sample> x = a.samples, y = b.samples;
+    auto by_index = [](const Sample& p, const Sample& q) { return p.index < q.index; };
+    std::sort(x.begin(), x.end(), by_index);
+    std::sort(y.begin(), y.end(), by_index);
+    for (size_t i = 0; i < x.size(); ++i) {
+        ASSERT_EQ(x[i].index, y[i].index) << "same indices, none lost or repeated";
+        EXPECT_EQ(x[i].theta_i_deg, y[i].theta_i_deg);
+        EXPECT_EQ(x[i].phi_o_deg, y[i].phi_o_deg);
+        EXPECT_EQ(x[i].f, y[i].f) << "row " << x[i].index;
+        EXPECT_EQ(x[i].u, y[i].u) << "row " << x[i].index;
+        EXPECT_EQ(x[i].exposure_us, y[i].exposure_us) << "row " << x[i].index;
+    }
+}
+
+TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun) {
+    test::TempDir dir;
+    const std::string plan = (dir / "plan.csv").string();
+    ASSERT_EQ(run_cli(dir, "plan --n-sigma 6 --n-vartheta 8 --n-phi 6 --out " + test::quoted(dir / "plan.csv")).exit_code, 0);
+    const std::vector<std::string> common = {"capture", "--device", "sim", "--sim-cooled", "--seed", "5",
+                                             "--sim-material", "analytic:pearl-colorshift", "--reference-every", "15"};
+
+    // The uninterrupted run, timed, and the fixed cost of a leg (start, connect, home, re-check
+    // the references: a resume of the finished session). Each kill lands uniformly within that
+    // cost plus 2/25 of the measuring time, so kills hit every phase (starting, connecting,
+    // calibrating, journaling, re-checking) and twenty legs leave work for the last resume.
+    const std::string whole = (dir / "whole").string();
+    auto args = common;
+    args.insert(args.end(), {"--plan", plan, "--out", whole});
+    const auto t0 = std::chrono::steady_clock::now();
+    const pid_t ref = spawn(args);
+    int status = 0;
+    ASSERT_EQ(::waitpid(ref, &status, 0), ref);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    const double duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    auto noop = common;
+    noop.insert(noop.end(), {"--resume", "--out", whole});
+    const auto t1 = std::chrono::steady_clock::now();
+    const pid_t noop_pid = spawn(noop);
+    ASSERT_EQ(::waitpid(noop_pid, &status, 0), noop_pid);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    const double overhead = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+
+    const std::string legs = (dir / "legs").string();
+    std::mt19937 rng(20261213);
+    // The window adapts so twenty legs neither finish the run nor stall before the session
+    // exists: it shrinks after a leg that measured more than 1/25 of the plan and grows after one
+    // that measured nothing.
+    double window = overhead + 2 * std::max(duration - overhead, 0.0) / 25;
+    auto journaled = [&]() -> size_t {
+        auto set = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
+        return set ? set->samples.size() : 0;
+    };
+    auto plan_rows = read_sample_set(std::filesystem::path(whole) / "capture.samples.csv");
+    ASSERT_TRUE(plan_rows.has_value());
+    const size_t rows = plan_rows->samples.size();
+    int kills = 0, finished_early = 0;
+    for (int attempt = 0; kills < 20 && attempt < 200; ++attempt) {
+        auto a = common;
+        const bool resume = std::filesystem::exists(std::filesystem::path(legs) / "session.json");
+        if (resume) a.push_back("--resume");
+        a.insert(a.end(), {"--plan", plan, "--out", legs});
+        const size_t before = journaled();
+        const pid_t pid = spawn(a);
+        std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<double>(0, window)(rng)));
+        const bool killed = ::kill(pid, SIGKILL) == 0;
+        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        if (killed && WIFSIGNALED(status)) {
+            ++kills;
+            const size_t progress = journaled() - before;
+            if (progress * 25 > rows) window *= 0.7;
+            if (progress == 0) window = std::min(window * 1.15, duration);
+        } else {
+            ASSERT_TRUE(WIFEXITED(status)) << "attempt " << attempt;
+            ASSERT_EQ(WEXITSTATUS(status), 0) << "attempt " << attempt << ": a run between kills failed";
+            ++finished_early;
+            break;  // the session is complete: nothing left to interrupt
+        }
+    }
+    auto partial = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
+    std::printf("%d kills landed (%d runs finished first); uninterrupted run %.2f s, fixed cost per leg %.2f s; "
+                "%zu rows journaled before the last resume\n",
+                kills, finished_early, duration, overhead, partial ? partial->samples.size() : size_t(0));
+    EXPECT_GE(kills, 20);
+    auto final_args = common;
+    final_args.insert(final_args.end(), {"--resume", "--out", legs});
+    const pid_t last = spawn(final_args);
+    ASSERT_EQ(::waitpid(last, &status, 0), last);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+
+    auto a = read_sample_set(std::filesystem::path(whole) / "capture.samples.csv");
+    auto b = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
+    ASSERT_TRUE(a.has_value()) << a.error().to_string();
+    ASSERT_TRUE(b.has_value()) << b.error().to_string();
+    expect_same_rows(*a, *b);
+}
+
+}  // namespace
+}  // namespace brdfkit
