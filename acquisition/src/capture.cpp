@@ -910,7 +910,7 @@ std::string CaptureSummary::to_string() const {
     if (retries) s << "; " << retries << " retries";
     if (reconnects) s << ", " << reconnects << " reconnect(s)";
     if (rehomes) s << ", " << rehomes << " re-homing(s)";
-    if (saturation_glitches) s << ", " << saturation_glitches << " saturation glitch(es) dropped";
+    if (saturation_glitches) s << ", " << saturation_glitches << " saturated frame(s) that did not repeat dropped";
     if (dark_refreshes) s << ", " << dark_refreshes << " dark refresh(es)";
     s << "; " << duration_s << " s";
     return s.str();
