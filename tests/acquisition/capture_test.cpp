@@ -6,6 +6,7 @@
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "sample_compare.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -158,24 +159,6 @@ TEST(Capture, BracketingMeasuresAMirrorPeakNoSingleExposureHolds) {
     EXPECT_EQ(mirrors, 3);
 }
 
-// Equal rows: everything but t_s (when it was measured) is the same.
-void expect_same_rows(const SampleSet& a, const SampleSet& b) {
-    ASSERT_EQ(a.samples.size(), b.samples.size());
-    std::vector<Sample> x = a.samples, y = b.samples;
-    auto by_index = [](const Sample& p, const Sample& q) { return p.index < q.index; };
-    std::sort(x.begin(), x.end(), by_index);
-    std::sort(y.begin(), y.end(), by_index);
-    for (size_t i = 0; i < x.size(); ++i) {
-        ASSERT_EQ(x[i].index, y[i].index);
-        EXPECT_EQ(x[i].theta_i_deg, y[i].theta_i_deg);
-        EXPECT_EQ(x[i].theta_o_deg, y[i].theta_o_deg);
-        EXPECT_EQ(x[i].phi_o_deg, y[i].phi_o_deg);
-        EXPECT_EQ(x[i].f, y[i].f) << "row " << x[i].index;
-        EXPECT_EQ(x[i].u, y[i].u) << "row " << x[i].index;
-        EXPECT_EQ(x[i].exposure_us, y[i].exposure_us);
-        EXPECT_EQ(x[i].saturated, y[i].saturated);
-    }
-}
 
 TEST(Capture, ResumeAfterAStopEqualsTheUninterruptedRun) {
     test::TempDir dir;
@@ -214,7 +197,7 @@ TEST(Capture, ResumeAfterAStopEqualsTheUninterruptedRun) {
         o.resume = true;
         if (leg < 2) stop_after = stops[leg + 1];
     }
-    expect_same_rows(read_journal(dir / "whole"), read_journal(dir / "legs"));
+    test::expect_same_rows(read_journal(dir / "whole"), read_journal(dir / "legs"));
 }
 
 TEST(Capture, ResumeDropsATornRowAndMeasuresItAgain) {
@@ -240,7 +223,7 @@ TEST(Capture, ResumeDropsATornRowAndMeasuresItAgain) {
     auto r = run_capture(*b, plan, o);
     ASSERT_TRUE(r.has_value()) << r.error().to_string();
     EXPECT_EQ(r->measured, 2);
-    expect_same_rows(whole, read_journal(o.session));
+    test::expect_same_rows(whole, read_journal(o.session));
 }
 
 TEST(Capture, RefusesToOverwriteASessionAndChecksThePlanOnResume) {

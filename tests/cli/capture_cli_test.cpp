@@ -3,6 +3,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "cli_run.h"
+#include "sample_compare.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -80,21 +81,6 @@ pid_t spawn(const std::vector<std::string>& args) {
     return pid;
 }
 
-void expect_same_rows(const SampleSet& a, const SampleSet& b) {
-    ASSERT_EQ(a.samples.size(), b.samples.size());
-    std::vector<Sample> x = a.samples, y = b.samples;
-    auto by_index = [](const Sample& p, const Sample& q) { return p.index < q.index; };
-    std::sort(x.begin(), x.end(), by_index);
-    std::sort(y.begin(), y.end(), by_index);
-    for (size_t i = 0; i < x.size(); ++i) {
-        ASSERT_EQ(x[i].index, y[i].index) << "same indices, none lost or repeated";
-        EXPECT_EQ(x[i].theta_i_deg, y[i].theta_i_deg);
-        EXPECT_EQ(x[i].phi_o_deg, y[i].phi_o_deg);
-        EXPECT_EQ(x[i].f, y[i].f) << "row " << x[i].index;
-        EXPECT_EQ(x[i].u, y[i].u) << "row " << x[i].index;
-        EXPECT_EQ(x[i].exposure_us, y[i].exposure_us) << "row " << x[i].index;
-    }
-}
 
 TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun) {
     test::TempDir dir;
@@ -175,7 +161,7 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
     auto b = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
     ASSERT_TRUE(a.has_value()) << a.error().to_string();
     ASSERT_TRUE(b.has_value()) << b.error().to_string();
-    expect_same_rows(*a, *b);
+    test::expect_same_rows(*a, *b);
 }
 
 }  // namespace
