@@ -76,7 +76,7 @@ struct CaptureOptions {
     int window_px = 16;
     int noise_window_px = 128;  // photon-transfer window (on the white tile at its geometry)
     int dark_frames = 8;
-    int white_frames = 8;
+    int white_frames = 32;  // its error is common to a whole epoch: keep it well below a sample's
     int reference_every = 200;  // plan rows per calibration epoch
     double white_reflectance = 0.99;
     // The white reference geometry, degrees: light along the normal, camera at 45° (0/45).
