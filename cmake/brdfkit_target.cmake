@@ -43,8 +43,9 @@ function(brdfkit_test_suite name dir)
       BRDFKIT_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
   target_include_directories(${name} PRIVATE "${CMAKE_SOURCE_DIR}/tests")
   brdfkit_warnings(${name})
+  # A test that calls GTEST_SKIP is reported by CTest as skipped, never as passed.
   gtest_discover_tests(${name} TEST_FILTER "-*Slow*" PROPERTIES LABELS unit
-                       DISCOVERY_TIMEOUT 60)
+                       SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(${name} TEST_FILTER "*Slow*" PROPERTIES LABELS slow
-                       DISCOVERY_TIMEOUT 60)
+                       SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
 endfunction()

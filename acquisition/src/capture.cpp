@@ -165,6 +165,9 @@ class CaptureRun {
     Result<void> rehome();
     Result<void> set_window(int side);
     Result<void> grab(int step, uint64_t key, std::vector<uint16_t>& codes);
+    // For frames that must not clip (darks, photon transfer): a saturated one is a glitch and is
+    // taken again, up to three times (then it is returned as it is, for the caller to judge).
+    Result<void> grab_clean(int step, uint64_t key, std::vector<uint16_t>& codes);
     Result<void> use_filter(size_t band);
     Result<void> use_slot(SampleSlot slot);
     Result<void> shutter(bool open);
@@ -181,7 +184,8 @@ class CaptureRun {
     template <class Step> Result<void> with_recovery(const std::string& what, Step&& step);
     // Retries one step of a geometry on transient errors (timeouts, garbled replies, stalls,
     // partial frames) with backoff; anything else goes up to with_recovery, which redoes the row.
-    template <class Step> auto transient(const char* what, Step&& step) -> decltype(step());
+    // `forget`: after a failure, treat the bench's state (filter, changer, shutter, ROI) as unknown.
+    template <class Step> auto transient(const char* what, Step&& step, bool forget = true) -> decltype(step());
     // After a failed command the device may or may not have acted on it.
     void forget_device_state() {
         filter_.reset();
@@ -397,17 +401,34 @@ Result<void> CaptureRun::set_window(int side) {
 }
 
 Result<void> CaptureRun::grab(int step, uint64_t key, std::vector<uint16_t>& codes) {
-    if (window_ == 0) BRDFKIT_TRY(set_window(o_.window_px));  // unknown after a failure
-    BRDFKIT_TRY(camera_->set_exposure_us(ladder_exposure_us(step)));
-    inst_.key_measurement(key);
-    Frame frame;
-    BRDFKIT_TRY(camera_->grab(frame));
-    if (frame.width * frame.height != window_ * window_)
-        return unexpected(ErrorCode::Protocol, camera_->describe() + ": frame of " + std::to_string(frame.width) + "x" +
-                                                   std::to_string(frame.height) + ", expected the " +
-                                                   std::to_string(window_) + " px window");
-    codes = std::move(frame.pixels);
-    return {};
+    // A frame lost on the stream (partial, garbled, stalled) is taken again: the camera driver has
+    // resynchronised the stream, and nothing else on the bench changed.
+    return transient(
+        "frame",
+        [&]() -> Result<void> {
+            if (window_ == 0) BRDFKIT_TRY(set_window(o_.window_px));  // unknown after a failure
+            BRDFKIT_TRY(camera_->set_exposure_us(ladder_exposure_us(step)));
+            inst_.key_measurement(key);
+            Frame frame;
+            BRDFKIT_TRY(camera_->grab(frame));
+            if (frame.width * frame.height != window_ * window_)
+                return unexpected(ErrorCode::Protocol, camera_->describe() + ": frame of " +
+                                                           std::to_string(frame.width) + "x" +
+                                                           std::to_string(frame.height) + ", expected the " +
+                                                           std::to_string(window_) + " px window");
+            codes = std::move(frame.pixels);
+            return {};
+        },
+        /*forget=*/false);
+}
+
+Result<void> CaptureRun::grab_clean(int step, uint64_t key, std::vector<uint16_t>& codes) {
+    const double limit = cal_.saturated_code > 0 ? cal_.saturated_code : 4000;  // 12-bit, before the clip is known
+    for (uint64_t attempt = 0;; ++attempt) {
+        BRDFKIT_TRY(grab(step, attempt == 0 ? key : mix(key, attempt), codes));
+        if (*std::max_element(codes.begin(), codes.end()) < limit || attempt == 3) return {};
+        ++s_.saturation_glitches;
+    }
 }
 
 Result<void> CaptureRun::use_filter(size_t band) {
@@ -442,8 +463,8 @@ Result<void> CaptureRun::measure_darks(int step) {
     BRDFKIT_TRY(shutter(false));
     std::vector<std::vector<uint16_t>> frames(size_t(std::max(o_.dark_frames, 1)));
     for (size_t i = 0; i < frames.size(); ++i)
-        BRDFKIT_TRY(grab(step, key_of({kKeyDark, uint64_t(cal_.epoch), uint64_t(step), i, uint64_t(s_.dark_refreshes)}),
-                         frames[i]));
+        BRDFKIT_TRY(grab_clean(
+            step, key_of({kKeyDark, uint64_t(cal_.epoch), uint64_t(step), i, uint64_t(s_.dark_refreshes)}), frames[i]));
     auto m = average_dark(frames, ladder_exposure_us(step));
     if (!m) return m.error();
     cal_.darks[step] = std::move(*m);
@@ -547,7 +568,7 @@ Result<void> CaptureRun::calibrate(int64_t row) {
     cal_.white[0].base_step = base_for(best_rate);
     for (size_t b = 1; b < bands_.size(); ++b) {
         BRDFKIT_TRY(use_filter(b));
-        BRDFKIT_TRY(grab(cal_.white[0].base_step, key_of({kKeyProbe, uint64_t(cal_.epoch), b}), codes));
+        BRDFKIT_TRY(grab_clean(cal_.white[0].base_step, key_of({kKeyProbe, uint64_t(cal_.epoch), b}), codes));
         double mean = 0;
         for (uint16_t v : codes) mean += v;
         mean = mean / double(codes.size()) - cal_.black_dn;
@@ -564,8 +585,8 @@ Result<void> CaptureRun::calibrate(int64_t row) {
     std::vector<uint16_t> a, b2;
     BRDFKIT_TRY(shutter(false));
     const int base0 = cal_.white[0].base_step;
-    BRDFKIT_TRY(grab(base0, key_of({kKeyPtc, uint64_t(cal_.epoch), 100}), a));
-    BRDFKIT_TRY(grab(base0, key_of({kKeyPtc, uint64_t(cal_.epoch), 101}), b2));
+    BRDFKIT_TRY(grab_clean(base0, key_of({kKeyPtc, uint64_t(cal_.epoch), 100}), a));
+    BRDFKIT_TRY(grab_clean(base0, key_of({kKeyPtc, uint64_t(cal_.epoch), 101}), b2));
     auto dark_point = photon_transfer_point(a, b2, {});
     if (!dark_point) return dark_point.error();
     double wide_black = dark_point->mean_signal_dn;
@@ -574,8 +595,8 @@ Result<void> CaptureRun::calibrate(int64_t row) {
     BRDFKIT_TRY(shutter(true));
     for (int k = 0; k < 4 && base0 - k >= 0; ++k) {
         const int step = base0 - k;
-        BRDFKIT_TRY(grab(step, key_of({kKeyPtc, uint64_t(cal_.epoch), uint64_t(2 * k)}), a));
-        BRDFKIT_TRY(grab(step, key_of({kKeyPtc, uint64_t(cal_.epoch), uint64_t(2 * k + 1)}), b2));
+        BRDFKIT_TRY(grab_clean(step, key_of({kKeyPtc, uint64_t(cal_.epoch), uint64_t(2 * k)}), a));
+        BRDFKIT_TRY(grab_clean(step, key_of({kKeyPtc, uint64_t(cal_.epoch), uint64_t(2 * k + 1)}), b2));
         auto p = photon_transfer_point(a, b2, {});
         if (!p) return p.error();
         p->mean_signal_dn -= wide_black;
@@ -621,7 +642,7 @@ Result<bool> CaptureRun::recheck(int64_t row) {
     BRDFKIT_TRY(shutter(false));
     std::vector<std::vector<uint16_t>> frames(size_t(std::max(o_.dark_frames, 1)));
     for (size_t i = 0; i < frames.size(); ++i)
-        BRDFKIT_TRY(grab(0, key_of({kKeyCheck, uint64_t(s_.rechecks), 1000 + i}), frames[i]));
+        BRDFKIT_TRY(grab_clean(0, key_of({kKeyCheck, uint64_t(s_.rechecks), 1000 + i}), frames[i]));
     auto black = average_dark(frames, ladder_exposure_us(0));
     if (!black) return black.error();
     const double black_shift = black->window_mean_dn() - cal_.black_dn;
@@ -650,7 +671,7 @@ Result<bool> CaptureRun::recheck(int64_t row) {
 Result<void> CaptureRun::monitor_dark(int64_t row) {
     BRDFKIT_TRY(shutter(false));
     std::vector<uint16_t> codes;
-    BRDFKIT_TRY(grab(0, key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries)}), codes));
+    BRDFKIT_TRY(grab_clean(0, key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries)}), codes));
     double mean = 0;
     for (uint16_t v : codes) mean += v;
     mean /= double(codes.size());
@@ -760,14 +781,14 @@ Result<Sample> CaptureRun::measure(int64_t row) {
 }
 
 template <class Step>
-auto CaptureRun::transient(const char* what, Step&& step) -> decltype(step()) {
+auto CaptureRun::transient(const char* what, Step&& step, bool forget) -> decltype(step()) {
     for (int attempt = 1;; ++attempt) {
         auto r = step();
         if (r || attempt >= o_.max_attempts || classify(r.error()) != Recovery::Retry) return r;
         ++s_.faults[to_string(r.error().code)];
         ++s_.retries;
         kLog.warning(std::string(what) + " (attempt " + std::to_string(attempt) + "): " + r.error().message);
-        forget_device_state();
+        if (forget) forget_device_state();
         inst_.wait_s(o_.backoff_s * std::pow(2.0, attempt - 1));
     }
 }

@@ -112,10 +112,10 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
 
     const std::string legs = (dir / "legs").string();
     std::mt19937 rng(20261213);
-    // The window adapts so twenty legs neither finish the run nor stall before the session
-    // exists: it shrinks after a leg that measured more than 1/25 of the plan and grows after one
-    // that measured nothing.
-    double window = overhead + 2 * std::max(duration - overhead, 0.0) / 25;
+    // Where each kill lands: a quarter of the legs die within the fixed cost (starting,
+    // connecting, homing, calibrating or re-checking); the others once the journal has grown by
+    // 1–3 rows, plus up to one row's time (mid-geometry, mid-write). Legs are watched through the
+    // journal, so twenty of them cannot finish the plan whatever the machine's load.
     auto journaled = [&]() -> size_t {
         auto set = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
         return set ? set->samples.size() : 0;
@@ -123,22 +123,39 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
     auto plan_rows = read_sample_set(std::filesystem::path(whole) / "capture.samples.csv");
     ASSERT_TRUE(plan_rows.has_value());
     const size_t rows = plan_rows->samples.size();
+    const double row_time = std::max(duration - overhead, 0.01) / double(rows);
+    std::uniform_int_distribution<int> rows_before_kill(0, 3);
     int kills = 0, finished_early = 0;
-    for (int attempt = 0; kills < 20 && attempt < 200; ++attempt) {
+    for (int attempt = 0; kills < 20 && attempt < 40; ++attempt) {
         auto a = common;
         const bool resume = std::filesystem::exists(std::filesystem::path(legs) / "session.json");
         if (resume) a.push_back("--resume");
         a.insert(a.end(), {"--plan", plan, "--out", legs});
         const size_t before = journaled();
+        const int k = rows_before_kill(rng);
         const pid_t pid = spawn(a);
-        std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<double>(0, window)(rng)));
-        const bool killed = ::kill(pid, SIGKILL) == 0;
-        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        bool exited = false;
+        if (k == 0) {
+            std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<double>(0, overhead)(rng)));
+        } else {
+            const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+            while (journaled() < before + size_t(k) && std::chrono::steady_clock::now() < give_up) {
+                if (::waitpid(pid, &status, WNOHANG) == pid) {
+                    exited = true;
+                    break;
+                }
+                std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            }
+            if (!exited)
+                std::this_thread::sleep_for(
+                    std::chrono::duration<double>(std::uniform_real_distribution<double>(0, row_time)(rng)));
+        }
+        const bool killed = !exited && ::kill(pid, SIGKILL) == 0;
+        if (!exited) {
+            ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        }
         if (killed && WIFSIGNALED(status)) {
             ++kills;
-            const size_t progress = journaled() - before;
-            if (progress * 25 > rows) window *= 0.7;
-            if (progress == 0) window = std::min(window * 1.15, duration);
         } else {
             ASSERT_TRUE(WIFEXITED(status)) << "attempt " << attempt;
             ASSERT_EQ(WEXITSTATUS(status), 0) << "attempt " << attempt << ": a run between kills failed";
