@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     add_devices_command(app, commands);
     add_plan_command(app, commands);
     add_capture_command(app, commands);
+    add_fit_command(app, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,0 +1,137 @@
+// brdfkit fit INPUT --preset fast|balanced|accurate --out TABLE.bkt [--bands rgb|xyz|input]
+//   [--holdout 0.1] [--seed N] [--report REPORT.json] [--loss cauchy|huber|none] [--json]
+// INPUT: a sample set (*.samples.csv), any measured format data_formats reads (Cornell .brdf,
+// ALTA, ASTM), or a capture session folder holding exactly one *.samples.csv. Fits the table
+// (fitting/fit.h), writes it with the fit report in its header, prints the held-out numbers.
+#include "cli_util.h"
+
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/data_formats/file_io.h>
+#include <brdfkit/data_formats/measured_import.h>
+#include <brdfkit/fitting/fit.h>
+
+#include <cstdio>
+#include <map>
+#include <mutex>
+
+namespace brdfkit::cli {
+namespace {
+
+struct FitCliOptions {
+    std::string input, out, report;
+    std::string preset = "balanced";
+    std::string bands = "rgb";
+    std::string loss = "cauchy";
+    double holdout = 0.1;
+    uint64_t seed = 1;
+    int threads = 2;
+    bool json = false;
+};
+
+// The sample file of a session folder: its one *.samples.csv.
+Result<std::filesystem::path> session_samples(const std::filesystem::path& dir) {
+    std::vector<std::filesystem::path> found;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        if (e.is_regular_file() && name.size() > 12 && name.ends_with(".samples.csv")) found.push_back(e.path());
+    }
+    if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot list the folder: " + ec.message());
+    if (found.empty()) return unexpected(ErrorCode::NotFound, dir.string() + ": no *.samples.csv in this session folder");
+    if (found.size() > 1)
+        return unexpected(ErrorCode::InvalidArgument, dir.string() + ": " + std::to_string(found.size()) +
+                                                          " *.samples.csv files; name the one to fit");
+    return found.front();
+}
+
+int run_fit(const FitCliOptions& o) {
+    std::filesystem::path in = o.input;
+    std::error_code ec;
+    if (std::filesystem::is_directory(in, ec)) {
+        auto f = session_samples(in);
+        if (!f) return fail(f.error());
+        in = *f;
+    }
+    auto set = read_measured(in);
+    if (!set) return fail(set.error());
+
+    auto options = fit_options_for_preset(o.preset);
+    if (!options) return fail(options.error());
+    auto bands = parse_fit_bands(o.bands);
+    if (!bands) return fail(bands.error());
+    auto loss = parse_robust_loss(o.loss);
+    if (!loss) return fail(loss.error());
+    // rgb/xyz of a set that already has those bands is the identity; skip the reduction.
+    const bool already_rgb = set->bands.size() == 3 && set->bands[0].name == "r";
+    options->bands = (*bands == FitBands::Rgb && already_rgb) ? FitBands::Input : *bands;
+    options->holdout_fraction = o.holdout;
+    options->seed = o.seed;
+    options->threads = o.threads;
+    options->analytic.loss = *loss;
+    options->table.loss = *loss;
+    options->provenance = {{"input_file", in.filename().string()},
+                           {"command", "brdfkit fit --preset " + o.preset + " --bands " + o.bands},
+                           {"version", BRDFKIT_VERSION}};
+    // One bar for all bands: the sum of their iterations over the sum of their budgets.
+    auto bar = progress_bar();
+    auto mutex = std::make_shared<std::mutex>();
+    auto done = std::make_shared<std::map<std::string, int64_t>>();
+    options->progress = [bar, mutex, done](const Progress& p) {
+        std::lock_guard<std::mutex> lock(*mutex);
+        (*done)[std::string(p.stage)] = p.done;
+        int64_t sum = 0;
+        for (const auto& [k, v] : *done) sum += v;
+        const int64_t total = p.total * int64_t(std::max<size_t>(3, done->size()));
+        bar(Progress{"fitting", std::min(sum, total), total});
+    };
+
+    auto result = fit_brdf(*set, *options);
+    if (!result) return fail(Error{result.error().code, in.filename().string() + ": " + result.error().message});
+    if (auto w = write_brdf_table(result->table, o.out); !w) return fail(w.error());
+    const FitReport& r = result->report;
+    const nlohmann::json j = r.to_json();
+    if (!o.report.empty())
+        if (auto w = write_file_atomic(o.report, j.dump(2) + "\n"); !w) return fail(w.error());
+    if (o.json) {
+        std::printf("%s\n", j.dump(2).c_str());
+        return kExitOk;
+    }
+    for (const std::string& w : r.warnings) std::fprintf(stderr, "brdfkit: warning: %s\n", w.c_str());
+    std::printf("fit %s: %s, %lld samples (%lld training, %lld held out), bands %zu\n", r.preset.c_str(), r.grid.c_str(),
+                (long long)r.samples, (long long)r.training, (long long)r.held_out, r.bands.size());
+    std::printf("held-out log-RMSE %.4f (prior alone %.4f, training %.4f)", r.heldout_log_rmse_all,
+                r.prior_heldout_log_rmse_all, r.training_log_rmse_all);
+    if (!r.noise_floor_log_rmse.empty()) std::printf(", noise floor %.4f", r.noise_floor_log_rmse_all);
+    std::printf("\nheld-out dE00 median %.2f p95 %.2f; reciprocity error median %.2g p95 %.2g; max albedo %.3f (sigma %.0f deg)\n",
+                r.heldout_delta_e00_median, r.heldout_delta_e00_p95, r.reciprocity.median, r.reciprocity.p95,
+                r.max_albedo.albedo, r.max_albedo.sigma_deg);
+    std::printf("time %.1f s (stage 1 %.1f s, stage 2 %.1f s), peak memory %.0f MiB\n", r.seconds_total, r.seconds_stage1,
+                r.seconds_stage2, r.peak_memory_mb);
+    std::printf("wrote %s\n", o.out.c_str());
+    return kExitOk;
+}
+
+}  // namespace
+
+void add_fit_command(CLI::App& root, CommandList& commands) {
+    auto o = std::make_shared<FitCliOptions>();
+    CLI::App* app = root.add_subcommand("fit", "Fit a tabulated BRDF to measured samples (Ceres), with held-out validation");
+    app->add_option("input", o->input, "Sample set (.samples.csv), Cornell .brdf, ALTA, ASTM, or a capture session folder")
+        ->required();
+    app->add_option("--out", o->out, "Table to write (.bkt)")->required();
+    app->add_option("--preset", o->preset, "fast, balanced (default) or accurate")
+        ->check(CLI::IsMember({"fast", "balanced", "accurate"}));
+    app->add_option("--bands", o->bands, "rgb (default), xyz, or input (keep e.g. 31 spectral bands)")
+        ->check(CLI::IsMember({"rgb", "xyz", "input"}));
+    app->add_option("--holdout", o->holdout, "Fraction of samples held out for validation (default 0.1)")
+        ->check(CLI::Range(0.0, 0.9));
+    app->add_option("--seed", o->seed, "Seed of the held-out split (default 1)");
+    app->add_option("--report", o->report, "Also write the fit report (JSON) here");
+    app->add_option("--loss", o->loss, "Robust loss: cauchy (default), huber, none")
+        ->check(CLI::IsMember({"cauchy", "huber", "none"}));
+    app->add_option("--threads", o->threads, "Threads (default 2)")->check(CLI::Range(1, 256));
+    app->add_flag("--json", o->json, "Print the report as JSON");
+    commands.push_back({app, [o] { return run_fit(*o); }});
+}
+
+}  // namespace brdfkit::cli

@@ -1,0 +1,111 @@
+// fit.h — the whole fit: samples → held-out split → stage 1 analytic prior → stage 2 table →
+// validation, with the presets `fast`, `balanced`, `accurate` (DESIGN §7, issue 5). The result is
+// a BrdfTable whose header ("provenance") carries the input's metadata, the options and the fit
+// report, plus the report itself.
+//
+// Held-out validation: a seeded fraction of the samples is set aside before anything is fitted
+// and used only for the report: log-RMSE per band (the metric of fit_samples.h), the same for the
+// stage-1 prior alone, the noise floor (the ground truth against the same noisy held-out samples,
+// when the truth is known — simulations), CIEDE2000 at the six multi-angle geometries (against
+// the ground truth when known), ΔE00 against the held-out samples themselves (colour bands), the
+// table's reciprocity error and maximum directional albedo, wall time per stage and the process's
+// peak resident memory (getrusage).
+//
+// A fit that does not converge is a result (its report says so), not an error. Degenerate inputs
+// (every sample in the plane of incidence, one incidence angle, no samples beyond some σ) give
+// warnings in the report and the log; the table there is the prior's extrapolation.
+#pragma once
+#include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/progress.h>
+#include <brdfkit/core/result.h>
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/data_formats/sample_set.h>
+#include <brdfkit/fitting/analytic_fit.h>
+#include <brdfkit/fitting/table_fit.h>
+#include <brdfkit/fitting/table_metrics.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace brdfkit {
+
+// Which bands the table holds: the input's own (e.g. 31 spectral bands), or a reduction first
+// (sample_set.h's reduce_bands: spectral → XYZ 2° → linear Rec.709).
+enum class FitBands { Input, Rgb, Xyz };
+// "input", "rgb", "xyz". Errors: InvalidArgument listing the valid names.
+[[nodiscard]] Result<FitBands> parse_fit_bands(std::string_view name);
+
+struct FitOptions {
+    std::string preset = "balanced";  // recorded in the report; fit_options_for_preset fills the rest
+    FitBands bands = FitBands::Input;
+    double holdout_fraction = 0.1;    // [0, 0.9]; 0 disables held-out validation
+    uint64_t seed = 1;                // held-out split and stage-1 validation split
+    AnalyticFitOptions analytic;      // stage 1
+    TableFitOptions table;            // stage 2 (grid, smoothness, solver effort)
+    // Coarse-to-fine: solve this grid first and start `table.grid` from its result (the accurate
+    // preset does: the coarse solve fixes the large scales, the fine one adds the detail).
+    bool coarse_to_fine = false;
+    TableGrid coarse_grid = table_grid_preset_balanced();
+    int coarse_iterations = 15;
+    const AnalyticBrdf* ground_truth = nullptr;  // simulations: the true BRDF (RGB bands only)
+    ProgressCallback progress;                   // per solver iteration
+    int threads = 2;
+    nlohmann::json provenance = nlohmann::json::object();  // copied into the table header
+};
+
+// The options of a named preset (fast: 23×16×8, ≤ 2 lobes, 10 iterations; balanced: 45×32×16,
+// ≤ 3 lobes, 20 iterations; accurate: 90×64×32 from a balanced start, 3 lobes, 25 iterations).
+// Errors: InvalidArgument naming the valid presets.
+[[nodiscard]] Result<FitOptions> fit_options_for_preset(std::string_view preset);
+
+struct MultiAngleColor {
+    std::string geometry;  // "45as15"
+    Lab table, reference;
+    double delta_e00 = 0;
+};
+
+struct FitReport {
+    std::string preset, grid, observer_note;
+    std::vector<std::string> bands;
+    int64_t samples = 0, training = 0, held_out = 0;
+    std::vector<double> eps;                        // log offsets per band (1/sr)
+    std::vector<double> heldout_log_rmse;           // per band
+    double heldout_log_rmse_all = 0;                // pooled over bands
+    double heldout_log_rmse_cosine_weighted = 0;    // pooled, weights cos θo
+    double prior_heldout_log_rmse_all = 0;          // stage 1 alone, pooled
+    std::vector<double> noise_floor_log_rmse;       // per band; empty without a ground truth
+    double noise_floor_log_rmse_all = 0;
+    double training_log_rmse_all = 0;
+    std::vector<MultiAngleColor> multi_angle;       // against the ground truth; empty without one
+    double multi_angle_max_delta_e00 = 0;
+    double heldout_delta_e00_median = 0, heldout_delta_e00_p95 = 0;  // table vs held-out samples
+    ReciprocityError reciprocity;
+    AlbedoMax max_albedo;
+    double seconds_stage1 = 0, seconds_stage2 = 0, seconds_validation = 0, seconds_total = 0;
+    double peak_memory_mb = 0;  // the process's peak RSS so far (getrusage), not the fit's alone
+    std::vector<std::string> warnings;
+    AnalyticFitReport stage1;
+    TableFitReport stage2;
+    nlohmann::json prior;  // AnalyticPrior::to_json
+
+    nlohmann::json to_json() const;
+};
+
+struct FitResult {
+    BrdfTable table;
+    AnalyticPrior prior;
+    FitReport report;
+};
+
+// Errors: InvalidArgument (empty set, fewer than 20 usable samples, bad options, a sample with
+// another band count), those of reduce_bands for FitBands::Rgb/Xyz, and of BrdfTable::create.
+[[nodiscard]] Result<FitResult> fit_brdf(const SampleSet& samples, const FitOptions& options);
+
+// Process peak resident set size in MiB (getrusage ru_maxrss).
+double peak_memory_mb();
+
+}  // namespace brdfkit

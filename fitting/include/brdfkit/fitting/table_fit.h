@@ -1,0 +1,96 @@
+// table_fit.h — stage 2 of the fit (DESIGN §7): the table itself.
+//
+// Unknowns: x = log f at every node of a data_formats TableGrid, per band; bands are independent
+// problems, solved in parallel (TBB), each with Ceres (Levenberg–Marquardt). Residuals:
+//  * data: w·(log(Σ_k w_k e^{x_k} + ε_b) − y) for each training sample — the prediction is the
+//    table's own trilinear interpolation of f (table_corners() = BrdfTable::eval's weights), so
+//    the fitted nodes are right for the table that is written, not for some other interpolant;
+//    under the robust loss. The Jacobian is written by hand (the number of distinct nodes varies
+//    where nodes are tied) and checked against numeric differentiation with ceres::GradientChecker.
+//  * smoothness: second differences of x along each axis in the axis's warped variable u (node
+//    spacing 1/(n−1); ϑ = π u²), scaled so that the sum approximates λ·∫ (∂²x/∂u²)² du over the
+//    unit cube: weight sqrt(λ·ΔuσΔuϑΔuφ)/Δu². The same λ therefore means the same continuous
+//    regulariser on every grid size. Why u and not the angle: the square warp is chosen so that
+//    clearcoat lobes are smooth in u; a penalty on ∂²/∂ϑ² would flatten the 1°-wide peak the
+//    warp exists to resolve. At φ = 0 and φ = π the mirror symmetry f(φ) = f(−φ) gives ∂x/∂φ = 0,
+//    used as a reflecting boundary (ghost node x₋₁ = x₁).
+//  * prior: (x − log prior)/s_n, with s_n = prior_sigma_data where a node carries data (its summed
+//    interpolation weight d_n ≥ 1) rising smoothly to prior_sigma_empty where it carries none:
+//    1/s_n² = 1/s_data² + (1/s_empty² − 1/s_data²)/(1 + 4 d_n).
+//  * singular lines: on σ = 0 and on ϑ = 0 all φ nodes share one unknown, so the table is
+//    exactly constant in φ there.
+//  * reciprocity (optional, reciprocity_sigma > 0): for each node inside the domain with ϑ > 0 and
+//    θo ≤ 85°, (x_node − log f_table(reciprocal geometry))/reciprocity_sigma, the reciprocal
+//    geometry being (ωo, ωi) mapped back to (σ', ϑ, φ').
+// Linear solver: SPARSE_NORMAL_CHOLESKY (SuiteSparse) or CGNR with a Jacobi preconditioner;
+// never a dense one. Values are bounded to f ∈ [1e-9, 1e7] 1/sr (x bounds), so the table has no
+// negative, NaN or infinite values by construction.
+#pragma once
+#include <brdfkit/core/progress.h>
+#include <brdfkit/core/result.h>
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/fitting/analytic_fit.h>
+#include <brdfkit/fitting/fit_samples.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace brdfkit {
+
+enum class TableLinearSolver { SparseCholesky, Cgnr };
+
+struct TableFitOptions {
+    TableGrid grid = table_grid_preset_balanced();
+    double smoothness = 1.0;                      // λ
+    double smoothness_axis[3] = {1.0, 1.0, 1.0};  // multipliers of λ for σ, ϑ, φ
+    double prior_sigma_empty = 0.3;               // s where no data (log units)
+    double prior_sigma_data = 3.0;                // s where data are dense
+    double reciprocity_sigma = 0.05;              // 0 disables the reciprocity term
+    RobustLoss loss = RobustLoss::Cauchy;
+    double loss_scale = 2;                        // σ_y units
+    int max_iterations = 20;                      // Levenberg–Marquardt iterations per band
+    TableLinearSolver solver = TableLinearSolver::Cgnr;
+    int max_linear_iterations = 300;              // CGNR only
+    double function_tolerance = 1e-6;
+    int threads = 2;
+    ProgressCallback progress;                    // per solver iteration; called under a lock
+    const BrdfTable* initial = nullptr;           // start here (e.g. a coarser fit) instead of the prior
+    std::vector<std::string> band_names;          // for progress and the report; default b0, b1, ...
+};
+
+struct TableBandReport {
+    std::string band;
+    int iterations = 0;
+    double initial_cost = 0, final_cost = 0;
+    std::string termination;
+    double seconds = 0;
+    int64_t residuals = 0, parameters = 0;
+    nlohmann::json to_json() const;
+};
+
+struct TableFitReport {
+    std::vector<TableBandReport> bands;
+    int64_t nodes = 0, unknowns_per_band = 0;
+    int64_t reciprocity_terms = 0;
+    double seconds = 0;
+    nlohmann::json to_json() const;
+};
+
+// Node values (1/sr) in BrdfTable order [σ][ϑ][φ][band], ready for BrdfTable::create.
+// Errors: InvalidArgument (options out of range, prior/sample band counts disagree, a grid
+// beyond data_formats' caps, `initial` of another band count).
+[[nodiscard]] Result<std::vector<float>> fit_table_values(const FitSamples& train, const AnalyticPrior& prior,
+                                                          const TableFitOptions& options,
+                                                          TableFitReport* report = nullptr);
+
+namespace internal {
+// For tests: runs ceres::GradientChecker on the hand-written stage-2 residuals (data and
+// reciprocity terms with 1–9 unknowns, second and first differences, prior) at `trials` random
+// points; false with the checker's log in `log` on the first mismatch beyond `tolerance`.
+bool gradient_check_table_costs(int trials, uint64_t seed, double tolerance, std::string* log);
+}  // namespace internal
+
+}  // namespace brdfkit

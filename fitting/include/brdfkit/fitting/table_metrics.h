@@ -1,0 +1,84 @@
+// table_metrics.h — what the fit measures on a BrdfTable: the interpolation weights of its eval()
+// (so stage 2's residuals go through the table's own interpolation), the directional albedo
+// integrated from the table, reciprocity, and colour under D65 at given geometries.
+#pragma once
+#include <brdfkit/core/color.h>
+#include <brdfkit/core/coords.h>
+#include <brdfkit/core/result.h>
+#include <brdfkit/data_formats/brdf_table.h>
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace brdfkit {
+
+// The 8 nodes and trilinear weights BrdfTable::eval() uses at `c` (φ folded, σ and ϑ clamped):
+// eval(c, b) == Σ_k weight[k]·at(node[k], b) up to float rounding. Node ids are
+// (iσ·Nϑ + iϑ)·Nφ + iφ, i.e. BrdfTable::index(iσ, iϑ, iφ, 0) / bands. Weights are ≥ 0 and sum
+// to 1; corners with weight 0 are still listed (always 8 distinct nodes).
+struct TableCorners {
+    std::array<int64_t, 8> node{};
+    std::array<double, 8> weight{};
+};
+TableCorners table_corners(const TableGrid& grid, const SpecularCoordsd& c);
+
+// Node id of (iσ, iϑ, iφ) as table_corners numbers them.
+inline int64_t table_node_id(const TableGrid& g, int i_sigma, int i_vartheta, int i_phi) {
+    return (int64_t(i_sigma) * g.vartheta.count + i_vartheta) * g.phi.count + i_phi;
+}
+
+// Directional albedo ρ(σ) = ∫ f(σ, ϑ, φ) cos θo dω of `band` over the visible hemisphere
+// (dimensionless), integrated in (ϑ, φ) about the mirror direction with the sin ϑ Jacobian:
+// midpoint rule with `subdivisions`² points per table cell in the warped variable u (ϑ = π u²,
+// dϑ = 2π u du), so every trilinear cell — and a lobe narrower than a cell at ϑ ≈ 0 — is
+// integrated to the interpolant's own accuracy; the horizon (cos θo = 0) cuts through cells and
+// is resolved by the subdivision. `cosine_weighted` = false integrates f alone (the "energy" of a
+// lobe: ∫ f dω). `subdivisions` in 1..64.
+double table_directional_albedo(const BrdfTable& table, double sigma, int band, int subdivisions = 8,
+                                bool cosine_weighted = true);
+
+// The largest albedo over σ ∈ {0°, 5°, ..., 85°, 89°} and all bands; where (σ, band).
+struct AlbedoMax {
+    double albedo = 0;
+    double sigma_deg = 0;
+    int band = 0;
+};
+AlbedoMax table_max_albedo(const BrdfTable& table, int subdivisions = 4);
+
+// Reciprocity of the table: for `pairs` random direction pairs with θi, θo ≤ 80° (seeded), the
+// relative difference |f(ωi, ωo) − f(ωo, ωi)| / max(mean of the two, floor_b) pooled over bands.
+// floor_b = 1e-3 × the band's mean value in the domain keeps near-zero values from dominating.
+struct ReciprocityError {
+    double median = 0, p95 = 0, max = 0;
+};
+ReciprocityError table_reciprocity_error(const BrdfTable& table, int pairs = 20000, uint64_t seed = 7);
+
+// The colour of f as a reflectance factor π·f under D65 (color.h): spectral bands through the CIE
+// 1964 10° observer (white: D65 under 10°); r,g,b bands through the Rec.709 matrix (whose
+// observer is the 1931 2°: for RGB data the 10° observer is not recoverable, which the report
+// says); x,y,z bands as they are (2°). Errors: Unsupported for other band sets.
+class BandColor {
+  public:
+    [[nodiscard]] static Result<BandColor> create(std::span<const TableBand> bands);
+    Lab lab(std::span<const double> f) const;
+    Lab lab(std::span<const float> f) const;
+    const char* observer_note() const;
+
+  private:
+    enum class Kind { Spectral, Rgb, Xyz } kind_ = Kind::Rgb;
+    SpectralWeights weights_;
+    Xyz white_;
+};
+
+// The six multi-angle geometries of the issue (45as-15, 45as15, 45as25, 45as45, 45as75, 45as110).
+struct MultiAngleGeometry {
+    std::string name;
+    SpecularCoordsd coords;
+};
+std::vector<MultiAngleGeometry> multi_angle_geometries();
+
+}  // namespace brdfkit

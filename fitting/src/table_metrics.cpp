@@ -1,0 +1,180 @@
+// table_metrics.cpp — interpolation weights, albedo, reciprocity and colour of a BrdfTable
+// (table_metrics.h).
+#include <brdfkit/fitting/table_metrics.h>
+
+#include <brdfkit/core/check.h>
+#include <brdfkit/core/vec.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace brdfkit {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180;
+
+}  // namespace
+
+TableCorners table_corners(const TableGrid& g, const SpecularCoordsd& c) {
+    // The same arithmetic as BrdfTable::eval (brdf_table.cpp), which tests compare bit for bit.
+    const double fs = g.sigma.continuous_index(c.sigma);
+    const double fv = g.vartheta.continuous_index(c.vartheta);
+    const double fp = g.phi.continuous_index(fold_phi(c.phi));
+    const int is = std::min(int(fs), g.sigma.count - 2);
+    const int iv = std::min(int(fv), g.vartheta.count - 2);
+    const int ip = std::min(int(fp), g.phi.count - 2);
+    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    TableCorners out;
+    for (int corner = 0; corner < 8; ++corner) {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        out.weight[size_t(corner)] = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+        out.node[size_t(corner)] = table_node_id(g, is + ds, iv + dv, ip + dp);
+    }
+    return out;
+}
+
+double table_directional_albedo(const BrdfTable& table, double sigma, int band, int subdivisions, bool cosine_weighted) {
+    BRDFKIT_CHECK(band >= 0 && band < table.band_count());
+    BRDFKIT_CHECK(subdivisions >= 1 && subdivisions <= 64);
+    const TableGrid& g = table.grid();
+    const int nu = (g.vartheta.count - 1) * subdivisions;
+    const int np = (g.phi.count - 1) * subdivisions;
+    const double du = 1.0 / nu, dphi = g.phi.max_rad / np;
+    std::vector<float> buf(size_t(table.band_count()));
+    double sum = 0;
+    for (int i = 0; i < nu; ++i) {
+        // ϑ = ϑmax·u² for the square warp, ϑmax·u for linear; the Jacobian dϑ/du accordingly.
+        const double u = (i + 0.5) * du;
+        const bool square = g.vartheta.warp == AxisWarp::Square;
+        const double vartheta = g.vartheta.max_rad * (square ? u * u : u);
+        const double dv_du = g.vartheta.max_rad * (square ? 2 * u : 1.0);
+        const double sin_v = std::sin(vartheta);
+        double row = 0;
+        for (int k = 0; k < np; ++k) {
+            const SpecularCoordsd c{sigma, vartheta, (k + 0.5) * dphi};
+            const double cos_o = cos_theta_o(c);
+            if (cos_o <= 0) continue;
+            table.eval(c, std::span<float>(buf));
+            row += double(buf[size_t(band)]) * (cosine_weighted ? cos_o : 1.0);
+        }
+        sum += row * sin_v * dv_du;
+    }
+    // φ ∈ [0, π] covers half the circle about r; isotropy gives the other half.
+    return 2 * sum * du * dphi;
+}
+
+AlbedoMax table_max_albedo(const BrdfTable& table, int subdivisions) {
+    AlbedoMax best;
+    std::vector<double> sigmas_deg;
+    for (int s = 0; s <= 85; s += 5) sigmas_deg.push_back(s);
+    sigmas_deg.push_back(89);
+    for (double sd : sigmas_deg)
+        for (int b = 0; b < table.band_count(); ++b) {
+            const double a = table_directional_albedo(table, sd * kDeg, b, subdivisions);
+            if (a > best.albedo) best = {a, sd, b};
+        }
+    return best;
+}
+
+ReciprocityError table_reciprocity_error(const BrdfTable& table, int pairs, uint64_t seed) {
+    const int nb = table.band_count();
+    std::vector<double> floor(static_cast<size_t>(nb));
+    for (int b = 0; b < nb; ++b) floor[size_t(b)] = std::max(1e-3 * table.stats(b).mean, 1e-12);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    const double cos_max = std::cos(80 * kDeg);
+    auto direction = [&] {
+        const double z = cos_max + (1 - cos_max) * uni(rng);
+        return spherical_direction(std::acos(z), 2 * kPi * uni(rng));
+    };
+    std::vector<float> a(static_cast<size_t>(nb)), r(static_cast<size_t>(nb));
+    std::vector<double> err;
+    err.reserve(size_t(pairs) * size_t(nb));
+    for (int n = 0; n < pairs; ++n) {
+        const Vec3d wi = direction(), wo = direction();
+        table.eval(to_specular(wi, wo), std::span<float>(a));
+        table.eval(to_specular(wo, wi), std::span<float>(r));
+        for (int b = 0; b < nb; ++b) {
+            const double m = std::max(0.5 * (double(a[size_t(b)]) + double(r[size_t(b)])), floor[size_t(b)]);
+            err.push_back(std::abs(double(a[size_t(b)]) - double(r[size_t(b)])) / m);
+        }
+    }
+    ReciprocityError out;
+    if (err.empty()) return out;
+    std::sort(err.begin(), err.end());
+    out.median = err[err.size() / 2];
+    out.p95 = err[std::min(err.size() - 1, size_t(0.95 * double(err.size())))];
+    out.max = err.back();
+    return out;
+}
+
+Result<BandColor> BandColor::create(std::span<const TableBand> bands) {
+    BandColor c;
+    auto named = [&](const char* a, const char* b, const char* d) {
+        return bands.size() == 3 && bands[0].name == a && bands[1].name == b && bands[2].name == d;
+    };
+    if (named("r", "g", "b")) {
+        c.kind_ = Kind::Rgb;
+        c.white_ = d65_white(Observer::Cie1931_2deg);
+        return c;
+    }
+    if (named("x", "y", "z")) {
+        c.kind_ = Kind::Xyz;
+        c.white_ = d65_white(Observer::Cie1931_2deg);
+        return c;
+    }
+    std::vector<double> wl;
+    for (const TableBand& b : bands) {
+        if (!(b.center_nm > 0))
+            return unexpected(ErrorCode::Unsupported, "colour of bands: '" + b.name + "' is neither r,g,b, x,y,z nor a wavelength");
+        wl.push_back(b.center_nm);
+    }
+    auto w = spectral_to_xyz_weights(wl, Observer::Cie1964_10deg);
+    if (!w) return w.error();
+    c.kind_ = Kind::Spectral;
+    c.weights_ = std::move(*w);
+    c.white_ = d65_white(Observer::Cie1964_10deg);
+    return c;
+}
+
+Lab BandColor::lab(std::span<const double> f) const {
+    Xyz xyz;
+    if (kind_ == Kind::Spectral) {
+        std::vector<double> v(f.begin(), f.end());
+        for (double& x : v) x *= kPi;
+        xyz = apply(weights_, v);
+    } else if (kind_ == Kind::Rgb) {
+        BRDFKIT_CHECK(f.size() == 3);
+        xyz = linear_rec709_to_xyz({kPi * f[0], kPi * f[1], kPi * f[2]});
+    } else {
+        BRDFKIT_CHECK(f.size() == 3);
+        xyz = {kPi * f[0], kPi * f[1], kPi * f[2]};
+    }
+    return xyz_to_lab(xyz, white_);
+}
+
+Lab BandColor::lab(std::span<const float> f) const {
+    std::vector<double> v(f.begin(), f.end());
+    return lab(std::span<const double>(v));
+}
+
+const char* BandColor::observer_note() const {
+    switch (kind_) {
+        case Kind::Spectral: return "D65, CIE 1964 10 deg observer";
+        case Kind::Rgb: return "D65, Rec.709 RGB via its matrix (CIE 1931 2 deg; 10 deg needs spectral data)";
+        case Kind::Xyz: return "D65, CIE 1931 2 deg (XYZ bands as given)";
+    }
+    return "";
+}
+
+std::vector<MultiAngleGeometry> multi_angle_geometries() {
+    std::vector<MultiAngleGeometry> out;
+    for (int as : {-15, 15, 25, 45, 75, 110})
+        out.push_back({"45as" + std::to_string(as), aspecular_coords(45 * kDeg, as * kDeg)});
+    return out;
+}
+
+}  // namespace brdfkit

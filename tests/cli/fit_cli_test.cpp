@@ -1,0 +1,111 @@
+// brdfkit fit as a user runs it: sample set and session-folder inputs, the written table and
+// report, and the exit codes for bad input.
+#include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/data_formats/sample_set.h>
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <numbers>
+#include <random>
+
+namespace brdfkit {
+namespace {
+
+struct FitCliRun {
+    int exit_code = -1;
+    std::string out, err;
+};
+
+FitCliRun run_cli(const test::TempDir& dir, const std::string& args) {
+    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
+    const std::string cmd = std::string("'") + BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
+    const int status = std::system(cmd.c_str());
+    FitCliRun r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.out = test::read_bytes(out);
+    r.err = test::read_bytes(err);
+    return r;
+}
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+// A small noise-free sample set of a core preset, built here (cli_tests link data_formats only).
+SampleSet paint_samples(int n) {
+    auto paint = make_analytic_brdf("solid-red");
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(0, 1);
+    SampleSet set;
+    set.bands = {Band{"r", 0}, Band{"g", 0}, Band{"b", 0}};
+    set.metadata = {{"source", "fit_cli_test"}};
+    for (int i = 0; i < n; ++i) {
+        Sample s;
+        s.index = i;
+        s.theta_i_deg = 80 * u(rng);
+        s.phi_i_deg = 0;
+        s.theta_o_deg = 80 * u(rng);
+        s.phi_o_deg = 360 * u(rng) - 180;
+        fill_specular_coords(s);
+        const double k = std::numbers::pi / 180;
+        const Rgb f = (*paint)->eval(spherical_direction(s.theta_i_deg * k, 0.0),
+                                     spherical_direction(s.theta_o_deg * k, s.phi_o_deg * k));
+        s.f = {f.r, f.g, f.b};
+        s.u = {0.02 * f.r + 1e-4, 0.02 * f.g + 1e-4, 0.02 * f.b + 1e-4};
+        set.samples.push_back(s);
+    }
+    return set;
+}
+
+TEST(FitCli, FitsASampleSetAndWritesTableAndReport) {
+    test::TempDir dir;
+    ASSERT_TRUE(write_sample_set(paint_samples(1500), dir / "paint.samples.csv"));
+    FitCliRun r = run_cli(dir, "fit " + q(dir / "paint.samples.csv") + " --preset fast --out " + q(dir / "t.bkt") +
+                                   " --report " + q(dir / "report.json") + " --seed 3");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("held-out log-RMSE"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("fitting"), std::string::npos) << "progress on stderr: " << r.err;
+    auto table = read_brdf_table(dir / "t.bkt");
+    ASSERT_TRUE(table) << table.error().message;
+    EXPECT_EQ(table->grid().sigma.count, 23);
+    EXPECT_EQ(table->metadata()["input_file"], "paint.samples.csv");
+    const nlohmann::json rep = nlohmann::json::parse(test::read_bytes(dir / "report.json"));
+    EXPECT_EQ(rep["samples"]["held_out"], 150);
+    EXPECT_LT(rep["heldout_log_rmse"]["all"].get<double>(), 0.5);
+}
+
+TEST(FitCli, SessionFolderInput) {
+    test::TempDir dir;
+    std::filesystem::create_directory(dir / "session");
+    ASSERT_TRUE(write_sample_set(paint_samples(600), dir / "session" / "capture.samples.csv"));
+    FitCliRun r = run_cli(dir, "fit " + q(dir / "session") + " --preset fast --out " + q(dir / "t.bkt") + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["preset"], "fast");
+    // An empty folder names itself and what is missing.
+    std::filesystem::create_directory(dir / "empty");
+    FitCliRun e = run_cli(dir, "fit " + q(dir / "empty") + " --out " + q(dir / "x.bkt"));
+    EXPECT_EQ(e.exit_code, 1);
+    EXPECT_NE(e.err.find("no *.samples.csv"), std::string::npos) << e.err;
+}
+
+TEST(FitCli, BadInputAndUsage) {
+    test::TempDir dir;
+    FitCliRun missing = run_cli(dir, "fit " + q(dir / "nope.samples.csv") + " --out " + q(dir / "t.bkt"));
+    EXPECT_EQ(missing.exit_code, 1);
+    EXPECT_NE(missing.err.find("nope.samples.csv"), std::string::npos) << missing.err;
+    EXPECT_EQ(run_cli(dir, "fit x.samples.csv --preset ultra --out t.bkt").exit_code, 2);
+    EXPECT_EQ(run_cli(dir, "fit x.samples.csv").exit_code, 2);  // --out is required
+    ASSERT_TRUE(write_sample_set(paint_samples(5), dir / "tiny.samples.csv"));
+    FitCliRun tiny = run_cli(dir, "fit " + q(dir / "tiny.samples.csv") + " --out " + q(dir / "t.bkt"));
+    EXPECT_EQ(tiny.exit_code, 1);
+    EXPECT_NE(tiny.err.find("at least 20"), std::string::npos) << tiny.err;
+}
+
+}  // namespace
+}  // namespace brdfkit

@@ -1,0 +1,117 @@
+// Tests of fitting/table_fit.h and table_metrics.h: the residuals' Jacobians, the interpolation
+// weights against BrdfTable::eval, φ-constant singular lines, albedo integration, and stability.
+#include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/data_formats/merl.h>
+#include <brdfkit/fitting/analytic_fit.h>
+#include <brdfkit/fitting/synthetic_samples.h>
+#include <brdfkit/fitting/table_fit.h>
+#include <brdfkit/fitting/table_metrics.h>
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <numeric>
+#include <random>
+
+namespace brdfkit {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(TableFitCosts, HandWrittenJacobiansPassGradientChecker) {
+    // Forward numeric differences are good to ~1e-5 relative; a wrong derivative is off by O(1).
+    std::string log;
+    EXPECT_TRUE(internal::gradient_check_table_costs(200, 5, 1e-4, &log)) << log;
+}
+
+TEST(TableCorners, ReproduceBrdfTableEval) {
+    auto grid = parse_table_grid("fast");
+    ASSERT_TRUE(grid);
+    std::vector<float> v(size_t(grid->node_count()) * 2);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (float& x : v) x = float(u(rng));
+    auto table = BrdfTable::create(*grid, {{"a", 0}, {"b", 0}}, v);
+    ASSERT_TRUE(table);
+    for (int n = 0; n < 5000; ++n) {
+        // Include points beyond the axes' ends (clamped) and negative φ (folded).
+        const SpecularCoordsd c{1.7 * u(rng), 3.3 * u(rng), 7 * (u(rng) - 0.5)};
+        const TableCorners k = table_corners(*grid, c);
+        double sum_w = 0;
+        for (int band = 0; band < 2; ++band) {
+            double f = 0;
+            for (int j = 0; j < 8; ++j) f += k.weight[size_t(j)] * table->values()[size_t(k.node[size_t(j)] * 2 + band)];
+            EXPECT_NEAR(f, table->eval(c, band), 2e-6);
+        }
+        for (double x : k.weight) sum_w += x;
+        EXPECT_NEAR(sum_w, 1, 1e-12);
+    }
+}
+
+TEST(TableMetrics, AlbedoOfTabulatedLambertIsItsAlbedo) {
+    auto lambert = make_analytic_brdf("lambert-grey");
+    auto grid = parse_table_grid("balanced");
+    auto table = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return (*lambert)->eval(wi, wo); }, *grid);
+    ASSERT_TRUE(table);
+    // The horizon cut through cells is resolved by the 8×8 subdivision to ~1e-3.
+    for (double s : {0.0, 0.5, 1.0, 1.4})
+        EXPECT_NEAR(table_directional_albedo(*table, s, 1, 8), 0.5, 3e-3) << "sigma " << s;
+    // Without the cosine: ∫ (0.5/π) dω over the visible hemisphere = 1.
+    EXPECT_NEAR(table_directional_albedo(*table, 0.3, 0, 8, false), 1.0, 5e-3);
+    const ReciprocityError rec = table_reciprocity_error(*table, 2000);
+    EXPECT_LT(rec.max, 1e-5);
+}
+
+FitSamples samples_of(const SampleSet& set) {
+    std::vector<size_t> all(set.samples.size());
+    std::iota(all.begin(), all.end(), size_t(0));
+    return prepare_fit_samples(set, all, log_offsets(set, all));
+}
+
+TEST(TableFit, SingularLinesAreConstantInPhiAndValuesFinitePositive) {
+    auto truth = make_analytic_brdf("metallic-blue");
+    SyntheticSampleOptions so;
+    so.count = 3000;
+    auto set = synthesize_samples(**truth, so);
+    ASSERT_TRUE(set);
+    const FitSamples fs = samples_of(*set);
+    AnalyticFitOptions ao;
+    ao.max_lobes = 2;
+    auto prior = fit_analytic_prior(fs, ao);
+    ASSERT_TRUE(prior);
+    TableFitOptions to;
+    to.grid = *parse_table_grid("fast");
+    to.max_iterations = 6;
+    TableFitReport rep;
+    auto values = fit_table_values(fs, *prior, to, &rep);
+    ASSERT_TRUE(values) << values.error().message;
+    auto table = BrdfTable::create(to.grid, rgb_bands(), *values);
+    ASSERT_TRUE(table) << table.error().message;  // create() refuses NaN, Inf and negative values
+    const TableGrid& g = to.grid;
+    for (int b = 0; b < 3; ++b) {
+        for (int iv = 0; iv < g.vartheta.count; ++iv)
+            for (int ip = 1; ip < g.phi.count; ++ip) EXPECT_EQ(table->at(0, iv, ip, b), table->at(0, iv, 0, b));
+        for (int is = 0; is < g.sigma.count; ++is)
+            for (int ip = 1; ip < g.phi.count; ++ip) EXPECT_EQ(table->at(is, 0, ip, b), table->at(is, 0, 0, b));
+    }
+    EXPECT_EQ(rep.bands.size(), 3u);
+    EXPECT_LT(rep.unknowns_per_band, rep.nodes);
+    for (const TableBandReport& b : rep.bands) EXPECT_LT(b.final_cost, b.initial_cost);
+}
+
+TEST(TableFit, RejectsMismatchedPriorAndTinyGrids) {
+    FitSamples fs;
+    fs.bands = 3;
+    AnalyticPrior prior;
+    prior.diffuse = {0.5};
+    TableFitOptions to;
+    EXPECT_FALSE(fit_table_values(fs, prior, to));
+    prior.diffuse = {0.5, 0.5, 0.5};
+    to.grid.phi.count = 2;
+    auto r = fit_table_values(fs, prior, to);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("3 nodes"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace brdfkit
