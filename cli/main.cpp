@@ -18,8 +18,9 @@ int main(int argc, char** argv) {
     add_demo_command(app, commands);
     add_devices_command(app, commands);
     add_plan_command(app, commands);
-    add_capture_command(app, commands);
     add_fit_command(app, commands);
+    add_render_command(app, commands);
+    add_capture_command(app, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

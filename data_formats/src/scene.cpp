@@ -1,0 +1,628 @@
+// scene.cpp — the strict scene JSON parser of scene.h. Every object is read through a
+// KeyChecker that knows the valid keys of its JSON path, so a misspelt key is an error that
+// names it (silently ignoring "radious" would render the wrong scene).
+#include <brdfkit/data_formats/scene.h>
+
+#include <brdfkit/core/log.h>
+#include <brdfkit/data_formats/file_io.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <map>
+#include <numbers>
+#include <set>
+
+namespace brdfkit {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr uint64_t kMaxSceneFileBytes = uint64_t(16) << 20;
+
+// FNV-1a 64, streamed.
+struct Fnv1a {
+    uint64_t h = 14695981039346656037ull;
+    void add(std::string_view bytes) {
+        for (unsigned char c : bytes) {
+            h ^= c;
+            h *= 1099511628211ull;
+        }
+    }
+    std::string hex() const {
+        char buf[17];
+        std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+        return buf;
+    }
+};
+
+// Parsing context: the file name for messages and the base folder for relative paths.
+struct Ctx {
+    std::string name;
+    std::filesystem::path base_dir;
+    std::vector<std::filesystem::path> files;  // every file named, in order (for the hash)
+
+    Error error(ErrorCode code, const std::string& path, const std::string& what) const {
+        return Error{code, name + ": " + path + ": " + what};
+    }
+};
+
+std::string join(const std::vector<std::string>& v) {
+    std::string s;
+    for (const std::string& e : v) s += (s.empty() ? "" : ", ") + e;
+    return s;
+}
+
+// Fails on any key of `obj` that is not in `valid`.
+Result<void> check_keys(const Ctx& ctx, const json& obj, const std::string& path,
+                        const std::vector<std::string>& valid) {
+    if (!obj.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
+    for (auto it = obj.begin(); it != obj.end(); ++it)
+        if (std::find(valid.begin(), valid.end(), it.key()) == valid.end())
+            return ctx.error(ErrorCode::Malformed, path + "." + it.key(),
+                             "unknown key; valid keys: " + join(valid));
+    return {};
+}
+
+Result<double> get_number(const Ctx& ctx, const json& v, const std::string& path) {
+    if (!v.is_number()) return ctx.error(ErrorCode::Malformed, path, "expected a number, got " + v.dump());
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) return ctx.error(ErrorCode::InvalidArgument, path, "must be finite");
+    return d;
+}
+
+Result<double> get_number_in(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi,
+                             bool lo_open = false) {
+    auto d = get_number(ctx, v, path);
+    if (!d) return d;
+    if (*d < lo || *d > hi || (lo_open && *d == lo))
+        return ctx.error(ErrorCode::InvalidArgument, path,
+                         str(*d, " is outside ", lo_open ? "(" : "[", lo, ", ", hi, "]"));
+    return d;
+}
+
+Result<int> get_int_in(const Ctx& ctx, const json& v, const std::string& path, int lo, int hi) {
+    if (!v.is_number_integer() && !v.is_number_unsigned())
+        return ctx.error(ErrorCode::Malformed, path, "expected an integer, got " + v.dump());
+    const int64_t i = v.get<int64_t>();
+    if (i < lo || i > hi) {
+        const ErrorCode code = i > hi ? ErrorCode::LimitExceeded : ErrorCode::InvalidArgument;
+        return ctx.error(code, path, str(i, " is outside [", lo, ", ", hi, "]"));
+    }
+    return int(i);
+}
+
+Result<Vec3d> get_vec3(const Ctx& ctx, const json& v, const std::string& path) {
+    if (!v.is_array() || v.size() != 3)
+        return ctx.error(ErrorCode::Malformed, path, "expected an array of 3 numbers, got " + v.dump());
+    double c[3];
+    for (size_t i = 0; i < 3; ++i) {
+        auto d = get_number(ctx, v[i], path + "[" + std::to_string(i) + "]");
+        if (!d) return d.error();
+        c[i] = *d;
+    }
+    return Vec3d{c[0], c[1], c[2]};
+}
+
+// A colour: a number (grey) or [r, g, b], each component in [lo, hi].
+Result<Rgb> get_rgb(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi) {
+    if (v.is_number()) {
+        auto d = get_number_in(ctx, v, path, lo, hi);
+        if (!d) return d.error();
+        return Rgb{*d, *d, *d};
+    }
+    auto c = get_vec3(ctx, v, path);
+    if (!c) return c.error();
+    for (int i = 0; i < 3; ++i)
+        if ((*c)[i] < lo || (*c)[i] > hi)
+            return ctx.error(ErrorCode::InvalidArgument, path,
+                             str("component ", i, " = ", (*c)[i], " is outside [", lo, ", ", hi, "]"));
+    return Rgb{c->x, c->y, c->z};
+}
+
+Result<std::string> get_string(const Ctx& ctx, const json& v, const std::string& path) {
+    if (!v.is_string()) return ctx.error(ErrorCode::Malformed, path, "expected a string, got " + v.dump());
+    return v.get<std::string>();
+}
+
+// A file that must exist; relative to the scene's folder.
+Result<std::filesystem::path> get_file(Ctx& ctx, const json& v, const std::string& path) {
+    auto s = get_string(ctx, v, path);
+    if (!s) return s.error();
+    if (s->empty()) return ctx.error(ErrorCode::InvalidArgument, path, "empty file name");
+    std::filesystem::path p(*s);
+    if (p.is_relative()) p = ctx.base_dir / p;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec))
+        return ctx.error(ErrorCode::NotFound, path, "file " + p.string() + " does not exist");
+    ctx.files.push_back(p);
+    return p;
+}
+
+const json* find(const json& obj, const char* key) {
+    auto it = obj.find(key);
+    return it == obj.end() ? nullptr : &*it;
+}
+
+Result<void> parse_camera(const Ctx& ctx, const json& j, SceneCamera& cam) {
+    const std::string path = "camera";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"position", "target", "up", "vfov_deg", "hfov_deg", "resolution", "exposure_ev"}));
+    if (auto* v = find(j, "position")) {
+        auto p = get_vec3(ctx, *v, path + ".position");
+        if (!p) return p.error();
+        cam.position = *p;
+    }
+    if (auto* v = find(j, "target")) {
+        auto p = get_vec3(ctx, *v, path + ".target");
+        if (!p) return p.error();
+        cam.target = *p;
+    }
+    if (auto* v = find(j, "up")) {
+        auto p = get_vec3(ctx, *v, path + ".up");
+        if (!p) return p.error();
+        cam.up = *p;
+    }
+    if (auto* v = find(j, "resolution")) {
+        if (!v->is_array() || v->size() != 2)
+            return ctx.error(ErrorCode::Malformed, path + ".resolution", "expected [width, height], got " + v->dump());
+        auto w = get_int_in(ctx, (*v)[0], path + ".resolution[0]", 1, kMaxSceneImageSide);
+        if (!w) return w.error();
+        auto h = get_int_in(ctx, (*v)[1], path + ".resolution[1]", 1, kMaxSceneImageSide);
+        if (!h) return h.error();
+        cam.width = *w;
+        cam.height = *h;
+    }
+    const json* vf = find(j, "vfov_deg");
+    const json* hf = find(j, "hfov_deg");
+    if (vf && hf) return ctx.error(ErrorCode::InvalidArgument, path, "give vfov_deg or hfov_deg, not both");
+    if (vf) {
+        auto d = get_number_in(ctx, *vf, path + ".vfov_deg", 0, 179, true);
+        if (!d) return d.error();
+        cam.vfov_rad = *d * kDeg;
+    } else if (hf) {
+        auto d = get_number_in(ctx, *hf, path + ".hfov_deg", 0, 179, true);
+        if (!d) return d.error();
+        // Same image plane: tan(v/2) = tan(h/2) · H / W.
+        cam.vfov_rad = 2 * std::atan(std::tan(*d * kDeg / 2) * double(cam.height) / double(cam.width));
+    }
+    if (auto* v = find(j, "exposure_ev")) {
+        auto d = get_number_in(ctx, *v, path + ".exposure_ev", -64, 64);
+        if (!d) return d.error();
+        cam.exposure_ev = *d;
+    }
+    const Vec3d fwd = cam.target - cam.position;
+    if (length(fwd) == 0) return ctx.error(ErrorCode::InvalidArgument, path, "position and target coincide");
+    if (length(cross(fwd, cam.up)) <= 1e-9 * length(fwd) * length(cam.up))
+        return ctx.error(ErrorCode::InvalidArgument, path + ".up", "up is zero or parallel to the view direction");
+    return {};
+}
+
+Result<SceneMaterial> parse_material(Ctx& ctx, const std::string& name, const json& j) {
+    const std::string path = "materials." + name;
+    if (!j.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
+    SceneMaterial m;
+    m.name = name;
+    const json* t = find(j, "type");
+    if (!t) return ctx.error(ErrorCode::Malformed, path + ".type", "missing (lambert, ggx, analytic, table or merl)");
+    auto type = get_string(ctx, *t, path + ".type");
+    if (!type) return type.error();
+    if (*type == "lambert") {
+        m.type = SceneMaterialType::Lambert;
+        BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "albedo"}));
+        if (auto* v = find(j, "albedo")) {
+            auto c = get_rgb(ctx, *v, path + ".albedo", 0, 1);
+            if (!c) return c.error();
+            m.albedo = *c;
+        }
+    } else if (*type == "ggx") {
+        m.type = SceneMaterialType::Ggx;
+        BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "alpha", "eta", "tint"}));
+        if (auto* v = find(j, "alpha")) {
+            auto d = get_number_in(ctx, *v, path + ".alpha", kMinGgxAlpha, kMaxGgxAlpha);
+            if (!d) return d.error();
+            m.ggx.alpha = *d;
+        }
+        if (auto* v = find(j, "eta")) {
+            if (v->is_string() && v->get<std::string>() == "inf") {
+                m.ggx.eta = INFINITY;
+            } else {
+                auto d = get_number_in(ctx, *v, path + ".eta", 0, 100, true);
+                if (!d) return d.error();
+                m.ggx.eta = *d;
+            }
+        }
+        if (auto* v = find(j, "tint")) {
+            auto c = get_rgb(ctx, *v, path + ".tint", 0, 1);
+            if (!c) return c.error();
+            m.ggx.tint = *c;
+        }
+        if (auto ok = validate(m.ggx); !ok) return ctx.error(ErrorCode::InvalidArgument, path, ok.error().message);
+    } else if (*type == "analytic") {
+        m.type = SceneMaterialType::Analytic;
+        BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "preset"}));
+        const json* p = find(j, "preset");
+        if (!p) return ctx.error(ErrorCode::Malformed, path + ".preset", "missing");
+        auto s = get_string(ctx, *p, path + ".preset");
+        if (!s) return s.error();
+        if (auto b = make_analytic_brdf(*s); !b) return ctx.error(b.error().code, path + ".preset", b.error().message);
+        m.preset = *s;
+    } else if (*type == "table" || *type == "merl") {
+        m.type = *type == "table" ? SceneMaterialType::Table : SceneMaterialType::Merl;
+        if (m.type == SceneMaterialType::Table) {
+            BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "file"}));
+        } else {
+            BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "file", "positions"}));
+            if (auto* v = find(j, "positions")) {
+                auto s = get_string(ctx, *v, path + ".positions");
+                if (!s) return s.error();
+                if (*s != "center" && *s != "edge")
+                    return ctx.error(ErrorCode::InvalidArgument, path + ".positions", "'" + *s + "' is neither center nor edge");
+                m.merl_edge_positions = *s == "edge";
+            }
+        }
+        const json* f = find(j, "file");
+        if (!f) return ctx.error(ErrorCode::Malformed, path + ".file", "missing");
+        auto file = get_file(ctx, *f, path + ".file");
+        if (!file) return file.error();
+        m.file = *file;
+    } else {
+        return ctx.error(ErrorCode::InvalidArgument, path + ".type",
+                         "'" + *type + "' is not one of lambert, ggx, analytic, table, merl");
+    }
+    return m;
+}
+
+Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
+                                 const std::vector<SceneMaterial>& materials) {
+    const std::string path = "objects[" + std::to_string(index) + "]";
+    if (!j.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
+    SceneObject o;
+    const json* t = find(j, "type");
+    if (!t) return ctx.error(ErrorCode::Malformed, path + ".type", "missing (sphere, plane, box, torus, car or obj)");
+    auto type = get_string(ctx, *t, path + ".type");
+    if (!type) return type.error();
+    std::vector<std::string> keys = {"type", "name", "material", "center", "rotate_deg", "resolution"};
+    if (*type == "sphere") {
+        o.shape = SceneShape::Sphere;
+        keys.push_back("radius");
+    } else if (*type == "plane") {
+        o.shape = SceneShape::Plane;
+        keys.push_back("size");
+    } else if (*type == "box" || *type == "car") {
+        o.shape = *type == "box" ? SceneShape::Box : SceneShape::Car;
+        keys.push_back("size");
+    } else if (*type == "torus") {
+        o.shape = SceneShape::Torus;
+        keys.insert(keys.end(), {"major_radius", "minor_radius"});
+    } else if (*type == "obj") {
+        o.shape = SceneShape::Obj;
+        keys.insert(keys.end(), {"file", "normals", "scale"});
+    } else {
+        return ctx.error(ErrorCode::InvalidArgument, path + ".type",
+                         "'" + *type + "' is not one of sphere, plane, box, torus, car, obj");
+    }
+    BRDFKIT_TRY(check_keys(ctx, j, path, keys));
+    o.name = *type + std::to_string(index);
+    if (auto* v = find(j, "name")) {
+        auto s = get_string(ctx, *v, path + ".name");
+        if (!s) return s.error();
+        o.name = *s;
+    }
+    const json* m = find(j, "material");
+    if (!m) return ctx.error(ErrorCode::Malformed, path + ".material", "missing");
+    auto mat = get_string(ctx, *m, path + ".material");
+    if (!mat) return mat.error();
+    for (size_t k = 0; k < materials.size(); ++k)
+        if (materials[k].name == *mat) o.material_index = int(k);
+    if (o.material_index < 0) {
+        std::vector<std::string> names;
+        for (const SceneMaterial& sm : materials) names.push_back(sm.name);
+        return ctx.error(ErrorCode::InvalidArgument, path + ".material",
+                         "no material named '" + *mat + "'; defined: " + (names.empty() ? "none" : join(names)));
+    }
+    o.material = *mat;
+    if (auto* v = find(j, "center")) {
+        auto c = get_vec3(ctx, *v, path + ".center");
+        if (!c) return c.error();
+        o.center = *c;
+    }
+    if (auto* v = find(j, "rotate_deg")) {
+        auto c = get_vec3(ctx, *v, path + ".rotate_deg");
+        if (!c) return c.error();
+        o.rotate_rad = *c * kDeg;
+    }
+    if (auto* v = find(j, "resolution")) {
+        auto r = get_int_in(ctx, *v, path + ".resolution", 0, kMaxShapeResolution);
+        if (!r) return r.error();
+        o.resolution = *r;
+    }
+    auto positive = [&](const char* key, double& out) -> Result<void> {
+        if (auto* v = find(j, key)) {
+            auto d = get_number_in(ctx, *v, path + "." + key, 0, 1e9, true);
+            if (!d) return d.error();
+            out = *d;
+        }
+        return {};
+    };
+    BRDFKIT_TRY(positive("radius", o.radius));
+    BRDFKIT_TRY(positive("major_radius", o.major_radius));
+    BRDFKIT_TRY(positive("minor_radius", o.minor_radius));
+    if (o.shape == SceneShape::Torus && o.minor_radius >= o.major_radius)
+        return ctx.error(ErrorCode::InvalidArgument, path + ".minor_radius",
+                         str(o.minor_radius, " must be below major_radius ", o.major_radius, " (a ring torus)"));
+    if (auto* v = find(j, "size")) {
+        const std::string sp = path + ".size";
+        if (o.shape == SceneShape::Plane) {
+            if (!v->is_array() || v->size() != 2)
+                return ctx.error(ErrorCode::Malformed, sp, "expected [size_x, size_y], got " + v->dump());
+            for (size_t i = 0; i < 2; ++i) {
+                auto d = get_number_in(ctx, (*v)[i], sp + "[" + std::to_string(i) + "]", 0, 1e9, true);
+                if (!d) return d.error();
+                (i == 0 ? o.size.x : o.size.y) = *d;
+            }
+        } else {
+            auto c = get_vec3(ctx, *v, sp);
+            if (!c) return c.error();
+            if (!(c->x > 0 && c->y > 0 && c->z > 0))
+                return ctx.error(ErrorCode::InvalidArgument, sp, "every extent must be > 0");
+            o.size = *c;
+        }
+    } else if (o.shape == SceneShape::Car) {
+        o.size = {4.2, 1.8, 1.4};
+    }
+    if (o.shape == SceneShape::Obj) {
+        const json* f = find(j, "file");
+        if (!f) return ctx.error(ErrorCode::Malformed, path + ".file", "missing");
+        auto file = get_file(ctx, *f, path + ".file");
+        if (!file) return file.error();
+        o.file = *file;
+        if (auto* v = find(j, "normals")) {
+            auto s = get_string(ctx, *v, path + ".normals");
+            if (!s) return s.error();
+            if (*s == "file") o.normals = ObjNormals::File;
+            else if (*s == "smooth") o.normals = ObjNormals::Smooth;
+            else if (*s == "face") o.normals = ObjNormals::Face;
+            else return ctx.error(ErrorCode::InvalidArgument, path + ".normals", "'" + *s + "' is not file, smooth or face");
+        }
+        if (auto* v = find(j, "scale")) {
+            if (v->is_number()) {
+                auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e9, true);
+                if (!d) return d.error();
+                o.scale = {*d, *d, *d};
+            } else {
+                auto c = get_vec3(ctx, *v, path + ".scale");
+                if (!c) return c.error();
+                if (!(c->x > 0 && c->y > 0 && c->z > 0))
+                    return ctx.error(ErrorCode::InvalidArgument, path + ".scale", "every factor must be > 0");
+                o.scale = *c;
+            }
+        }
+    }
+    return o;
+}
+
+Result<void> parse_environment(Ctx& ctx, const json& j, SceneEnvironment& env) {
+    const std::string path = "environment";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"hdri", "uniform", "rotation_deg", "scale"}));
+    const json* h = find(j, "hdri");
+    const json* u = find(j, "uniform");
+    if (h && u) return ctx.error(ErrorCode::InvalidArgument, path, "give hdri or uniform, not both");
+    if (h) {
+        auto f = get_file(ctx, *h, path + ".hdri");
+        if (!f) return f.error();
+        env.kind = SceneEnvironment::Kind::Hdri;
+        env.file = *f;
+    } else if (u) {
+        auto c = get_rgb(ctx, *u, path + ".uniform", 0, 1e12);
+        if (!c) return c.error();
+        env.kind = SceneEnvironment::Kind::Uniform;
+        env.radiance = *c;
+    }
+    if (auto* v = find(j, "rotation_deg")) {
+        auto d = get_number_in(ctx, *v, path + ".rotation_deg", -3600, 3600);
+        if (!d) return d.error();
+        env.rotation_rad = *d * kDeg;
+    }
+    if (auto* v = find(j, "scale")) {
+        auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e12);
+        if (!d) return d.error();
+        env.scale = *d;
+    }
+    return {};
+}
+
+Result<SceneDirectionalLight> parse_light(const Ctx& ctx, size_t index, const json& j) {
+    const std::string path = "lights[" + std::to_string(index) + "]";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"type", "direction", "elevation_deg", "azimuth_deg", "irradiance", "angular_radius_deg"}));
+    SceneDirectionalLight l;
+    if (auto* t = find(j, "type")) {
+        auto s = get_string(ctx, *t, path + ".type");
+        if (!s) return s.error();
+        if (*s != "directional")
+            return ctx.error(ErrorCode::InvalidArgument, path + ".type", "'" + *s + "' is not directional");
+    }
+    const json* d = find(j, "direction");
+    const json* el = find(j, "elevation_deg");
+    const json* az = find(j, "azimuth_deg");
+    if (d && (el || az)) return ctx.error(ErrorCode::InvalidArgument, path, "give direction or elevation_deg/azimuth_deg, not both");
+    if (d) {
+        auto v = get_vec3(ctx, *d, path + ".direction");
+        if (!v) return v.error();
+        if (!(length(*v) > 0)) return ctx.error(ErrorCode::InvalidArgument, path + ".direction", "is the zero vector");
+        l.direction = normalize(*v);
+    } else if (el || az) {
+        if (!el || !az) return ctx.error(ErrorCode::Malformed, path, "elevation_deg and azimuth_deg go together");
+        auto e = get_number_in(ctx, *el, path + ".elevation_deg", -90, 90);
+        if (!e) return e.error();
+        auto a = get_number_in(ctx, *az, path + ".azimuth_deg", -3600, 3600);
+        if (!a) return a.error();
+        l.direction = direction_from_elevation_azimuth(*e * kDeg, *a * kDeg);
+    } else {
+        return ctx.error(ErrorCode::Malformed, path + ".direction", "missing (or elevation_deg and azimuth_deg)");
+    }
+    if (auto* v = find(j, "irradiance")) {
+        auto c = get_rgb(ctx, *v, path + ".irradiance", 0, 1e12);
+        if (!c) return c.error();
+        l.irradiance = *c;
+    }
+    if (auto* v = find(j, "angular_radius_deg")) {
+        auto r = get_number_in(ctx, *v, path + ".angular_radius_deg", 0, 45);
+        if (!r) return r.error();
+        l.angular_radius_rad = *r * kDeg;
+    }
+    return l;
+}
+
+Result<void> parse_render(const Ctx& ctx, const json& j, SceneRenderSettings& r) {
+    const std::string path = "render";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"spp", "time_s", "max_depth", "rr_depth", "seed", "threads"}));
+    if (auto* v = find(j, "spp")) {
+        auto i = get_int_in(ctx, *v, path + ".spp", 1, kMaxSceneSpp);
+        if (!i) return i.error();
+        r.spp = *i;
+    }
+    if (auto* v = find(j, "time_s")) {
+        auto d = get_number_in(ctx, *v, path + ".time_s", 0, 1e7);
+        if (!d) return d.error();
+        r.time_s = *d;
+    }
+    if (auto* v = find(j, "max_depth")) {
+        auto i = get_int_in(ctx, *v, path + ".max_depth", 1, kMaxSceneDepth);
+        if (!i) return i.error();
+        r.max_depth = *i;
+    }
+    if (auto* v = find(j, "rr_depth")) {
+        auto i = get_int_in(ctx, *v, path + ".rr_depth", 1, kMaxSceneDepth);
+        if (!i) return i.error();
+        r.rr_depth = *i;
+    }
+    if (auto* v = find(j, "seed")) {
+        if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<int64_t>() >= 0))
+            return ctx.error(ErrorCode::Malformed, path + ".seed", "expected a non-negative integer, got " + v->dump());
+        r.seed = v->get<uint64_t>();
+    }
+    if (auto* v = find(j, "threads")) {
+        auto i = get_int_in(ctx, *v, path + ".threads", 0, 1024);
+        if (!i) return i.error();
+        r.threads = *i;
+    }
+    return {};
+}
+
+Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
+    json j;
+    try {
+        j = json::parse(text.begin(), text.end());
+    } catch (const json::exception& e) {
+        return unexpected(ErrorCode::Malformed, ctx.name + ": not valid JSON: " + e.what());
+    }
+    BRDFKIT_TRY(check_keys(ctx, j, "(top level)", {"camera", "materials", "objects", "environment", "lights", "render"}));
+    SceneDescription s;
+    if (auto* v = find(j, "camera")) BRDFKIT_TRY(parse_camera(ctx, *v, s.camera));
+    if (auto* v = find(j, "materials")) {
+        if (!v->is_object()) return ctx.error(ErrorCode::Malformed, "materials", "expected an object NAME -> material");
+        for (auto it = v->begin(); it != v->end(); ++it) {
+            auto m = parse_material(ctx, it.key(), it.value());
+            if (!m) return m.error();
+            s.materials.push_back(std::move(*m));
+        }
+    }
+    if (auto* v = find(j, "objects")) {
+        if (!v->is_array()) return ctx.error(ErrorCode::Malformed, "objects", "expected an array");
+        if (v->size() > size_t(kMaxSceneObjects))
+            return ctx.error(ErrorCode::LimitExceeded, "objects", str(v->size(), " objects; at most ", kMaxSceneObjects));
+        for (size_t i = 0; i < v->size(); ++i) {
+            auto o = parse_object(ctx, i, (*v)[i], s.materials);
+            if (!o) return o.error();
+            s.objects.push_back(std::move(*o));
+        }
+    }
+    if (auto* v = find(j, "environment")) BRDFKIT_TRY(parse_environment(ctx, *v, s.environment));
+    if (auto* v = find(j, "lights")) {
+        if (!v->is_array()) return ctx.error(ErrorCode::Malformed, "lights", "expected an array");
+        if (v->size() > 1024) return ctx.error(ErrorCode::LimitExceeded, "lights", "more than 1024 lights");
+        for (size_t i = 0; i < v->size(); ++i) {
+            auto l = parse_light(ctx, i, (*v)[i]);
+            if (!l) return l.error();
+            s.lights.push_back(*l);
+        }
+    }
+    if (auto* v = find(j, "render")) BRDFKIT_TRY(parse_render(ctx, *v, s.render));
+
+    // The hash covers the text and the content of every named file.
+    Fnv1a h;
+    h.add(text);
+    for (const std::filesystem::path& f : ctx.files) {
+        auto bytes = read_file_bytes(f);
+        if (!bytes) return unexpected(bytes.error().code, ctx.name + ": " + bytes.error().message);
+        h.add(f.filename().string());
+        h.add(*bytes);
+    }
+    s.hash = h.hex();
+    return s;
+}
+
+}  // namespace
+
+const char* to_string(SceneMaterialType type) {
+    switch (type) {
+        case SceneMaterialType::Lambert: return "lambert";
+        case SceneMaterialType::Ggx: return "ggx";
+        case SceneMaterialType::Analytic: return "analytic";
+        case SceneMaterialType::Table: return "table";
+        case SceneMaterialType::Merl: return "merl";
+    }
+    return "?";
+}
+
+const char* to_string(SceneShape shape) {
+    switch (shape) {
+        case SceneShape::Sphere: return "sphere";
+        case SceneShape::Plane: return "plane";
+        case SceneShape::Box: return "box";
+        case SceneShape::Torus: return "torus";
+        case SceneShape::Car: return "car";
+        case SceneShape::Obj: return "obj";
+    }
+    return "?";
+}
+
+std::string SceneCamera::to_string() const {
+    return str("camera{position ", position.to_string(), ", target ", target.to_string(), ", vfov ",
+               vfov_rad / kDeg, " deg, ", width, "x", height, ", exposure ", exposure_ev, " EV}");
+}
+
+std::string SceneDescription::to_string() const {
+    const char* env = environment.kind == SceneEnvironment::Kind::Hdri      ? "hdri"
+                      : environment.kind == SceneEnvironment::Kind::Uniform ? "uniform"
+                                                                            : "none";
+    return str("scene{", objects.size(), " objects, ", materials.size(), " materials, environment ", env, ", ",
+               lights.size(), " directional lights, ", camera.to_string(), ", hash ", hash, "}");
+}
+
+Vec3d direction_from_elevation_azimuth(double elevation_rad, double azimuth_rad) {
+    const double ce = std::cos(elevation_rad);
+    return {ce * std::cos(azimuth_rad), ce * std::sin(azimuth_rad), std::sin(elevation_rad)};
+}
+
+Result<SceneDescription> parse_scene(std::string_view json_text, const std::filesystem::path& base_dir,
+                                     std::string_view name) {
+    Ctx ctx{std::string(name), base_dir, {}};
+    return parse_scene_impl(ctx, json_text);
+}
+
+Result<SceneDescription> read_scene(const std::filesystem::path& file) {
+    auto bytes = read_file_bytes(file, kMaxSceneFileBytes);
+    if (!bytes) return bytes.error();
+    Ctx ctx{file.string(), file.parent_path(), {}};
+    auto s = parse_scene_impl(ctx, *bytes);
+    if (s) s->file = file;
+    return s;
+}
+
+}  // namespace brdfkit

@@ -1,0 +1,72 @@
+// integrator.h — the path tracer: unidirectional paths from the camera with next-event
+// estimation to the environment and every directional light at each vertex, BRDF importance
+// sampling for the continuation, multiple importance sampling with the power heuristic
+// (Veach 1997) between the two for every non-delta light, and Russian roulette.
+//
+// Radiometry: pixel values are radiance in the scene's units (W/(sr·m²) for an HDRI in
+// physical units), averaged over the pixel's footprint (box filter, uniform jitter).
+// Surfaces are two-sided and reflect only: a direction on the other side of the geometric
+// surface than the viewer carries nothing, so shading normals cannot leak light through.
+//
+// Determinism: sample s of pixel p draws from Pcg32::for_sample(seed, p, s); the image for a
+// seed and sample count is identical at any thread count, tile size or pass split (also with
+// a time budget, which only decides how many samples there are).
+#pragma once
+#include <brdfkit/core/progress.h>
+#include <brdfkit/core/result.h>
+#include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/render/render_scene.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace brdfkit {
+
+// Which strategies estimate light arriving from the environment and disc lights. Delta
+// lights can only be reached by next-event estimation, so BrdfOnly ignores them.
+enum class LightStrategy { Mis, BrdfOnly, LightOnly };
+const char* to_string(LightStrategy strategy);
+
+struct RenderOptions {
+    int spp = 16;                 // samples per pixel, when time_budget_s == 0
+    double time_budget_s = 0;     // > 0: add samples in passes until this much time is used
+    int max_depth = 8;            // surface interactions per path (1 = direct light only)
+    int rr_depth = 3;             // Russian roulette from this interaction on
+    uint64_t seed = 1;
+    int threads = 0;              // 0: every core
+    LightStrategy strategy = LightStrategy::Mis;
+    bool env_compensation = true; // MIS compensation of the environment sampler (Mis only)
+    bool keep_variance = false;   // also return the per-pixel variance of the mean luminance
+    int tile_size = 16;
+};
+
+struct RenderStats {
+    int spp = 0;
+    double seconds = 0;            // wall time of the sampling passes
+    int64_t camera_samples = 0;
+    int64_t rays = 0;              // intersect + occluded queries
+    int threads = 0;
+    std::string to_string() const;
+};
+
+struct RenderResult {
+    HdrImage image;                        // linear RGB radiance, camera width × height
+    std::vector<float> luminance_variance; // per pixel, variance of the mean's Rec.709 Y (keep_variance)
+    RenderStats stats;
+};
+
+// Errors: InvalidArgument for options out of range (spp < 1, max_depth < 1, ...).
+[[nodiscard]] Result<RenderResult> render(const RenderScene& scene, const RenderOptions& options,
+                                          const ProgressCallback& progress = {});
+
+// One ray query of a path, recorded for the benchmark of bare Embree against the tracer.
+struct RecordedRay {
+    Vec3f origin, direction;
+    float t_near = 0, t_far = 0;
+    bool shadow = false;  // occluded() rather than intersect()
+};
+// Traces the first `max_samples` camera samples (pixel order, sample 0 of each pixel, then 1,
+// ...) single-threaded and returns every ray query they made, in order.
+std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptions& options, int64_t max_samples);
+
+}  // namespace brdfkit

@@ -1,0 +1,213 @@
+// environment.cpp — the environment map and directional lights of environment.h.
+#include <brdfkit/render/environment.h>
+
+#include <brdfkit/core/check.h>
+#include <brdfkit/core/frame.h>
+#include <brdfkit/core/log.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace brdfkit {
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+double luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
+}  // namespace
+
+Environment Environment::uniform(const Rgb& radiance) {
+    Environment e;
+    e.kind_ = Kind::Uniform;
+    e.uniform_ = radiance;
+    e.mean_ = radiance;
+    return e;
+}
+
+Result<Environment> Environment::from_image(const HdrImage& image, double rotation_rad, double scale) {
+    BRDFKIT_TRY(image.validate());
+    if (!(scale >= 0) || !std::isfinite(scale))
+        return unexpected(ErrorCode::InvalidArgument, str("environment scale ", scale, " must be finite and >= 0"));
+    Environment e;
+    e.kind_ = Kind::Image;
+    e.width_ = image.width;
+    e.height_ = image.height;
+    e.rotation_ = rotation_rad;
+    e.cos_rot_ = std::cos(rotation_rad);
+    e.sin_rot_ = std::sin(rotation_rad);
+    e.rgb_.resize(image.pixel_count() * 3);
+    e.row_solid_angle_.resize(size_t(image.height));
+    for (int y = 0; y < image.height; ++y) e.row_solid_angle_[size_t(y)] = equirect_pixel_solid_angle(y, image.width, image.height);
+    std::vector<double> w(image.pixel_count()), wc(image.pixel_count());
+    double sum_omega_y = 0, sum[3] = {0, 0, 0};
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+            const size_t p = size_t(y) * size_t(image.width) + size_t(x);
+            for (int c = 0; c < 3; ++c) {
+                const float v = image.at(x, y, c);
+                if (!std::isfinite(v) || v < 0)
+                    return unexpected(ErrorCode::InvalidArgument,
+                                      str("environment pixel (", x, ", ", y, ") channel ", c, " is ", v,
+                                          "; radiance must be finite and >= 0"));
+                e.rgb_[3 * p + size_t(c)] = float(double(v) * scale);
+                sum[c] += double(v) * scale * e.row_solid_angle_[size_t(y)];
+            }
+            const double Y = luminance(e.rgb_[3 * p], e.rgb_[3 * p + 1], e.rgb_[3 * p + 2]);
+            w[p] = Y * e.row_solid_angle_[size_t(y)];
+            sum_omega_y += w[p];
+        }
+    const double mean_y = sum_omega_y / (4 * kPi);
+    e.mean_ = {sum[0] / (4 * kPi), sum[1] / (4 * kPi), sum[2] / (4 * kPi)};
+    bool any = false;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+            const size_t p = size_t(y) * size_t(image.width) + size_t(x);
+            const double Y = luminance(e.rgb_[3 * p], e.rgb_[3 * p + 1], e.rgb_[3 * p + 2]);
+            wc[p] = std::max(Y - mean_y, 0.0) * e.row_solid_angle_[size_t(y)];
+            any = any || wc[p] > 0;
+        }
+    e.plain_ = Distribution1D(w);
+    // A constant map has nothing above its mean: compensation would leave no distribution.
+    e.compensated_ = any ? Distribution1D(wc) : e.plain_;
+    if (sum_omega_y <= 0) e.kind_ = Kind::None;  // all black: nothing to sample or see
+    return e;
+}
+
+int Environment::pixel_of(const Vec3d& dir) const {
+    // World azimuth φ sees image azimuth φ − rotation: rotate the direction by −rotation.
+    const double x = cos_rot_ * dir.x + sin_rot_ * dir.y, y = -sin_rot_ * dir.x + cos_rot_ * dir.y;
+    // equirect_uv's mapping (u = (π − φ)/2π, v = θ/π) inlined with sqrt instead of hypot: the
+    // lookup runs several times per path vertex. Exact agreement at pixel edges is not needed
+    // (sample() and pdf() both go through here).
+    const double rho = std::sqrt(x * x + y * y);
+    const double v = std::atan2(rho, dir.z) * (1 / kPi);
+    double u = rho > 0 ? 0.5 - std::atan2(y, x) * (0.5 / kPi) : 0.5;
+    if (u >= 1) u -= 1;
+    const int px = std::clamp(int(u * width_), 0, width_ - 1);
+    const int py = std::clamp(int(v * height_), 0, height_ - 1);
+    return py * width_ + px;
+}
+
+Rgb Environment::eval_pdf(const Vec3d& dir, EnvSampling mode, double& pdf) const {
+    switch (kind_) {
+        case Kind::None: pdf = 0; return {};
+        case Kind::Uniform: pdf = 1 / (4 * kPi); return uniform_;
+        case Kind::Image: {
+            const int p = pixel_of(dir);
+            pdf = dist(mode).probability(p) / row_solid_angle_[size_t(p / width_)];
+            const size_t k = 3 * size_t(p);
+            return {rgb_[k], rgb_[k + 1], rgb_[k + 2]};
+        }
+    }
+    pdf = 0;
+    return {};
+}
+
+Rgb Environment::eval(const Vec3d& dir) const {
+    switch (kind_) {
+        case Kind::None: return {};
+        case Kind::Uniform: return uniform_;
+        case Kind::Image: {
+            const size_t p = size_t(pixel_of(dir));
+            return {rgb_[3 * p], rgb_[3 * p + 1], rgb_[3 * p + 2]};
+        }
+    }
+    return {};
+}
+
+std::optional<LightSample> Environment::sample(double u1, double u2, EnvSampling mode) const {
+    if (kind_ == Kind::None) return std::nullopt;
+    if (kind_ == Kind::Uniform) {
+        const double z = 1 - 2 * u1, r = std::sqrt(std::max(0.0, 1 - z * z)), phi = 2 * kPi * u2;
+        return LightSample{{r * std::cos(phi), r * std::sin(phi), z}, uniform_, 1 / (4 * kPi), false};
+    }
+    const Distribution1D::Pick pick = dist(mode).sample(u1);
+    const int y = pick.index / width_, x = pick.index % width_;
+    // Uniform in solid angle within the pixel: cos θ uniform between the row's edges, u uniform.
+    const double c0 = std::cos(kPi * y / height_), c1 = std::cos(kPi * (y + 1) / height_);
+    const double cos_t = std::clamp(c0 + pick.remapped * (c1 - c0), -1.0, 1.0);
+    const double sin_t = std::sqrt(std::max(0.0, 1 - cos_t * cos_t));
+    const double u = (x + u2) / width_;
+    const double phi = kPi - 2 * kPi * u + rotation_;  // image azimuth + rotation = world azimuth
+    LightSample s;
+    s.direction = {sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t};
+    // The picked pixel's radiance and density: the direction lies inside it by construction
+    // (a neighbour only through rounding within ~1e-16 of an edge).
+    s.pdf = pick.probability / row_solid_angle_[size_t(y)];
+    const size_t k = 3 * size_t(pick.index);
+    s.radiance = {rgb_[k], rgb_[k + 1], rgb_[k + 2]};
+    if (!(s.pdf > 0)) return std::nullopt;
+    return s;
+}
+
+double Environment::pdf(const Vec3d& dir, EnvSampling mode) const {
+    switch (kind_) {
+        case Kind::None: return 0;
+        case Kind::Uniform: return 1 / (4 * kPi);
+        case Kind::Image: {
+            const int p = pixel_of(dir);
+            return dist(mode).probability(p) / row_solid_angle_[size_t(p / width_)];
+        }
+    }
+    return 0;
+}
+
+Rgb Environment::mean_radiance() const { return mean_; }
+
+std::string Environment::to_string() const {
+    switch (kind_) {
+        case Kind::None: return "environment{black}";
+        case Kind::Uniform: return "environment{uniform " + uniform_.to_string() + "}";
+        case Kind::Image:
+            return str("environment{", width_, "x", height_, " equirect, rotation ", rotation_ * 180 / kPi,
+                       " deg, mean radiance ", mean_.to_string(), "}");
+    }
+    return "environment{?}";
+}
+
+DirectionalLight::DirectionalLight(const Vec3d& direction, const Rgb& irradiance, double r)
+    : irradiance_(irradiance) {
+    BRDFKIT_CHECK_MSG(length(direction) > 0, "directional light with a zero direction");
+    BRDFKIT_CHECK_MSG(irradiance.r >= 0 && irradiance.g >= 0 && irradiance.b >= 0, "negative irradiance");
+    BRDFKIT_CHECK_MSG(r >= 0 && r < kPi / 2, "angular radius " << r);
+    dir_ = normalize(direction);
+    const Framed f = Framed::from_normal(dir_);
+    s_ = f.s;
+    t_ = f.t;
+    if (r > 0) {
+        cos_radius_ = std::cos(r);
+        // 1 − cos r = 2 sin²(r/2) without cancellation for the sun's 0.265°.
+        const double sh = std::sin(r / 2);
+        one_minus_cos_ = 2 * sh * sh;
+        solid_angle_ = 2 * kPi * one_minus_cos_;
+        const double sr = std::sin(r);
+        const double k = 1 / (kPi * sr * sr);
+        radiance_ = {irradiance.r * k, irradiance.g * k, irradiance.b * k};
+    }
+}
+
+Rgb DirectionalLight::eval(const Vec3d& dir) const {
+    if (is_delta()) return {};
+    // Inside the disc: 1 − cos(angle) <= 1 − cos r, in the cancellation-free form.
+    const double d = length(dir - dir_);  // = 2 sin(angle/2)
+    return 0.5 * d * d <= one_minus_cos_ ? radiance_ : Rgb{};
+}
+
+LightSample DirectionalLight::sample(double u1, double u2) const {
+    if (is_delta()) return {dir_, irradiance_, 0, true};
+    // Uniform in the cap: 1 − cos θ uniform in [0, 1 − cos r].
+    const double omc = u1 * one_minus_cos_;
+    const double sin_t = std::sqrt(std::max(0.0, omc * (2 - omc)));
+    const double cos_t = 1 - omc;
+    const double phi = 2 * kPi * u2;
+    const Vec3d d = s_ * (sin_t * std::cos(phi)) + t_ * (sin_t * std::sin(phi)) + dir_ * cos_t;
+    return {d, radiance_, 1 / solid_angle_, false};
+}
+
+double DirectionalLight::pdf(const Vec3d& dir) const {
+    if (is_delta()) return 0;
+    const double d = length(dir - dir_);
+    return 0.5 * d * d <= one_minus_cos_ ? 1 / solid_angle_ : 0;
+}
+
+}  // namespace brdfkit

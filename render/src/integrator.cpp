@@ -1,0 +1,322 @@
+// integrator.cpp — the path tracer of integrator.h.
+#include <brdfkit/render/integrator.h>
+
+#include <brdfkit/core/check.h>
+#include <brdfkit/core/frame.h>
+#include <brdfkit/core/log.h>
+#include <brdfkit/render/rng.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+namespace brdfkit {
+
+namespace {
+
+const Logger kLog("render");
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr double kOffsetUlps = 32;
+
+// Colours as Vec3d inside the tracer (Rgb has no arithmetic).
+Vec3d v3(const Rgb& c) { return {c.r, c.g, c.b}; }
+Vec3d mul(const Vec3d& a, const Vec3d& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+double max3(const Vec3d& a) { return std::max({a.x, a.y, a.z}); }
+bool finite3(const Vec3d& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+double lum(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+
+double power_heuristic(double pa, double pb) {
+    if (std::isinf(pa)) return 1;
+    const double a = pa * pa, b = pb * pb;
+    return a + b > 0 ? a / (a + b) : 0;
+}
+
+struct Tracer {
+    const RenderScene& scene;
+    const RenderOptions& opt;
+    EnvSampling env_mode;
+    std::vector<RecordedRay>* record = nullptr;
+    int64_t rays = 0;
+
+    RayHit intersect(const Vec3d& o, const Vec3d& d) {
+        ++rays;
+        const Vec3f of(o), df(d);
+        if (record) record->push_back({of, df, 0.0f, kInf, false});
+        return scene.embree().intersect(of, df, 0.0f, kInf);
+    }
+    bool occluded(const Vec3d& o, const Vec3d& d) {
+        ++rays;
+        const Vec3f of(o), df(d);
+        if (record) record->push_back({of, df, 0.0f, kInf, true});
+        return scene.embree().occluded(of, df, 0.0f, kInf);
+    }
+
+    // Emission arriving along an escaped ray `d`, MIS-weighted against the BRDF pdf that chose
+    // it (brdf_pdf < 0: a camera ray, always counted in full).
+    Vec3d escaped(const Vec3d& d, double brdf_pdf) const {
+        const Environment& env = scene.environment();
+        Vec3d L{0, 0, 0};
+        const bool full = brdf_pdf < 0 || opt.strategy == LightStrategy::BrdfOnly;
+        if (!full && opt.strategy == LightStrategy::LightOnly) return L;
+        if (!env.is_black()) {
+            double env_pdf = 0;
+            const Vec3d le = v3(env.eval_pdf(d, env_mode, env_pdf));
+            L += full ? le : le * power_heuristic(brdf_pdf, env_pdf);
+        }
+        for (const DirectionalLight& light : scene.lights()) {
+            if (light.is_delta()) continue;
+            const double p = light.pdf(d);
+            if (p <= 0) continue;
+            L += v3(light.eval(d)) * (full ? 1.0 : power_heuristic(brdf_pdf, p));
+        }
+        return L;
+    }
+
+    Vec3d trace(Vec3d o, Vec3d d, Pcg32& rng) {
+        Vec3d L{0, 0, 0}, beta{1, 1, 1};
+        double brdf_pdf = -1;  // the camera ray
+        for (int vertex = 1;; ++vertex) {
+            const RayHit hit = intersect(o, d);
+            if (!hit.hit) {
+                L += mul(beta, escaped(d, brdf_pdf));
+                break;
+            }
+            if (vertex > opt.max_depth) break;
+            const TriangleMesh& mesh = scene.mesh(hit.geometry);
+            const size_t t = size_t(hit.primitive) * 3;
+            const uint32_t i0 = mesh.indices[t], i1 = mesh.indices[t + 1], i2 = mesh.indices[t + 2];
+            const double b1 = hit.u, b2 = hit.v, b0 = 1 - b1 - b2;
+            const Vec3d p0(mesh.positions[i0]), p1(mesh.positions[i1]), p2(mesh.positions[i2]);
+            // The hit point from barycentrics lies on the triangle's plane (up to double
+            // rounding), unlike o + t·d, whose error grows with t.
+            const Vec3d p = p0 * b0 + p1 * b1 + p2 * b2;
+            const Vec3d wo = -d;
+            Vec3d ng = cross(p1 - p0, p2 - p0);
+            const double ng_len = length(ng);
+            if (!(ng_len > 0)) break;  // degenerate triangle: Embree should not report it
+            ng = ng / ng_len;
+            if (dot(ng, wo) < 0) ng = -ng;  // two-sided: face the viewer
+            Vec3d ns = ng;
+            if (!mesh.normals.empty()) {
+                const Vec3d n = Vec3d(mesh.normals[i0]) * b0 + Vec3d(mesh.normals[i1]) * b1 + Vec3d(mesh.normals[i2]) * b2;
+                const double nl = length(n);
+                if (nl > 0) ns = n / nl;
+                if (dot(ns, ng) < 0) ns = -ns;
+            }
+            Framed frame = Framed::from_normal(ns);
+            Vec3d wo_l = frame.to_local(wo);
+            if (wo_l.z <= 1e-7) {
+                // The viewer is below the interpolated normal's horizon (silhouettes of coarse
+                // meshes): shade with the geometric normal instead.
+                frame = Framed::from_normal(ng);
+                wo_l = frame.to_local(wo);
+            }
+            if (wo_l.z <= 0) break;
+            const Material& mat = scene.material_of(hit.geometry);
+            // Offset along the geometric normal toward the side the new ray leaves on (always
+            // the viewer's side here: reflection only), 32 float ulps of the point's largest
+            // coordinate: Embree's float intersection and the float vertices are accurate to a
+            // few ulps, and the offset stays far below the gap of thin geometry (1e-4 m at 5 m
+            // is ~200 ulps).
+            const double extent = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z), 1e-3});
+            const Vec3d origin = p + ng * (kOffsetUlps * double(FLT_EPSILON) * extent);
+
+            // Next-event estimation.
+            if (opt.strategy != LightStrategy::BrdfOnly) {
+                auto add_light = [&](const LightSample& ls) {
+                    if (dot(ls.direction, ng) <= 0) return;
+                    const Vec3d wi_l = frame.to_local(ls.direction);
+                    if (wi_l.z <= 0) return;
+                    const Vec3d f = v3(mat.eval(wi_l, wo_l));
+                    if (max3(f) <= 0) return;
+                    if (occluded(origin, ls.direction)) return;
+                    if (ls.delta) {
+                        L += mul(beta, mul(f, v3(ls.radiance))) * wi_l.z;  // radiance holds E
+                        return;
+                    }
+                    const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, mat.pdf(wo_l, wi_l)) : 1.0;
+                    L += mul(beta, mul(f, v3(ls.radiance))) * (wi_l.z * w / ls.pdf);
+                };
+                const double ue1 = rng.uniform(), ue2 = rng.uniform();
+                if (auto ls = scene.environment().sample(ue1, ue2, env_mode)) add_light(*ls);
+                for (const DirectionalLight& light : scene.lights()) {
+                    const double ul1 = rng.uniform(), ul2 = rng.uniform();
+                    add_light(light.sample(ul1, ul2));
+                }
+            }
+
+            // Continue the path by sampling the BRDF.
+            const auto bs = mat.sample(wo_l, rng);
+            if (!bs) break;
+            const Vec3d wi = frame.from_local(bs->wi);
+            if (dot(wi, ng) <= 0) break;  // below the geometric surface: would pass through it
+            beta = mul(beta, v3(bs->f)) * (bs->wi.z / bs->pdf);
+            if (!finite3(beta) || max3(beta) <= 0) break;
+            brdf_pdf = bs->pdf;
+            o = origin;
+            d = wi;
+            if (vertex >= opt.rr_depth) {
+                const double q = std::min(0.95, max3(beta));
+                if (rng.uniform() >= q) break;
+                beta = beta / q;
+            }
+        }
+        return finite3(L) ? L : Vec3d{0, 0, 0};
+    }
+};
+
+Result<void> check_options(const RenderOptions& o) {
+    if (o.spp < 1 && o.time_budget_s <= 0) return unexpected(ErrorCode::InvalidArgument, str("spp ", o.spp, " must be >= 1"));
+    if (o.max_depth < 1) return unexpected(ErrorCode::InvalidArgument, str("max_depth ", o.max_depth, " must be >= 1"));
+    if (o.rr_depth < 1) return unexpected(ErrorCode::InvalidArgument, str("rr_depth ", o.rr_depth, " must be >= 1"));
+    if (o.tile_size < 1) return unexpected(ErrorCode::InvalidArgument, str("tile_size ", o.tile_size, " must be >= 1"));
+    if (o.threads < 0) return unexpected(ErrorCode::InvalidArgument, str("threads ", o.threads, " must be >= 0"));
+    if (!(o.time_budget_s >= 0) || !std::isfinite(o.time_budget_s))
+        return unexpected(ErrorCode::InvalidArgument, str("time budget ", o.time_budget_s, " s"));
+    return {};
+}
+
+EnvSampling env_mode_for(const RenderOptions& o) {
+    return o.strategy == LightStrategy::Mis && o.env_compensation ? EnvSampling::Compensated : EnvSampling::Plain;
+}
+
+}  // namespace
+
+const char* to_string(LightStrategy s) {
+    switch (s) {
+        case LightStrategy::Mis: return "mis";
+        case LightStrategy::BrdfOnly: return "brdf-only";
+        case LightStrategy::LightOnly: return "light-only";
+    }
+    return "?";
+}
+
+std::string RenderStats::to_string() const {
+    return str("render stats{", spp, " spp, ", seconds, " s, ", camera_samples, " camera samples, ", rays, " rays, ",
+               threads, " threads}");
+}
+
+Result<RenderResult> render(const RenderScene& scene, const RenderOptions& options, const ProgressCallback& progress) {
+    BRDFKIT_TRY(check_options(options));
+    const PinholeCamera& cam = scene.camera();
+    const int W = cam.width(), H = cam.height();
+    const size_t n = size_t(W) * size_t(H);
+    std::vector<double> sum(3 * n, 0.0), sum_y2(options.keep_variance ? n : 0, 0.0);
+    const int ts = options.tile_size;
+    const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts, tiles = tiles_x * tiles_y;
+    const EnvSampling env_mode = env_mode_for(options);
+    std::atomic<int64_t> rays{0};
+    std::mutex progress_mutex;
+    std::atomic<int64_t> tiles_done{0};
+
+    tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    const bool timed = options.time_budget_s > 0;
+    const int64_t total_progress = timed ? 1000 : int64_t(tiles);
+
+    // Samples [s0, s1) of every pixel.
+    auto run_pass = [&](int s0, int s1) {
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
+                for (int tile = r.begin(); tile < r.end(); ++tile) {
+                    Tracer tracer{scene, options, env_mode};
+                    const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
+                    for (int y = y0; y < std::min(y0 + ts, H); ++y)
+                        for (int x = x0; x < std::min(x0 + ts, W); ++x) {
+                            const size_t pix = size_t(y) * size_t(W) + size_t(x);
+                            Vec3d acc{0, 0, 0};
+                            double acc_y2 = 0;
+                            for (int s = s0; s < s1; ++s) {
+                                Pcg32 rng = Pcg32::for_sample(options.seed, pix, uint64_t(s));
+                                const double jx = rng.uniform(), jy = rng.uniform();
+                                const Vec3d L = tracer.trace(cam.position(), cam.direction(x + jx, y + jy), rng);
+                                acc += L;
+                                acc_y2 += lum(L) * lum(L);
+                            }
+                            sum[3 * pix] += acc.x;
+                            sum[3 * pix + 1] += acc.y;
+                            sum[3 * pix + 2] += acc.z;
+                            if (options.keep_variance) sum_y2[pix] += acc_y2;
+                        }
+                    rays += tracer.rays;
+                    const int64_t done = ++tiles_done;
+                    if (progress && !timed) {
+                        // One caller at a time (the callback need not be thread-safe); a busy
+                        // lock skips an update, except the last, which waits for it.
+                        std::unique_lock lock(progress_mutex, std::defer_lock);
+                        if (done == tiles) lock.lock();
+                        else (void)lock.try_lock();
+                        if (lock.owns_lock()) progress(Progress{"rendering", done, total_progress});
+                    }
+                }
+            });
+        });
+    };
+
+    int spp_done = 0;
+    if (!timed) {
+        run_pass(0, options.spp);
+        spp_done = options.spp;
+    } else {
+        // Passes that double up to 64 spp, sized by the measured time per sample, stopping
+        // before the budget would be exceeded.
+        int pass = 1;
+        while (spp_done < kMaxSceneSpp) {
+            const double t_before = elapsed();
+            run_pass(spp_done, spp_done + pass);
+            spp_done += pass;
+            const double now = elapsed();
+            if (progress) progress(Progress{"rendering", std::min<int64_t>(1000, int64_t(1000 * now / options.time_budget_s)), 1000});
+            const double per_spp = (now - t_before) / pass;
+            const double left = options.time_budget_s - now;
+            if (left <= per_spp * 0.5) break;
+            pass = std::clamp(int(left / std::max(per_spp, 1e-9)), 1, std::min(64, 2 * pass));
+        }
+        if (progress) progress(Progress{"rendering", 1000, 1000});
+    }
+    const double seconds = elapsed();
+
+    RenderResult result;
+    result.image = HdrImage(W, H, 3);
+    for (size_t i = 0; i < 3 * n; ++i) result.image.pixels[i] = float(sum[i] / spp_done);
+    if (options.keep_variance) {
+        result.luminance_variance.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            const double mean = lum({sum[3 * i], sum[3 * i + 1], sum[3 * i + 2]}) / spp_done;
+            const double var = std::max(0.0, sum_y2[i] / spp_done - mean * mean);
+            result.luminance_variance[i] = float(spp_done > 1 ? var / (spp_done - 1) : var);
+        }
+    }
+    result.stats.spp = spp_done;
+    result.stats.seconds = seconds;
+    result.stats.camera_samples = int64_t(n) * spp_done;
+    result.stats.rays = rays.load();
+    result.stats.threads = arena.max_concurrency();
+    kLog.debug(result.stats.to_string());
+    return result;
+}
+
+std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptions& options, int64_t max_samples) {
+    std::vector<RecordedRay> out;
+    Tracer tracer{scene, options, env_mode_for(options), &out};
+    const PinholeCamera& cam = scene.camera();
+    const int64_t n = int64_t(cam.width()) * cam.height();
+    for (int64_t k = 0; k < max_samples; ++k) {
+        const int64_t pix = k % n, s = k / n;
+        Pcg32 rng = Pcg32::for_sample(options.seed, uint64_t(pix), uint64_t(s));
+        const double jx = rng.uniform(), jy = rng.uniform();
+        tracer.trace(cam.position(), cam.direction(double(pix % cam.width()) + jx, double(pix / cam.width()) + jy), rng);
+    }
+    return out;
+}
+
+}  // namespace brdfkit

@@ -1,0 +1,117 @@
+// brdfkit render: exit codes, messages, the EXR with its metadata, the PNG, spp/time options.
+#include <brdfkit/data_formats/hdr_image.h>
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+
+namespace brdfkit {
+namespace {
+
+struct RunResult {
+    int exit_code = -1;
+    std::string out, err;
+};
+
+RunResult run(const test::TempDir& dir, const std::string& args) {
+    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
+    const std::string cmd = std::string("'") + BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
+    const int status = std::system(cmd.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.out = test::read_bytes(out);
+    r.err = test::read_bytes(err);
+    return r;
+}
+
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+std::string small_scene(const std::string& extra_object = "") {
+    return R"({
+      "camera": {"position": [0, -4, 1.5], "target": [0, 0, 0.5], "hfov_deg": 40, "resolution": [32, 24]},
+      "materials": {"white": {"type": "lambert", "albedo": 0.8}, "paint": {"type": "analytic", "preset": "pearl-colorshift"}},
+      "objects": [{"type": "sphere", "center": [0, 0, 0.6], "radius": 0.6, "material": "paint"},
+                  {"type": "plane", "size": [20, 20], "material": "white"})" + extra_object + R"(],
+      "environment": {"hdri": ")" + test::shared_data("hdri/syferfontein_18d_clear_1k.hdr").string() + R"("},
+      "render": {"spp": 4, "seed": 3}
+    })";
+}
+
+TEST(RenderCli, RendersExrWithMetadataAndPng) {
+    test::TempDir dir;
+    test::write_bytes(dir / "scene.json", small_scene());
+    RunResult r = run(dir, "render " + quoted(dir / "scene.json") + " --out " + quoted(dir / "img.exr") + " --png " +
+                               quoted(dir / "img.png") + " --spp 8 --threads 1 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["spp"], 8);
+    EXPECT_EQ(j["width"], 32);
+    EXPECT_EQ(j["seed"], 3);
+    EXPECT_GT(j["rays"].get<double>(), 32 * 24 * 8);
+    auto img = read_exr(dir / "img.exr");
+    ASSERT_TRUE(img) << img.error().to_string();
+    EXPECT_EQ(img->width, 32);
+    EXPECT_EQ(img->height, 24);
+    EXPECT_EQ(img->source.pixel_type, "float");
+    bool has_spp = false, has_hash = false;
+    for (const std::string& line : img->source.header_lines) {
+        has_spp = has_spp || line.find("brdfkit:spp") != std::string::npos;
+        has_hash = has_hash || line.find(j["scene_hash"].get<std::string>()) != std::string::npos;
+    }
+    EXPECT_TRUE(has_spp);
+    EXPECT_TRUE(has_hash);
+    EXPECT_EQ(test::read_bytes(dir / "img.png").substr(1, 3), "PNG");
+    // Same seed and spp at another thread count: the same pixels.
+    RunResult again = run(dir, "render " + quoted(dir / "scene.json") + " --out " + quoted(dir / "img2.exr") +
+                                   " --spp 8 --threads 2");
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    auto img2 = read_exr(dir / "img2.exr");
+    ASSERT_TRUE(img2);
+    EXPECT_EQ(img2->pixels, img->pixels);
+}
+
+TEST(RenderCli, TimeBudget) {
+    test::TempDir dir;
+    test::write_bytes(dir / "scene.json", small_scene());
+    RunResult r = run(dir, "render " + quoted(dir / "scene.json") + " --out " + quoted(dir / "t.exr") + " --time 0.5 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_GE(j["spp"].get<int>(), 1);
+    EXPECT_LT(j["seconds"].get<double>(), 3.0);
+}
+
+TEST(RenderCli, ErrorsAndUsage) {
+    test::TempDir dir;
+    // Usage errors: exit 2.
+    EXPECT_EQ(run(dir, "render").exit_code, 2);
+    test::write_bytes(dir / "scene.json", small_scene());
+    EXPECT_EQ(run(dir, "render " + quoted(dir / "scene.json")).exit_code, 2) << "--out is required";
+    EXPECT_EQ(run(dir, "render " + quoted(dir / "scene.json") + " --out x.exr --spp 4 --time 2").exit_code, 2);
+    EXPECT_EQ(run(dir, "render " + quoted(dir / "scene.json") + " --out x.exr --tonemap filmic").exit_code, 2);
+    // Runtime errors: exit 1 with one line naming the file and the problem.
+    RunResult missing = run(dir, "render " + quoted(dir / "nope.json") + " --out " + quoted(dir / "x.exr"));
+    EXPECT_EQ(missing.exit_code, 1);
+    EXPECT_NE(missing.err.find("nope.json"), std::string::npos) << missing.err;
+    test::write_bytes(dir / "typo.json", R"({"camera": {"fov_deg": 40}})");
+    RunResult typo = run(dir, "render " + quoted(dir / "typo.json") + " --out " + quoted(dir / "x.exr"));
+    EXPECT_EQ(typo.exit_code, 1);
+    EXPECT_NE(typo.err.find("camera.fov_deg: unknown key"), std::string::npos) << typo.err;
+    test::write_bytes(dir / "obj.json", small_scene(R"(, {"type": "obj", "file": "missing_model.obj", "material": "white"})"));
+    RunResult obj = run(dir, "render " + quoted(dir / "obj.json") + " --out " + quoted(dir / "x.exr"));
+    EXPECT_EQ(obj.exit_code, 1);
+    EXPECT_NE(obj.err.find("missing_model.obj"), std::string::npos) << obj.err;
+    test::write_bytes(dir / "bad.obj", "v 0 0 0\nf 1 2 3\n");
+    test::write_bytes(dir / "badobj.json", small_scene(R"(, {"type": "obj", "file": "bad.obj", "material": "white"})"));
+    RunResult bad = run(dir, "render " + quoted(dir / "badobj.json") + " --out " + quoted(dir / "x.exr"));
+    EXPECT_EQ(bad.exit_code, 1);
+    EXPECT_NE(bad.err.find("bad.obj"), std::string::npos) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
+}  // namespace
+}  // namespace brdfkit

@@ -1,0 +1,484 @@
+// Sampling tests in the manner of pbrt-v4's bsdfs_test.cpp: draw many samples, histogram them,
+// compare with the expected counts from the pdf by Pearson's chi-square test (bins with an
+// expected count below 5 pooled), and check that each pdf integrates to 1.
+//
+// Bins: the table sampler's and the environment's pdfs are piecewise constant on their cells
+// (table cells in (ϑ, φ) about the mirror direction; environment pixels), so each cell is split
+// into 2 × 2 (× 2 signs of φ) bins of known solid angle, uniform in solid angle within the
+// cell. The expected count of a bin is N · pdf(bin centre) · Ω_bin: it comes from pdf() alone,
+// and the split tests that samples are uniform within a cell as well as which cell they fall in.
+// Significance: each test rejects at p < 1e-3 (fixed seeds; a correct sampler fails one run in
+// a thousand — with the seeds fixed, never).
+#include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/coords.h>
+#include <brdfkit/data_formats/brdf_source.h>
+#include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/data_formats/merl.h>
+#include <brdfkit/render/environment.h>
+#include <brdfkit/render/material.h>
+#include <brdfkit/render/rng.h>
+#include <brdfkit/render/table_sampler.h>
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace brdfkit {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kSignificance = 1e-3;
+
+// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes: series below a + 1, Lentz's
+// continued fraction above).
+double gamma_q(double a, double x) {
+    if (x <= 0) return 1;
+    const double gln = std::lgamma(a);
+    if (x < a + 1) {
+        double ap = a, sum = 1 / a, del = sum;
+        for (int n = 0; n < 100000; ++n) {
+            ap += 1;
+            del *= x / ap;
+            sum += del;
+            if (std::abs(del) < std::abs(sum) * 1e-15) break;
+        }
+        return 1 - sum * std::exp(-x + a * std::log(x) - gln);
+    }
+    double b = x + 1 - a, c = 1 / 1e-300, d = 1 / b, h = d;
+    for (int i = 1; i < 100000; ++i) {
+        const double an = -i * (i - a);
+        b += 2;
+        d = an * d + b;
+        if (std::abs(d) < 1e-300) d = 1e-300;
+        c = b + an / c;
+        if (std::abs(c) < 1e-300) c = 1e-300;
+        d = 1 / d;
+        const double del = d * c;
+        h *= del;
+        if (std::abs(del - 1) < 1e-15) break;
+    }
+    return std::exp(-x + a * std::log(x) - gln) * h;
+}
+
+struct ChiSquare {
+    double statistic = 0, p_value = 1;
+    int dof = 0;
+    double expected_total = 0;  // sum of expected frequencies / N: the pdf's integral over the bins
+};
+
+// Pools bins with expected < 5 (in increasing order of expectation) as pbrt does.
+ChiSquare chi_square(const std::vector<double>& observed, const std::vector<double>& expected, double n) {
+    std::vector<size_t> order(observed.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+    ChiSquare r;
+    double pooled_o = 0, pooled_e = 0;
+    int cells = 0;
+    for (size_t i : order) {
+        r.expected_total += expected[i];
+        if (expected[i] == 0) {
+            // A sample where the pdf says none can be is a failure by itself.
+            if (observed[i] > 0) r.statistic = INFINITY;
+            continue;
+        }
+        if (expected[i] < 5) {
+            pooled_o += observed[i];
+            pooled_e += expected[i];
+            if (pooled_e >= 5) {
+                r.statistic += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
+                ++cells;
+                pooled_o = pooled_e = 0;
+            }
+            continue;
+        }
+        r.statistic += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
+        ++cells;
+    }
+    if (pooled_e > 0) {
+        r.statistic += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
+        ++cells;
+    }
+    r.expected_total /= n;
+    r.dof = cells - 1;
+    r.p_value = std::isinf(r.statistic) ? 0.0 : gamma_q(0.5 * r.dof, 0.5 * r.statistic);
+    return r;
+}
+
+double one_minus_cos(double a) {
+    const double s = std::sin(a / 2);
+    return 2 * s * s;
+}
+double vartheta_of_omc(double omc) { return 2 * std::asin(std::min(1.0, std::sqrt(omc / 2))); }
+
+// ---- the table sampler ---------------------------------------------------------------------
+
+struct TableBins {
+    const TableGrid& g;
+    int cells_v() const { return g.vartheta.count - 1; }
+    int cells_p() const { return g.phi.count - 1; }
+    size_t count() const { return size_t(cells_v()) * size_t(cells_p()) * 8; }
+    // Sub-bin of a direction given in (ϑ, φ) about the mirror of `known`.
+    size_t bin(const SpecularCoordsd& c) const {
+        const int iv = std::clamp(int(g.vartheta.continuous_index(c.vartheta)), 0, cells_v() - 1);
+        const double ap = std::abs(c.phi);
+        const int ip = std::clamp(int(g.phi.continuous_index(ap)), 0, cells_p() - 1);
+        const double o0 = one_minus_cos(g.vartheta.node(iv)), o1 = one_minus_cos(g.vartheta.node(iv + 1));
+        const int sv = one_minus_cos(c.vartheta) < 0.5 * (o0 + o1) ? 0 : 1;
+        const int sp = ap < 0.5 * (g.phi.node(ip) + g.phi.node(ip + 1)) ? 0 : 1;
+        const int sign = c.phi < 0 ? 1 : 0;
+        return ((size_t(iv) * size_t(cells_p()) + size_t(ip)) * 2 + size_t(sv)) * 4 + size_t(sp) * 2 + size_t(sign);
+    }
+};
+
+// Expected counts: pdf at each sub-bin centre × its solid angle.
+std::vector<double> expected_table_counts(const TableSampler& s, const Vec3d& known, double n) {
+    const TableGrid& g = s.grid();
+    TableBins bins{g};
+    std::vector<double> e(bins.count(), 0.0);
+    double cpi, spi;
+    incidence_azimuth(known, cpi, spi);
+    const double sigma = std::atan2(std::hypot(known.x, known.y), known.z);
+    for (int iv = 0; iv < bins.cells_v(); ++iv)
+        for (int ip = 0; ip < bins.cells_p(); ++ip) {
+            const double o0 = one_minus_cos(g.vartheta.node(iv)), o1 = one_minus_cos(g.vartheta.node(iv + 1));
+            const double p0 = g.phi.node(ip), p1 = g.phi.node(ip + 1);
+            for (int sv = 0; sv < 2; ++sv)
+                for (int sp = 0; sp < 2; ++sp)
+                    for (int sign = 0; sign < 2; ++sign) {
+                        const double omc = o0 + (sv + 0.5) / 2 * (o1 - o0);
+                        const double phi = (p0 + (sp + 0.5) / 2 * (p1 - p0)) * (sign ? -1 : 1);
+                        const SpecularCoordsd c{sigma, vartheta_of_omc(omc), phi};
+                        const DirectionPair<double> d = from_specular(c, std::atan2(spi, cpi));
+                        const double omega = 0.25 * (o1 - o0) * (p1 - p0);
+                        const SpecularCoordsd back{sigma, c.vartheta, phi};
+                        e[bins.bin(back)] += n * s.pdf(known, d.wo) * omega;
+                    }
+        }
+    return e;
+}
+
+void check_table_sampler(const BrdfTable& table, double theta_known, const std::string& label, int n_samples = 2000000) {
+    auto sampler = TableSampler::create(table);
+    ASSERT_TRUE(sampler) << sampler.error().to_string();
+    const Vec3d known = spherical_direction(theta_known, 0.7);
+    TableBins bins{sampler->grid()};
+    std::vector<double> obs(bins.count(), 0.0);
+    Pcg32 rng(12345, 678);
+    const double sigma = std::atan2(std::hypot(known.x, known.y), known.z);
+    for (int i = 0; i < n_samples; ++i) {
+        const double a = rng.uniform(), b = rng.uniform(), c = rng.uniform(), d = rng.uniform();
+        const Vec3d dir = sampler->sample(known, a, b, c, d);
+        ASSERT_NEAR(length(dir), 1.0, 1e-12);
+        SpecularCoordsd sc = to_specular(known, dir);
+        sc.sigma = sigma;
+        obs[bins.bin(sc)] += 1;
+    }
+    const std::vector<double> exp = expected_table_counts(*sampler, known, n_samples);
+    const ChiSquare r = chi_square(obs, exp, n_samples);
+    std::printf("[ table sampler %-28s theta %5.1f deg ] chi2 %.1f, dof %d, p %.3g, pdf integral %.6f\n", label.c_str(),
+                theta_known * 180 / kPi, r.statistic, r.dof, r.p_value, r.expected_total);
+    EXPECT_GT(r.p_value, kSignificance) << label;
+    EXPECT_NEAR(r.expected_total, 1.0, 1e-3) << label;
+}
+
+BrdfTable tabulate(const AnalyticBrdf& brdf, const char* grid) {
+    auto g = parse_table_grid(grid);
+    auto t = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return brdf.eval(wi, wo); }, *g);
+    EXPECT_TRUE(t) << t.error().to_string();
+    return std::move(*t);
+}
+
+TEST(TableSampler, ChiSquareAgainstItsPdfAtSeveralSigma) {
+    const GgxBrdf glossy(GgxParams{0.2, 1.5, {1, 1, 1}});
+    const BrdfTable t = tabulate(glossy, "balanced");
+    // Normal incidence (σ = 0: φ meaningless), in between nodes, near and at grazing.
+    for (double theta_deg : {0.0, 31.7, 63.0, 85.0, 90.0}) check_table_sampler(t, theta_deg * kPi / 180, "ggx a=0.2 balanced");
+    auto paint = make_analytic_brdf("pearl-colorshift");
+    ASSERT_TRUE(paint);
+    const BrdfTable tp = tabulate(**paint, "fast");
+    for (double theta_deg : {12.0, 45.0, 75.0}) check_table_sampler(tp, theta_deg * kPi / 180, "pearl-colorshift fast");
+}
+
+TEST(TableSampler, ChiSquareForANearDeltaLobe) {
+    // α = 0.005: the lobe is ~0.3° wide, only the first few ϑ cells of the accurate grid.
+    const GgxBrdf sharp(GgxParams{0.005, 1.5, {1, 1, 1}});
+    const BrdfTable t = tabulate(sharp, "accurate");
+    for (double theta_deg : {5.0, 45.0, 80.0}) check_table_sampler(t, theta_deg * kPi / 180, "ggx a=0.005 accurate", 1000000);
+}
+
+TEST(TableSampler, PdfIntegratesToOneOverTheSphere) {
+    // Midpoint rule in (u, φ), ϑ = π u², with nodes aligned to the ϑ cells (the pdf is constant
+    // per cell), independent of the sub-bin code above.
+    auto paint = make_analytic_brdf("metallic-blue");
+    ASSERT_TRUE(paint);
+    const BrdfTable t = tabulate(**paint, "balanced");
+    auto s = TableSampler::create(t);
+    ASSERT_TRUE(s);
+    const int nv = t.grid().vartheta.count - 1, sub = 16, nphi = 720;
+    for (double theta_deg : {0.0, 20.0, 47.3, 89.0}) {
+        const Vec3d known = spherical_direction(theta_deg * kPi / 180, -1.1);
+        double cpi, spi;
+        incidence_azimuth(known, cpi, spi);
+        double integral = 0;
+        for (int i = 0; i < nv * sub; ++i) {
+            const double u = (i + 0.5) / (nv * sub);
+            const double vt = kPi * u * u, dvt_du = 2 * kPi * u;
+            for (int j = 0; j < nphi; ++j) {
+                const double phi = -kPi + (j + 0.5) * 2 * kPi / nphi;
+                // The direction at (ϑ, φ) about the mirror of `known` (σ = θ of known).
+                const SpecularCoordsd c{std::atan2(std::hypot(known.x, known.y), known.z), vt, phi};
+                const Vec3d dir = from_specular(c, std::atan2(spi, cpi)).wo;
+                integral += s->pdf(known, dir) * std::sin(vt) * dvt_du * (1.0 / (nv * sub)) * (2 * kPi / nphi);
+            }
+        }
+        std::printf("[ table sampler pdf integral, theta %.1f deg ] %.6f\n", theta_deg, integral);
+        EXPECT_NEAR(integral, 1.0, 1e-3) << theta_deg;
+    }
+}
+
+TEST(TableSampler, RejectsATableWithoutTheFullPhiRange) {
+    TableGrid g = *parse_table_grid("fast");
+    g.phi.max_rad = kPi / 2;
+    auto t = BrdfTable::create(g, rgb_bands(), std::vector<float>(size_t(g.node_count()) * 3, 0.1f));
+    ASSERT_TRUE(t);
+    auto s = TableSampler::create(*t);
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().code, ErrorCode::InvalidArgument);
+}
+
+// ---- analytic materials (GGX VNDF + cosine mixtures) --------------------------------------
+
+// Histogram over (cos θ, φ) of the local hemisphere; expected counts by midpoint integration of
+// pdf() with 8×8 sub-points per bin (the analytic pdfs are smooth).
+void check_material_sampler(const Material& m, const Vec3d& wo, const std::string& label) {
+    constexpr int kTheta = 48, kPhi = 96, kSub = 8;
+    constexpr int kN = 1000000;
+    std::vector<double> obs(kTheta * kPhi, 0.0), exp(kTheta * kPhi, 0.0);
+    Pcg32 rng(99, 7);
+    int below = 0;
+    auto bin_of = [&](const Vec3d& w) {
+        // Bins uniform in θ² mapped: t = (θ / (π/2))^(1/2) puts more bins near the normal.
+        const double t = std::sqrt(std::clamp(spherical_theta(w) / (kPi / 2), 0.0, 1.0));
+        const int it = std::min(int(t * kTheta), kTheta - 1);
+        double phi = spherical_phi(w);
+        if (phi < 0) phi += 2 * kPi;
+        const int ip = std::min(int(phi / (2 * kPi) * kPhi), kPhi - 1);
+        return size_t(it) * kPhi + size_t(ip);
+    };
+    for (int i = 0; i < kN; ++i) {
+        auto s = m.sample(wo, rng);
+        if (!s) {
+            ++below;
+            continue;
+        }
+        ASSERT_GT(s->wi.z, 0);
+        ASSERT_NEAR(s->pdf, m.pdf(wo, s->wi), 1e-9 * s->pdf) << "sample() and pdf() disagree";
+        obs[bin_of(s->wi)] += 1;
+    }
+    for (int it = 0; it < kTheta; ++it)
+        for (int ip = 0; ip < kPhi; ++ip)
+            for (int a = 0; a < kSub; ++a)
+                for (int b = 0; b < kSub; ++b) {
+                    const double t0 = double(it) / kTheta, t1 = double(it + 1) / kTheta;
+                    const double t = t0 + (a + 0.5) / kSub * (t1 - t0);
+                    const double theta = t * t * kPi / 2, dtheta = 2 * t * (t1 - t0) / kSub * kPi / 2;
+                    const double phi = (ip + (b + 0.5) / kSub) * 2 * kPi / kPhi;
+                    const Vec3d w = spherical_direction(theta, phi);
+                    exp[size_t(it) * kPhi + size_t(ip)] += kN * m.pdf(wo, w) * std::sin(theta) * dtheta * (2 * kPi / kPhi / kSub);
+                }
+    // Mass below the horizon is not binned: compare the hemisphere's expected mass with the
+    // fraction that was returned.
+    const ChiSquare r = chi_square(obs, exp, kN);
+    std::printf("[ material %-34s ] chi2 %.1f, dof %d, p %.3g, hemisphere mass %.5f (returned %.5f)\n", label.c_str(),
+                r.statistic, r.dof, r.p_value, r.expected_total, 1 - double(below) / kN);
+    EXPECT_GT(r.p_value, kSignificance) << label;
+    EXPECT_NEAR(r.expected_total, 1 - double(below) / kN, 5 * std::sqrt(0.25 / kN) + 2e-3) << label;
+}
+
+TEST(MaterialSampling, ChiSquareForAnalyticMixtures) {
+    for (double alpha : {0.05, 0.3, 0.9}) {
+        auto m = make_analytic_material(std::make_shared<GgxBrdf>(GgxParams{alpha, 1.5, {1, 1, 1}}));
+        check_material_sampler(*m, spherical_direction(0.6, 0.3), str("ggx alpha ", alpha));
+        check_material_sampler(*m, spherical_direction(1.45, 2.0), str("ggx alpha ", alpha, " grazing"));
+    }
+    for (const char* preset : {"metallic-blue", "lambert-grey"}) {
+        auto b = make_analytic_brdf(preset);
+        ASSERT_TRUE(b);
+        auto m = make_analytic_material(std::shared_ptr<const AnalyticBrdf>(std::move(*b)));
+        check_material_sampler(*m, spherical_direction(0.8, -1.0), preset);
+    }
+}
+
+TEST(MaterialSampling, TableMaterialChiSquareAndConsistency) {
+    auto paint = make_analytic_brdf("metallic-silver");
+    ASSERT_TRUE(paint);
+    const BrdfTable t = tabulate(**paint, "balanced");
+    auto source = open_brdf_source("analytic:metallic-silver");
+    ASSERT_TRUE(source);
+    auto m = make_table_material(std::shared_ptr<const BrdfSource>(std::move(*source)), t);
+    ASSERT_TRUE(m) << m.error().to_string();
+    check_material_sampler(**m, spherical_direction(0.7, 0.0), "table metallic-silver (with cosine)");
+}
+
+TEST(MaterialSampling, VndfPdfIntegratesToOneOverTheSphere) {
+    for (double alpha : {1e-3, 0.02, 0.5}) {
+        const Vec3d wo = spherical_direction(1.0, 0.0);
+        // ωi = reflection of ωo about h: integrate over h instead (Jacobian 4 |ωo·h|), with a
+        // θh grid warped toward 0 to resolve α = 1e-3.
+        double integral = 0;
+        const int nt = 4000, np = 400;
+        for (int i = 0; i < nt; ++i) {
+            const double u = (i + 0.5) / nt, th = kPi / 2 * u * u * u, dth = kPi / 2 * 3 * u * u / nt;
+            for (int j = 0; j < np; ++j) {
+                const double ph = (j + 0.5) * 2 * kPi / np;
+                const Vec3d h = spherical_direction(th, ph);
+                const double oh = dot(wo, h);
+                if (oh <= 0) continue;
+                const Vec3d wi = h * (2 * oh) - wo;
+                integral += ggx_vndf_reflection_pdf(wo, wi, alpha) * 4 * oh * std::sin(th) * dth * (2 * kPi / np);
+            }
+        }
+        std::printf("[ GGX VNDF pdf integral alpha %g ] %.6f\n", alpha, integral);
+        EXPECT_NEAR(integral, 1.0, 1e-3) << alpha;
+    }
+}
+
+// ---- the environment sampler ---------------------------------------------------------------
+
+// A test sky: smooth gradient, a bright band and a 1e6× "sun" pixel.
+HdrImage test_sky(int w, int h) {
+    HdrImage img(w, h, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double v = (y + 0.5) / h, u = (x + 0.5) / w;
+            const double base = 0.2 + 2 * std::exp(-std::pow((v - 0.3) / 0.1, 2)) * (1 + std::sin(6 * kPi * u));
+            img.at(x, y, 0) = float(base);
+            img.at(x, y, 1) = float(0.8 * base);
+            img.at(x, y, 2) = float(0.5 + 0.3 * u);
+        }
+    // A "sun" pixel bright enough to take ~half the samples, not all: the chi-square test needs
+    // the rest of the map sampled too (the 1e6 case is the renderer test's job).
+    for (int c = 0; c < 3; ++c) img.at(w / 3, h / 4, c) = 1e3f;
+    return img;
+}
+
+void check_environment(const Environment& env, int w, int h, double rotation, EnvSampling mode, const std::string& label) {
+    const int n = 1000000;
+    std::vector<double> obs(size_t(w) * size_t(h) * 4, 0.0), exp(obs.size(), 0.0);
+    // Bins: each pixel (in the image's own frame) split 2×2 in (cos θ, u).
+    auto bin_of = [&](const Vec3d& world) {
+        const double c = std::cos(rotation), s = std::sin(rotation);
+        const Vec3d d{c * world.x + s * world.y, -s * world.x + c * world.y, world.z};
+        const auto [u, v] = equirect_uv(d);
+        const int x = std::clamp(int(u * w), 0, w - 1), y = std::clamp(int(v * h), 0, h - 1);
+        const double c0 = std::cos(kPi * y / h), c1 = std::cos(kPi * (y + 1) / h);
+        const int sy = d.z > 0.5 * (c0 + c1) ? 0 : 1;
+        const int sx = u * w - x < 0.5 ? 0 : 1;
+        return (size_t(y) * size_t(w) + size_t(x)) * 4 + size_t(sy) * 2 + size_t(sx);
+    };
+    Pcg32 rng(4242, 1);
+    for (int i = 0; i < n; ++i) {
+        const double a = rng.uniform(), b = rng.uniform();
+        auto s = env.sample(a, b, mode);
+        ASSERT_TRUE(s);
+        ASSERT_NEAR(s->pdf, env.pdf(s->direction, mode), 1e-9 * s->pdf);
+        obs[bin_of(s->direction)] += 1;
+    }
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double c0 = std::cos(kPi * y / h), c1 = std::cos(kPi * (y + 1) / h);
+            for (int sy = 0; sy < 2; ++sy)
+                for (int sx = 0; sx < 2; ++sx) {
+                    const double cz = c0 + (sy + 0.5) / 2 * (c1 - c0);
+                    const double u = (x + (sx + 0.5) / 2) / w;
+                    const double phi = kPi - 2 * kPi * u + rotation;
+                    const double st = std::sqrt(1 - cz * cz);
+                    const Vec3d dir{st * std::cos(phi), st * std::sin(phi), cz};
+                    const double omega = 0.5 * (c0 - c1) * (kPi / w);
+                    exp[bin_of(dir)] += n * env.pdf(dir, mode) * omega;
+                }
+        }
+    const ChiSquare r = chi_square(obs, exp, n);
+    std::printf("[ environment %-30s ] chi2 %.1f, dof %d, p %.3g, pdf integral %.6f\n", label.c_str(), r.statistic, r.dof,
+                r.p_value, r.expected_total);
+    EXPECT_GT(r.p_value, kSignificance) << label;
+    EXPECT_NEAR(r.expected_total, 1.0, 1e-3) << label;
+}
+
+TEST(EnvironmentSampling, ChiSquareAgainstItsPdf) {
+    const HdrImage sky = test_sky(64, 32);
+    for (double rot : {0.0, 1.0}) {
+        auto env = Environment::from_image(sky, rot, 1.0);
+        ASSERT_TRUE(env);
+        check_environment(*env, 64, 32, rot, EnvSampling::Plain, str("synthetic plain rot ", rot));
+        check_environment(*env, 64, 32, rot, EnvSampling::Compensated, str("synthetic compensated rot ", rot));
+    }
+}
+
+TEST(EnvironmentSampling, RealHdriPdfIntegratesToOneAndMatchesEval) {
+    auto img = read_hdr_image(test::shared_data("hdri/syferfontein_18d_clear_1k.hdr"));
+    ASSERT_TRUE(img) << img.error().to_string();
+    auto env = Environment::from_image(*img, 0.3, 1.0);
+    ASSERT_TRUE(env);
+    // Midpoint rule, 2×2 points per pixel in (cos θ, u) — exact for a pdf that is constant per
+    // pixel, whatever the pdf's values are.
+    for (EnvSampling mode : {EnvSampling::Plain, EnvSampling::Compensated}) {
+        const int w = img->width, h = img->height;
+        double integral = 0;
+        for (int y = 0; y < h; ++y) {
+            const double c0 = std::cos(kPi * y / h), c1 = std::cos(kPi * (y + 1) / h);
+            for (int x = 0; x < w; ++x)
+                for (int sy = 0; sy < 2; ++sy)
+                    for (int sx = 0; sx < 2; ++sx) {
+                        const double cz = c0 + (sy + 0.5) / 2 * (c1 - c0), st = std::sqrt(1 - cz * cz);
+                        const double phi = kPi - 2 * kPi * (x + (sx + 0.5) / 2) / w + 0.3;
+                        integral += env->pdf({st * std::cos(phi), st * std::sin(phi), cz}, mode) * 0.5 * (c0 - c1) * (kPi / w);
+                    }
+        }
+        std::printf("[ syferfontein pdf integral, %s ] %.6f\n", mode == EnvSampling::Plain ? "plain" : "compensated", integral);
+        EXPECT_NEAR(integral, 1.0, 1e-3);
+    }
+    // The plain pdf is proportional to luminance: pdf(ω) · ∫Y dω = Y(ω) wherever Y > 0.
+    const Rgb mean = env->mean_radiance();
+    const double total = 4 * kPi * (0.2126 * mean.r + 0.7152 * mean.g + 0.0722 * mean.b);
+    Pcg32 rng(5, 5);
+    for (int i = 0; i < 1000; ++i) {
+        auto s = env->sample(rng.uniform(), rng.uniform(), EnvSampling::Plain);
+        ASSERT_TRUE(s);
+        const double y = 0.2126 * s->radiance.r + 0.7152 * s->radiance.g + 0.0722 * s->radiance.b;
+        EXPECT_NEAR(s->pdf * total, y, 1e-6 * y + 1e-9);
+    }
+    // The brightest pixel is sampled far more often than its solid angle alone would give.
+    const Vec3d sun_image = equirect_direction(614.5 / 1024, 203.5 / 512);
+    const Vec3d sun_world{std::cos(0.3) * sun_image.x - std::sin(0.3) * sun_image.y,
+                          std::sin(0.3) * sun_image.x + std::cos(0.3) * sun_image.y, sun_image.z};
+    EXPECT_GT(env->pdf(sun_world, EnvSampling::Plain), 1e3);
+}
+
+TEST(EnvironmentSampling, DirectionalDiscIsUniformOverItsSolidAngle) {
+    const double r = 0.265 * kPi / 180;
+    DirectionalLight sun(direction_from_elevation_azimuth(0.4, 1.0), {1000, 1000, 1000}, r);
+    EXPECT_NEAR(sun.solid_angle(), 6.72e-5, 0.01e-5);  // DESIGN §9
+    Pcg32 rng(1, 2);
+    for (int i = 0; i < 10000; ++i) {
+        const LightSample s = sun.sample(rng.uniform(), rng.uniform());
+        EXPECT_LE(angle_between(s.direction, sun.direction()), r * (1 + 1e-9));
+        EXPECT_DOUBLE_EQ(sun.pdf(s.direction), s.pdf);
+    }
+    // Radiance × solid angle × mean cosine over the disc = irradiance on the perpendicular plane.
+    double e = 0;
+    const int n = 200000;
+    for (int i = 0; i < n; ++i) {
+        const LightSample s = sun.sample(rng.uniform(), rng.uniform());
+        e += s.radiance.r * dot(s.direction, sun.direction()) / s.pdf;
+    }
+    EXPECT_NEAR(e / n, 1000, 1e-6 * 1000);
+    EXPECT_EQ(sun.pdf(direction_from_elevation_azimuth(0.4, 1.1)), 0);
+}
+
+}  // namespace
+}  // namespace brdfkit
