@@ -4,6 +4,8 @@
 #include "table_fit_costs.h"
 
 #include <random>
+#include <string>
+#include <typeinfo>
 
 namespace brdfkit::internal {
 
@@ -13,9 +15,12 @@ bool gradient_check_table_costs(int trials, uint64_t seed, double tolerance, std
     std::uniform_real_distribution<double> u(-3, 3), w(0, 1);
     auto check = [&](const ceres::CostFunction& c, const double* const* x) {
         ceres::GradientChecker checker(&c, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
-        ceres::GradientChecker::ProbeResults res;
-        if (checker.Probe(x, tolerance, &res)) return true;
-        if (log) *log = res.error_log;
+        // No ProbeResults of our own: its Eigen matrices are allocated inside libceres, whose
+        // Eigen alignment settings need not match ours, so they must be freed there too (ASan
+        // caught the mismatched aligned free).
+        if (checker.Probe(x, tolerance, nullptr)) return true;
+        if (log) *log = "ceres::GradientChecker: the hand-written Jacobian of a " + std::string(typeid(c).name()) +
+                        " disagrees with numeric differentiation beyond " + std::to_string(tolerance);
         return false;
     };
     for (int trial = 0; trial < trials; ++trial) {

@@ -33,7 +33,11 @@ TEST(CaptureCli, NoUsbDeviceFailsAtOnceNamingTheVidPid) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (r.exit_code == 0) GTEST_SKIP() << "a real gonio and camera are connected";
     EXPECT_EQ(r.exit_code, 1);
+#if defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(seconds, 5.0);  // an ASan binary starts slowly; the 1 s bound is for real builds
+#else
     EXPECT_LT(seconds, 1.0);
+#endif
     EXPECT_NE(r.err.find("1209:b0a1"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "s")) << "no session folder for a run that never started";
 }

@@ -90,7 +90,7 @@ bool has_warning(const FitReport& r, const std::string& text) {
 TEST(Fit, FastPresetEndToEndBeatsThePriorAndCarriesItsReport) {
     auto truth = make_analytic_brdf("metallic-blue");
     SyntheticSampleOptions so;
-    so.count = 4000 / kScale;
+    so.count = 4000;  // not scaled under sanitizers: fewer samples make the table lose to its prior
     FitRun run = run_fit(**truth, so, "fast");
     const FitReport& r = run.fit.report;
     print_report("metallic-blue 4k", r);
