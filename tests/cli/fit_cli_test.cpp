@@ -4,6 +4,7 @@
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "cli_run.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -18,21 +19,7 @@
 namespace brdfkit {
 namespace {
 
-struct FitCliRun {
-    int exit_code = -1;
-    std::string out, err;
-};
-
-FitCliRun run_cli(const test::TempDir& dir, const std::string& args) {
-    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-    const std::string cmd = std::string("'") + BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    FitCliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.out = test::read_bytes(out);
-    r.err = test::read_bytes(err);
-    return r;
-}
+using test::run_cli;
 
 std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
@@ -65,7 +52,7 @@ SampleSet paint_samples(int n) {
 TEST(FitCli, FitsASampleSetAndWritesTableAndReport) {
     test::TempDir dir;
     ASSERT_TRUE(write_sample_set(paint_samples(1500), dir / "paint.samples.csv"));
-    FitCliRun r = run_cli(dir, "fit " + q(dir / "paint.samples.csv") + " --preset fast --out " + q(dir / "t.bkt") +
+    test::RunResult r = run_cli(dir, "fit " + q(dir / "paint.samples.csv") + " --preset fast --out " + q(dir / "t.bkt") +
                                    " --report " + q(dir / "report.json") + " --seed 3");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("held-out log-RMSE"), std::string::npos) << r.out;
@@ -83,26 +70,26 @@ TEST(FitCli, SessionFolderInput) {
     test::TempDir dir;
     std::filesystem::create_directory(dir / "session");
     ASSERT_TRUE(write_sample_set(paint_samples(600), dir / "session" / "capture.samples.csv"));
-    FitCliRun r = run_cli(dir, "fit " + q(dir / "session") + " --preset fast --out " + q(dir / "t.bkt") + " --json");
+    test::RunResult r = run_cli(dir, "fit " + q(dir / "session") + " --preset fast --out " + q(dir / "t.bkt") + " --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["preset"], "fast");
     // An empty folder names itself and what is missing.
     std::filesystem::create_directory(dir / "empty");
-    FitCliRun e = run_cli(dir, "fit " + q(dir / "empty") + " --out " + q(dir / "x.bkt"));
+    test::RunResult e = run_cli(dir, "fit " + q(dir / "empty") + " --out " + q(dir / "x.bkt"));
     EXPECT_EQ(e.exit_code, 1);
     EXPECT_NE(e.err.find("no *.samples.csv"), std::string::npos) << e.err;
 }
 
 TEST(FitCli, BadInputAndUsage) {
     test::TempDir dir;
-    FitCliRun missing = run_cli(dir, "fit " + q(dir / "nope.samples.csv") + " --out " + q(dir / "t.bkt"));
+    test::RunResult missing = run_cli(dir, "fit " + q(dir / "nope.samples.csv") + " --out " + q(dir / "t.bkt"));
     EXPECT_EQ(missing.exit_code, 1);
     EXPECT_NE(missing.err.find("nope.samples.csv"), std::string::npos) << missing.err;
     EXPECT_EQ(run_cli(dir, "fit x.samples.csv --preset ultra --out t.bkt").exit_code, 2);
     EXPECT_EQ(run_cli(dir, "fit x.samples.csv").exit_code, 2);  // --out is required
     ASSERT_TRUE(write_sample_set(paint_samples(5), dir / "tiny.samples.csv"));
-    FitCliRun tiny = run_cli(dir, "fit " + q(dir / "tiny.samples.csv") + " --out " + q(dir / "t.bkt"));
+    test::RunResult tiny = run_cli(dir, "fit " + q(dir / "tiny.samples.csv") + " --out " + q(dir / "t.bkt"));
     EXPECT_EQ(tiny.exit_code, 1);
     EXPECT_NE(tiny.err.find("at least 20"), std::string::npos) << tiny.err;
 }

@@ -1,6 +1,7 @@
 // brdfkit render: exit codes, messages, the EXR with its metadata, the PNG, spp/time options.
 #include <brdfkit/data_formats/hdr_image.h>
 
+#include "cli_run.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -13,23 +14,10 @@
 namespace brdfkit {
 namespace {
 
-struct RunResult {
-    int exit_code = -1;
-    std::string out, err;
-};
+using test::quoted;
+using test::RunResult;
 
-RunResult run(const test::TempDir& dir, const std::string& args) {
-    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-    const std::string cmd = std::string("'") + BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.out = test::read_bytes(out);
-    r.err = test::read_bytes(err);
-    return r;
-}
-
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+RunResult run(const test::TempDir& dir, const std::string& args) { return test::run_cli(dir, args); }
 
 std::string small_scene(const std::string& extra_object = "") {
     return R"({
