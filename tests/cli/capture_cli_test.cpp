@@ -140,7 +140,16 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
         const pid_t pid = spawn(a);
         bool exited = false;
         if (k == 0) {
-            std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<double>(0, overhead)(rng)));
+            // Within the fixed cost, but never past the leg's first new row.
+            const auto until = std::chrono::steady_clock::now() +
+                               std::chrono::duration<double>(std::uniform_real_distribution<double>(0, overhead)(rng));
+            while (std::chrono::steady_clock::now() < until && journaled() == before) {
+                if (::waitpid(pid, &status, WNOHANG) == pid) {
+                    exited = true;
+                    break;
+                }
+                std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            }
         } else {
             const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
             while (journaled() < before + size_t(k) && std::chrono::steady_clock::now() < give_up) {
