@@ -25,7 +25,6 @@ using json = nlohmann::json;
 constexpr double kUsableFill = 0.8;    // step up only while the brightest pixel stays below this at 4×
 constexpr double kBaseWhiteFill = 0.7; // the white tile's fill at a band's base exposure
 constexpr double kSaturationMargin = 0.9;  // usable range: this fraction of (clip − black)
-constexpr int kRampStart = 0;
 
 const char* band_name(ColorFilter f) {
     switch (f) {
@@ -219,7 +218,6 @@ class CaptureRun {
     DirectionPair<double> white_dirs_;
     GonioPose white_pose_;
     double t0_ = 0, session_t_offset_ = 0;
-    double motor_done_ = 0;
     int run_index_ = 0;
 };
 
@@ -518,45 +516,41 @@ Result<void> CaptureRun::calibrate(int64_t row) {
     cal_.black_dn = cal_.darks[0].window_mean_dn();
 
     // Clipping level: ramp the exposure on the white tile until two successive frames are pinned
-    // at the same code (a single full-scale frame may be a glitch). On the way, the brightest
-    // unsaturated frame gives the band's rate.
+    // at the same code (a single full-scale frame may be a glitch). The band's rate then comes
+    // from the longest ramp frame without a saturated pixel.
     BRDFKIT_TRY(shutter(true));
     std::vector<uint16_t> codes;
-    double best_rate = 0, best_fill = -1;
+    struct RampFrame {
+        int step;
+        double mean_signal, max_code;
+    };
+    std::vector<RampFrame> ramp;
     double pinned_code = -1;
     int pinned_steps = 0;
-    for (int step = kRampStart; step < kExposureSteps; ++step) {
+    for (int step = 0; step < kExposureSteps && pinned_steps < 2; ++step) {
         BRDFKIT_TRY(grab(step, key_of({kKeyRamp, uint64_t(cal_.epoch), uint64_t(step)}), codes));
         const auto [lo, hi] = std::minmax_element(codes.begin(), codes.end());
-        std::vector<uint16_t> sorted = codes;
-        std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
-        const double median = sorted[sorted.size() / 2];
-        if (*hi - *lo <= 2 && median > cal_.black_dn + 100) {
-            if (pinned_steps > 0 && std::abs(median - pinned_code) <= 2) {
-                ++pinned_steps;
-                break;
-            }
-            pinned_code = median;
-            pinned_steps = 1;
+        const double mean = mean_code(codes);
+        if (*hi - *lo <= 2 && mean > cal_.black_dn + 100) {
+            pinned_steps = pinned_steps > 0 && std::abs(mean - pinned_code) <= 2 ? pinned_steps + 1 : 1;
+            pinned_code = mean;
             continue;
         }
         pinned_steps = 0;
-        double mean = 0;
-        for (uint16_t v : codes) mean += v;
-        mean = mean / double(codes.size()) - cal_.black_dn;
-        const double fill_guess = (double(*hi) - cal_.black_dn) / 3000.0;
-        if (fill_guess > best_fill && mean > 0) {
-            best_fill = fill_guess;
-            best_rate = mean / (ladder_exposure_us(step) * 1e-6);
-        }
+        ramp.push_back({step, mean - cal_.black_dn, double(*hi)});
     }
-    if (pinned_steps < 2 || !(best_rate > 0))
+    if (pinned_steps < 2)
         return unexpected(ErrorCode::Io, camera_->describe() +
-                                             ": the white reference does not reach saturation or gives no signal "
-                                             "(lamp off? sample changer?)");
+                                             ": the white reference does not reach saturation (lamp off? sample changer?)");
     cal_.clip_code = pinned_code;
     cal_.saturated_code = cal_.black_dn + kSaturationMargin * (cal_.clip_code - cal_.black_dn);
     const double range = cal_.usable_range();
+    double best_rate = 0;
+    for (const RampFrame& f : ramp)
+        if (f.max_code < cal_.saturated_code && f.mean_signal > 0)
+            best_rate = f.mean_signal / (ladder_exposure_us(f.step) * 1e-6);
+    if (!(best_rate > 0))
+        return unexpected(ErrorCode::Io, camera_->describe() + ": the white reference gives no signal below saturation");
 
     // Base exposure per band: the longest ladder step with the white tile at ≤ 70 % of the range.
     auto base_for = [&](double rate) {
@@ -569,10 +563,7 @@ Result<void> CaptureRun::calibrate(int64_t row) {
     for (size_t b = 1; b < bands_.size(); ++b) {
         BRDFKIT_TRY(use_filter(b));
         BRDFKIT_TRY(grab_clean(cal_.white[0].base_step, key_of({kKeyProbe, uint64_t(cal_.epoch), b}), codes));
-        double mean = 0;
-        for (uint16_t v : codes) mean += v;
-        mean = mean / double(codes.size()) - cal_.black_dn;
-        double rate = mean / (ladder_exposure_us(cal_.white[0].base_step) * 1e-6);
+        double rate = (mean_code(codes) - cal_.black_dn) / (ladder_exposure_us(cal_.white[0].base_step) * 1e-6);
         if (*std::max_element(codes.begin(), codes.end()) >= cal_.saturated_code) rate = best_rate * 4;
         cal_.white[b].base_step = base_for(std::max(rate, 1.0));
     }
@@ -672,9 +663,7 @@ Result<void> CaptureRun::monitor_dark(int64_t row) {
     BRDFKIT_TRY(shutter(false));
     std::vector<uint16_t> codes;
     BRDFKIT_TRY(grab_clean(0, key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries)}), codes));
-    double mean = 0;
-    for (uint16_t v : codes) mean += v;
-    mean /= double(codes.size());
+    const double mean = mean_code(codes);
     const double sigma = std::sqrt(cal_.noise.dark_variance_dn2 / double(codes.size()) * (1 + 1.0 / o_.dark_frames));
     const double shift = mean - cal_.darks.at(0).window_mean_dn();
     if (std::abs(shift) > std::max(6 * sigma, 0.5)) {

@@ -18,6 +18,13 @@ int ladder_step(double exposure_us) {
     return std::clamp(step, 0, kExposureSteps - 1);
 }
 
+double mean_code(std::span<const uint16_t> codes) {
+    if (codes.empty()) return 0;
+    double sum = 0;
+    for (uint16_t v : codes) sum += v;
+    return sum / double(codes.size());
+}
+
 double NoiseModel::variance_dn2(double signal_dn) const {
     return dark_variance_dn2 + gain_dn_per_e * std::max(signal_dn, 0.0);
 }

@@ -32,6 +32,7 @@ TEST(CaptureCli, NoUsbDeviceFailsAtOnceNamingTheVidPid) {
         run_cli(dir, "capture --device usb --plan " + quoted(dir / "plan.csv") + " --out " + quoted(dir / "s"));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (r.exit_code == 0) GTEST_SKIP() << "a real gonio and camera are connected";
+    std::printf("capture --device usb without a device: exit %d after %.2f s: %s", r.exit_code, seconds, r.err.c_str());
     EXPECT_EQ(r.exit_code, 1);
 #if defined(__SANITIZE_ADDRESS__)
     EXPECT_LT(seconds, 5.0);  // an ASan binary starts slowly; the 1 s bound is for real builds

@@ -38,6 +38,9 @@ double ladder_exposure_us(int step);
 // The step whose exposure is closest (in log) to `exposure_us`, clamped to the ladder.
 int ladder_step(double exposure_us);
 
+// The mean code of a frame (or of an analysis window), DN.
+double mean_code(std::span<const uint16_t> codes);
+
 struct NoiseModel {
     double gain_dn_per_e = 0;      // K
     double dark_variance_dn2 = 0;  // σ²_0
