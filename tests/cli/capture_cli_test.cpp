@@ -15,7 +15,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <string>
 #include <thread>
 
 namespace brdfkit {
@@ -90,7 +93,7 @@ pid_t spawn(const std::vector<std::string>& args) {
 TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun) {
     test::TempDir dir;
     const std::string plan = (dir / "plan.csv").string();
-    ASSERT_EQ(run_cli(dir, "plan --n-sigma 6 --n-vartheta 8 --n-phi 6 --out " + test::quoted(dir / "plan.csv")).exit_code, 0);
+    ASSERT_EQ(run_cli(dir, "plan --n-sigma 10 --n-vartheta 12 --n-phi 8 --out " + test::quoted(dir / "plan.csv")).exit_code, 0);
     const std::vector<std::string> common = {"capture", "--device", "sim", "--sim-cooled", "--seed", "5",
                                              "--sim-material", "analytic:pearl-colorshift", "--reference-every", "15"};
 
@@ -121,9 +124,14 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
     // connecting, homing, calibrating or re-checking); the others once the journal has grown by
     // 1–3 rows, plus up to one row's time (mid-geometry, mid-write). Legs are watched through the
     // journal, so twenty of them cannot finish the plan whatever the machine's load.
+    // Counted by complete lines, not parsed: the watcher must stay cheap beside a busy leg, or the
+    // leg runs on past its kill point and twenty legs finish the plan.
     auto journaled = [&]() -> size_t {
-        auto set = read_sample_set(std::filesystem::path(legs) / "capture.samples.csv");
-        return set ? set->samples.size() : 0;
+        std::ifstream in(std::filesystem::path(legs) / "capture.samples.csv", std::ios::binary);
+        size_t lines = 0;
+        for (std::string line; std::getline(in, line);)
+            if (!in.eof() && !line.empty() && line[0] != '#' && line.rfind("index,", 0) != 0) ++lines;
+        return lines;
     };
     auto plan_rows = read_sample_set(std::filesystem::path(whole) / "capture.samples.csv");
     ASSERT_TRUE(plan_rows.has_value());
