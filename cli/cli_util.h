@@ -39,6 +39,8 @@ void add_plan_command(CLI::App& root, CommandList& commands);
 void add_capture_command(CLI::App& root, CommandList& commands);  // cmd_capture.cpp (issue 4)
 void add_fit_command(CLI::App& root, CommandList& commands);      // cmd_fit.cpp (issue 5)
 void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.cpp (issue 6)
+void add_sky_command(CLI::App& root, CommandList& commands);      // cmd_sky.cpp (issue 7)
+void add_hdri_command(CLI::App& root, CommandList& commands);     // cmd_hdri.cpp (issue 7)
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);
