@@ -12,3 +12,8 @@ if(benchmark_FOUND)
     brdfkit_warnings(${name})
   endforeach()
 endif()
+# fit_bench draws its Pareto plot with OpenCV (already a dependency of render).
+if(TARGET fit_bench)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  target_link_libraries(fit_bench PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+endif()
