@@ -14,6 +14,5 @@ if(benchmark_FOUND)
 endif()
 # fit_bench draws its Pareto plot with OpenCV (already a dependency of render).
 if(TARGET fit_bench)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
   target_link_libraries(fit_bench PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 endif()

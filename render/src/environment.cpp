@@ -16,6 +16,22 @@ constexpr double kPi = std::numbers::pi;
 double luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
 }  // namespace
 
+Rgb Environment::horizontal_irradiance() const {
+    if (kind_ == Kind::None) return {};
+    if (kind_ == Kind::Uniform) return {kPi * uniform_.r, kPi * uniform_.g, kPi * uniform_.b};
+    double e[3] = {0, 0, 0};
+    for (int y = 0; y < height_; ++y) {
+        // ∫cos θ dω over the row's part above the horizon: (2π/W)·(sin²θ1 − sin²θ0)/2.
+        const double t0 = kPi * y / height_, t1 = std::min(kPi * (y + 1) / height_, kPi / 2);
+        if (t0 >= kPi / 2) break;
+        const double s0 = std::sin(t0), s1 = std::sin(t1);
+        const double w = (2 * kPi / width_) * 0.5 * (s1 * s1 - s0 * s0);
+        for (int x = 0; x < width_; ++x)
+            for (int c = 0; c < 3; ++c) e[c] += w * rgb_[3 * (size_t(y) * size_t(width_) + size_t(x)) + size_t(c)];
+    }
+    return {e[0], e[1], e[2]};
+}
+
 Environment Environment::uniform(const Rgb& radiance) {
     Environment e;
     e.kind_ = Kind::Uniform;

@@ -44,6 +44,7 @@ struct Tracer {
     const RenderOptions& opt;
     EnvSampling env_mode;
     std::vector<RecordedRay>* record = nullptr;
+    Vec3d catcher_irradiance{0, 0, 0};  // unoccluded irradiance on the catcher (catcher_irradiance())
     int64_t rays = 0;
 
     RayHit intersect(const Vec3d& o, const Vec3d& d) {
@@ -80,13 +81,73 @@ struct Tracer {
         return L;
     }
 
-    Vec3d trace(Vec3d o, Vec3d d, Pcg32& rng) {
+    // What the camera sees behind everything: the backplate where its frame covers `d`, else
+    // the environment (and any disc light seen directly).
+    Vec3d background(const Vec3d& d) const {
+        if (const auto& plate = scene.backplate())
+            if (auto c = plate->lookup(d)) return v3(*c);
+        return escaped(d, -1);
+    }
+
+    // The shadow catcher's shadow factor at its point `x`, per channel, from one sample of each
+    // light: S = 1 − (irradiance the objects block) / (unoccluded irradiance). Unbiased (the
+    // unoccluded irradiance of distant lights is the same everywhere on the plane and is known
+    // exactly, `catcher_irradiance`), and exactly 1 where nothing is in the way — so with no
+    // object the catcher shows the background untouched. The environment is sampled plainly
+    // (not compensated): this estimator needs a pdf that covers every lit direction. Disc
+    // lights' unoccluded share uses the cosine at their centre (an approximation below 1e-5 for
+    // the sun's 0.265°).
+    Vec3d shadow_factor(const Vec3d& x, Pcg32& rng) {
+        const double extent = std::max({std::abs(x.x), std::abs(x.y), std::abs(x.z), 1e-3});
+        const Vec3d origin{x.x, x.y, x.z + kOffsetUlps * double(FLT_EPSILON) * extent};
+        Vec3d blocked{0, 0, 0};
+        const double ue1 = rng.uniform(), ue2 = rng.uniform();
+        if (auto ls = scene.environment().sample(ue1, ue2, EnvSampling::Plain); ls && ls->direction.z > 0 && ls->pdf > 0)
+            if (occluded(origin, ls->direction)) blocked += v3(ls->radiance) * (ls->direction.z / ls->pdf);
+        for (const DirectionalLight& light : scene.lights()) {
+            const double ul1 = rng.uniform(), ul2 = rng.uniform();
+            const LightSample ls = light.sample(ul1, ul2);
+            if (ls.direction.z <= 0 || !occluded(origin, ls.direction)) continue;
+            blocked += v3(ls.radiance) * (ls.delta ? ls.direction.z : ls.direction.z / ls.pdf);
+        }
+        auto ratio = [](double b, double e) { return e > 0 ? 1 - b / e : 1.0; };
+        return {ratio(blocked.x, catcher_irradiance.x), ratio(blocked.y, catcher_irradiance.y),
+                ratio(blocked.z, catcher_irradiance.z)};
+    }
+
+    // Light along a ray that left a surface toward `d` and reached the catcher: the photograph
+    // there (the environment below the horizon: the HDRI's own ground), darkened by the
+    // catcher's shadow factor at that point — so a glossy object reflects its own shadow.
+    // 1 when the ray does not cross the catcher before `t_max`.
+    Vec3d catcher_transmittance(const Vec3d& o, const Vec3d& d, double t_max, Pcg32& rng) {
+        const auto& catcher = scene.shadow_catcher();
+        double t = 0;
+        if (!catcher || !catcher->intersect(o, d, t_max, t)) return {1, 1, 1};
+        return shadow_factor(o + d * t, rng);
+    }
+
+    // `catcher_factor` (camera rays): set to the sample's shadow factor when the camera ray sees
+    // the catcher; left alone otherwise.
+    Vec3d trace(Vec3d o, Vec3d d, Pcg32& rng, Vec3d* catcher_factor = nullptr) {
         Vec3d L{0, 0, 0}, beta{1, 1, 1};
         double brdf_pdf = -1;  // the camera ray
         for (int vertex = 1;; ++vertex) {
             const RayHit hit = intersect(o, d);
+            if (const auto& catcher = scene.shadow_catcher()) {
+                double tc = 0;
+                if (catcher->intersect(o, d, hit.hit ? double(hit.t) : double(kInf), tc)) {
+                    const Vec3d S = shadow_factor(o + d * tc, rng);
+                    if (vertex == 1) {
+                        if (catcher_factor) *catcher_factor = S;
+                        L = mul(background(d), S);
+                    } else {
+                        L += mul(beta, mul(escaped(d, brdf_pdf), S));
+                    }
+                    break;
+                }
+            }
             if (!hit.hit) {
-                L += mul(beta, escaped(d, brdf_pdf));
+                L += mul(beta, vertex == 1 ? background(d) : escaped(d, brdf_pdf));
                 break;
             }
             if (vertex > opt.max_depth) break;
@@ -138,12 +199,15 @@ struct Tracer {
                     const Vec3d f = v3(mat.eval(wi_l, wo_l));
                     if (max3(f) <= 0) return;
                     if (occluded(origin, ls.direction)) return;
+                    // Through the catcher the same as a BRDF-sampled ray would see it, so the
+                    // two strategies MIS combines estimate the same light.
+                    const Vec3d through = catcher_transmittance(origin, ls.direction, kInf, rng);
                     if (ls.delta) {
-                        L += mul(beta, mul(f, v3(ls.radiance))) * wi_l.z;  // radiance holds E
+                        L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * wi_l.z;  // radiance holds E
                         return;
                     }
                     const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, mat.pdf(wo_l, wi_l)) : 1.0;
-                    L += mul(beta, mul(f, v3(ls.radiance))) * (wi_l.z * w / ls.pdf);
+                    L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * (wi_l.z * w / ls.pdf);
                 };
                 const double ue1 = rng.uniform(), ue2 = rng.uniform();
                 if (auto ls = scene.environment().sample(ue1, ue2, env_mode)) add_light(*ls);
@@ -172,6 +236,15 @@ struct Tracer {
         return finite3(L) ? L : Vec3d{0, 0, 0};
     }
 };
+
+// The unoccluded irradiance of an upward surface: environment (upper hemisphere) plus every
+// directional light above the horizon (E_⊥ · sin of its elevation).
+Vec3d catcher_irradiance(const RenderScene& scene) {
+    Vec3d e = v3(scene.environment().horizontal_irradiance());
+    for (const DirectionalLight& light : scene.lights())
+        if (light.direction().z > 0) e += v3(light.irradiance()) * light.direction().z;
+    return e;
+}
 
 Result<void> check_options(const RenderOptions& o) {
     if (o.spp < 1 && o.time_budget_s <= 0) return unexpected(ErrorCode::InvalidArgument, str("spp ", o.spp, " must be >= 1"));
@@ -210,6 +283,10 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
     const int W = cam.width(), H = cam.height();
     const size_t n = size_t(W) * size_t(H);
     std::vector<double> sum(3 * n, 0.0), sum_y2(options.keep_variance ? n : 0, 0.0);
+    const bool catcher = scene.shadow_catcher().has_value();
+    const Vec3d catcher_e = catcher ? catcher_irradiance(scene) : Vec3d{0, 0, 0};
+    std::vector<double> sum_shadow(catcher ? 3 * n : 0, 0.0);
+    std::vector<int32_t> catcher_hits(catcher ? n : 0, 0);
     const int ts = options.tile_size;
     const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts, tiles = tiles_x * tiles_y;
     const EnvSampling env_mode = env_mode_for(options);
@@ -229,22 +306,35 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
             tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
                 for (int tile = r.begin(); tile < r.end(); ++tile) {
                     Tracer tracer{scene, options, env_mode};
+                    tracer.catcher_irradiance = catcher_e;
                     const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
                     for (int y = y0; y < std::min(y0 + ts, H); ++y)
                         for (int x = x0; x < std::min(x0 + ts, W); ++x) {
                             const size_t pix = size_t(y) * size_t(W) + size_t(x);
-                            Vec3d acc{0, 0, 0};
+                            Vec3d acc{0, 0, 0}, acc_shadow{0, 0, 0};
                             double acc_y2 = 0;
+                            int hits = 0;
                             for (int s = s0; s < s1; ++s) {
                                 Pcg32 rng = Pcg32::for_sample(options.seed, pix, uint64_t(s));
                                 const double jx = rng.uniform(), jy = rng.uniform();
-                                const Vec3d L = tracer.trace(cam.position(), cam.direction(x + jx, y + jy), rng);
+                                Vec3d shadow{-1, -1, -1};
+                                const Vec3d L = tracer.trace(cam.position(), cam.direction(x + jx, y + jy), rng, &shadow);
                                 acc += L;
                                 acc_y2 += lum(L) * lum(L);
+                                if (shadow.x != -1) {
+                                    acc_shadow += shadow;
+                                    ++hits;
+                                }
                             }
                             sum[3 * pix] += acc.x;
                             sum[3 * pix + 1] += acc.y;
                             sum[3 * pix + 2] += acc.z;
+                            if (catcher) {
+                                sum_shadow[3 * pix] += acc_shadow.x;
+                                sum_shadow[3 * pix + 1] += acc_shadow.y;
+                                sum_shadow[3 * pix + 2] += acc_shadow.z;
+                                catcher_hits[pix] += hits;
+                            }
                             if (options.keep_variance) sum_y2[pix] += acc_y2;
                         }
                     rays += tracer.rays;
@@ -296,6 +386,15 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
             result.luminance_variance[i] = float(spp_done > 1 ? var / (spp_done - 1) : var);
         }
     }
+    if (catcher) {
+        result.shadow_factor = HdrImage(W, H, 3);
+        result.catcher_coverage.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            const int k = catcher_hits[i];
+            for (int c = 0; c < 3; ++c) result.shadow_factor.pixels[3 * i + size_t(c)] = k > 0 ? float(sum_shadow[3 * i + size_t(c)] / k) : 1.0f;
+            result.catcher_coverage[i] = float(double(k) / spp_done);
+        }
+    }
     result.stats.spp = spp_done;
     result.stats.seconds = seconds;
     result.stats.camera_samples = int64_t(n) * spp_done;
@@ -308,6 +407,7 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
 std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptions& options, int64_t max_samples) {
     std::vector<RecordedRay> out;
     Tracer tracer{scene, options, env_mode_for(options), &out};
+    if (scene.shadow_catcher()) tracer.catcher_irradiance = catcher_irradiance(scene);
     const PinholeCamera& cam = scene.camera();
     const int64_t n = int64_t(cam.width()) * cam.height();
     for (int64_t k = 0; k < max_samples; ++k) {

@@ -34,6 +34,27 @@ Vec3d PinholeCamera::direction(double px, double py) const {
     return normalize(forward_ + right_ * sx + up_ * sy);
 }
 
+bool ShadowCatcher::intersect(const Vec3d& o, const Vec3d& d, double t_max, double& t) const {
+    if (d.z == 0) return false;
+    t = (height - o.z) / d.z;
+    if (!(t > 0 && t < t_max)) return false;
+    const double half = 0.5 * size, x = o.x + t * d.x, y = o.y + t * d.y;
+    return std::abs(x) <= half && std::abs(y) <= half;
+}
+
+std::optional<Rgb> BackplateLayer::lookup(const Vec3d& d) const {
+    double px = 0, py = 0;
+    if (!camera.project(d, px, py) || !(px >= 0 && px < image.width && py >= 0 && py < image.height)) return std::nullopt;
+    const double fx = std::clamp(px - 0.5, 0.0, image.width - 1.0), fy = std::clamp(py - 0.5, 0.0, image.height - 1.0);
+    const int x0 = int(fx), y0 = int(fy), x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
+    const double tx = fx - x0, ty = fy - y0;
+    double c[3];
+    for (int k = 0; k < 3; ++k)
+        c[k] = scale * ((1 - ty) * ((1 - tx) * image.at(x0, y0, k) + tx * image.at(x1, y0, k)) +
+                        ty * ((1 - tx) * image.at(x0, y1, k) + tx * image.at(x1, y1, k)));
+    return Rgb{c[0], c[1], c[2]};
+}
+
 Result<RenderScene> RenderScene::create() {
     auto e = EmbreeScene::create();
     if (!e) return e.error();

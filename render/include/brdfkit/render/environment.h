@@ -54,6 +54,10 @@ class Environment {
     Rgb eval_pdf(const Vec3d& dir, EnvSampling mode, double& pdf) const;
     // Mean radiance over the sphere (for tests and logs).
     Rgb mean_radiance() const;
+    // Irradiance on an upward-facing surface (normal +z) from the upper hemisphere, W/m² for
+    // radiance in W/(sr·m²): exact for the piecewise-constant map (per row ∫cos θ dω), and
+    // independent of the rotation about +z. The shadow catcher's unoccluded irradiance.
+    Rgb horizontal_irradiance() const;
     std::string to_string() const;
 
   private:

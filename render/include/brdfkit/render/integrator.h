@@ -8,6 +8,12 @@
 // Surfaces are two-sided and reflect only: a direction on the other side of the geometric
 // surface than the viewer carries nothing, so shading normals cannot leak light through.
 //
+// Shadow catcher and backplate (render_scene.h): a camera ray that reaches the catcher before
+// any object shows the background × the catcher's shadow factor there (the composite of the
+// double frame); the background is the backplate where it covers the ray, else the environment.
+// Rays leaving objects that reach the catcher see the environment × that factor (see
+// Tracer::catcher_transmittance).
+//
 // Determinism: sample s of pixel p draws from Pcg32::for_sample(seed, p, s); the image for a
 // seed and sample count is identical at any thread count, tile size or pass split (also with
 // a time budget, which only decides how many samples there are).
@@ -52,6 +58,12 @@ struct RenderStats {
 struct RenderResult {
     HdrImage image;                        // linear RGB radiance, camera width × height
     std::vector<float> luminance_variance; // per pixel, variance of the mean's Rec.709 Y (keep_variance)
+    // With a shadow catcher (render_scene.h): per pixel and channel, the mean shadow factor of
+    // the camera samples that saw the catcher (1 where none did). Each sample's factor is an
+    // unbiased one-sample estimate, so a pixel's mean is unbiased but noisy and may stray
+    // slightly outside [0, 1]; it is left so rather than clamped (a clamp would bias it).
+    HdrImage shadow_factor;
+    std::vector<float> catcher_coverage;   // per pixel, the share of camera samples that saw the catcher
     RenderStats stats;
 };
 

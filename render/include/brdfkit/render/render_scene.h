@@ -7,12 +7,14 @@
 #include <brdfkit/core/result.h>
 #include <brdfkit/core/vec.h>
 #include <brdfkit/data_formats/scene.h>
+#include <brdfkit/render/backplate.h>
 #include <brdfkit/render/embree_scene.h>
 #include <brdfkit/render/environment.h>
 #include <brdfkit/render/material.h>
 #include <brdfkit/render/mesh.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,26 @@ class PinholeCamera {
     int width_ = 320, height_ = 240;
 };
 
+// The shadow catcher (DESIGN §8, issue 8): a horizontal square at z = height, `size` metres on a
+// side, centred on the z axis, fully transparent. It is not in the Embree scene: rays test it
+// analytically, so it never occludes a light for the objects and nothing can hit it from below.
+struct ShadowCatcher {
+    double height = 0;
+    double size = 40;
+    // The distance t in (t_min, t_max) at which the ray o + t·d (d unit) crosses the square.
+    bool intersect(const Vec3d& o, const Vec3d& d, double t_max, double& t) const;
+};
+
+// The double frame's background (backplate.h): an ordinary photograph and the camera it was taken
+// with, in the world frame. `scale` converts its linear values to the scene's radiance units.
+struct BackplateLayer {
+    HdrImage image;
+    ViewCamera camera;  // its width/height are the image's; hfov and orientation its lens and aim
+    double scale = 1;
+    // Radiance the photograph shows along world direction `d` (bilinear); nullopt outside its frame.
+    std::optional<Rgb> lookup(const Vec3d& d) const;
+};
+
 class RenderScene {
   public:
     [[nodiscard]] static Result<RenderScene> create();
@@ -48,6 +70,9 @@ class RenderScene {
     void set_environment(Environment environment) { environment_ = std::move(environment); }
     void add_light(const DirectionalLight& light) { lights_.push_back(light); }
     void set_camera(const PinholeCamera& camera) { camera_ = camera; }
+    void set_shadow_catcher(const ShadowCatcher& catcher) { catcher_ = catcher; }
+    // The render camera should look through the backplate's camera (same aim and field of view).
+    void set_backplate(BackplateLayer backplate) { backplate_ = std::move(backplate); }
     // Builds the acceleration structure; add nothing afterwards.
     [[nodiscard]] Result<void> commit();
 
@@ -55,6 +80,8 @@ class RenderScene {
     const EmbreeScene& embree() const { return embree_; }
     const Environment& environment() const { return environment_; }
     const std::vector<DirectionalLight>& lights() const { return lights_; }
+    const std::optional<ShadowCatcher>& shadow_catcher() const { return catcher_; }
+    const std::optional<BackplateLayer>& backplate() const { return backplate_; }
     const TriangleMesh& mesh(uint32_t geometry) const { return meshes_[geometry]; }
     const Material& material_of(uint32_t geometry) const { return *materials_[size_t(mesh_material_[geometry])]; }
     std::string to_string() const;
@@ -68,6 +95,8 @@ class RenderScene {
     Environment environment_;
     std::vector<DirectionalLight> lights_;
     PinholeCamera camera_;
+    std::optional<ShadowCatcher> catcher_;
+    std::optional<BackplateLayer> backplate_;
 };
 
 // Loads every mesh, material and the HDRI of a scene description. Errors name the file or
