@@ -351,12 +351,12 @@ Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backpl
 
     // Matches of one HDRI view against the backplate as direction pairs, then the rotation.
     const double threshold_deg = 2.5 * hdri_px_deg;
-    auto fit_view = [&](const ViewCamera& view, double max_shift_px, int& matches) {
+    auto fit_view = [&](const Features& plate_f, const ViewCamera& view, double max_shift_px, int& matches) {
         const HdrImage img = reproject_equirect(hdri, view);
         const Features f = detect(to_feature_gray(to_mat(img)));
         std::vector<Vec3d> cam, world;
-        for (const auto& m : match(plate_features, f)) {
-            const cv::KeyPoint& kp = plate_features.points[size_t(m.queryIdx)];
+        for (const auto& m : match(plate_f, f)) {
+            const cv::KeyPoint& kp = plate_f.points[size_t(m.queryIdx)];
             const cv::KeyPoint& kh = f.points[size_t(m.trainIdx)];
             if (max_shift_px > 0 && std::hypot(kp.pt.x - kh.pt.x, kp.pt.y - kh.pt.y) > max_shift_px) continue;
             cam.push_back(plate_dir(kp));
@@ -366,17 +366,33 @@ Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backpl
         return fit_rotation(cam, world, threshold_deg, o.ransac_iterations, o.seed);
     };
 
+    // The coarse search matches against a backplate at the coarse views' scale.
+    Features coarse_plate = plate_features;
+    double coarse_scale = 1;  // small-image pixels per coarse-plate pixel
+    if (o.coarse_oversample < o.oversample) {
+        coarse_scale = o.oversample / o.coarse_oversample;
+        cv::Mat shrunk;
+        cv::resize(plate, shrunk, {std::max(16, int(std::lround(small_w / coarse_scale))),
+                                   std::max(16, int(std::lround(small_h / coarse_scale)))}, 0, 0, cv::INTER_AREA);
+        coarse_scale = double(small_w) / shrunk.cols;
+        coarse_plate = detect(to_feature_gray(shrunk));
+        for (auto& k : coarse_plate.points) {  // into small-image coordinates, centre convention
+            k.pt.x = float((k.pt.x + 0.5) * coarse_scale - 0.5);
+            k.pt.y = float((k.pt.y + 0.5) * coarse_scale - 0.5);
+        }
+    }
+
     RotationFit best;
     int best_matches = 0, second_inliers = 0;
     Rotation second_rotation{};
     const double coarse_fov = std::min(150.0, o.hfov_deg + o.coarse_margin_deg);
-    const int coarse_w = std::max(64, int(std::lround(coarse_fov / hdri_px_deg * o.oversample)));
+    const int coarse_w = std::max(64, int(std::lround(coarse_fov / hdri_px_deg * o.coarse_oversample)));
     const int coarse_h = std::max(48, int(std::lround(coarse_w * double(small_h) / small_w)));
     for (double pitch : o.coarse_pitches_deg)
         for (double yaw = 0; yaw < 360 - 1e-9; yaw += o.coarse_yaw_step_deg) {
             ViewCamera view{CameraOrientation::from_yaw_pitch_roll(yaw, pitch, 0), coarse_fov, coarse_w, coarse_h};
             int matches = 0;
-            RotationFit fit = fit_view(view, 0, matches);
+            RotationFit fit = fit_view(coarse_plate, view, 0, matches);
             if (fit.inliers.size() > best.inliers.size()) {
                 if (!best.inliers.empty() && rotation_angle_deg(best.rotation, fit.rotation) > 3) {
                     second_inliers = int(best.inliers.size());
@@ -415,7 +431,7 @@ Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backpl
     int matches = best_matches;
     for (int it = 0; it < 6; ++it) {
         ViewCamera view{orientation_of(current), o.hfov_deg, small_w, small_h};
-        RotationFit next = fit_view(view, std::max(4.0, 3 * o.oversample), matches);
+        RotationFit next = fit_view(plate_features, view, std::max(4.0, 3 * o.oversample), matches);
         ++result.refinements;
         if (int(next.inliers.size()) < o.min_inliers) break;
         const double moved = rotation_angle_deg(current, next.rotation);

@@ -13,7 +13,8 @@
 //      percentiles — so an exposure change, a gamma curve or sRGB vs linear do not matter.
 //   2. The backplate is resized so its pixels cover about 1/oversample of an HDRI pixel's angle:
 //      detail finer than the HDRI has cannot match anything in it.
-//   3. Coarse search: perspective views of the HDRI (a wider field than the backplate's) at
+//   3. Coarse search: perspective views of the HDRI (a wider field than the backplate's, at
+//      the HDRI's own resolution, matched against a backplate resized to the same) at
 //      yaw steps all around and a few pitches; SIFT features (OpenCV) of each are matched to
 //      the backplate's (Lowe's ratio test); each match is a pair of unit directions, camera
 //      frame ↔ world; a RANSAC over two-match minimal sets fits the rotation (Kabsch/SVD), the
@@ -78,6 +79,7 @@ struct AlignOptions {
     double coarse_pitches_deg[3] = {-15, 5, 25};
     double coarse_margin_deg = 30;  // coarse views are this much wider than the backplate
     double oversample = 2;          // backplate pixels per HDRI pixel after resizing
+    double coarse_oversample = 1;   // the same for the coarse views (only an inlier count is needed)
     int min_inliers = 12;
     int ransac_iterations = 2000;
     uint64_t seed = 1;
