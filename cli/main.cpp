@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
     add_fit_command(app, commands);
     add_render_command(app, commands);
     add_capture_command(app, commands);
+    add_sky_command(app, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
