@@ -131,22 +131,40 @@ Result<FitBands> parse_fit_bands(std::string_view name) {
 Result<FitOptions> fit_options_for_preset(std::string_view preset) {
     FitOptions o;
     o.preset = std::string(preset);
-    auto grid = parse_table_grid(preset);
-    if (!grid || !(preset == "fast" || preset == "balanced" || preset == "accurate"))
+    if (!(preset == "fast" || preset == "balanced" || preset == "accurate"))
         return unexpected(ErrorCode::InvalidArgument, "fit preset '" + std::string(preset) +
                                                           "' is not one of fast, balanced, accurate");
-    o.table.grid = *grid;
+    // Grids. The trilinear table's own error on the pearl-colorshift plan (the truth sampled at
+    // the nodes, against the noisy samples; noise alone 0.0287) is set by ϑ, the axis of the
+    // clearcoat peak, far more than by σ or φ (docs/fitting.md, "Choosing the grids"):
+    //   45×32×16 0.0641 · 90×32×16 0.0639 · 45×32×32 0.0628 · 45×64×16 0.0335 · 23×64×16 0.0341
+    //   16×48×8 0.0557 · 45×96×24 0.0298 · 45×128×32 0.0291
+    // so the fitted presets trade σ and φ nodes for ϑ nodes at about the same node counts as
+    // data_formats' named grids (square ϑ warp as there; the format stores any size and warp).
+    auto grid = [](int ns, int nv, int np) {
+        TableGrid g = table_grid_preset_balanced();
+        g.sigma.count = ns;
+        g.vartheta.count = nv;
+        g.phi.count = np;
+        return g;
+    };
+    // Stage 1 is only the prior (pulled toward where no data are), so 1000 samples and 40
+    // iterations per start fix its dozen parameters; with 4000 it was 6 of the 10 s of a
+    // balanced fit, with 1000 1.6 s, and the table's held-out error did not change (0.0398 vs
+    // 0.0401 on the pearl-colorshift plan).
+    o.analytic.max_samples = 1000;
+    o.analytic.max_iterations = 40;
     if (preset == "fast") {
+        o.table.grid = grid(16, 48, 8);
         o.analytic.max_lobes = 2;
-        o.analytic.max_iterations = 50;
-        o.analytic.max_samples = 5000;
         o.table.max_iterations = 10;
     } else if (preset == "balanced") {
+        o.table.grid = grid(23, 64, 16);
         o.table.max_iterations = 20;
     } else {
+        o.table.grid = grid(45, 96, 24);
+        o.analytic.max_samples = 2000;
         o.table.max_iterations = 25;
-        o.coarse_to_fine = true;
-        o.coarse_grid = table_grid_preset_balanced();
     }
     return o;
 }
@@ -170,6 +188,9 @@ nlohmann::json FitReport::to_json() const {
         {"log_offsets_per_sr", eps},
         {"heldout_log_rmse", {{"per_band", heldout_log_rmse}, {"all", heldout_log_rmse_all},
                               {"cosine_weighted", heldout_log_rmse_cosine_weighted}}},
+        {"heldout_log_rmse_above_floor", {{"value", heldout_log_rmse_above_floor},
+                                          {"fraction_of_values", heldout_above_floor_fraction},
+                                          {"threshold", "f > 3 x log offset"}}},
         {"prior_heldout_log_rmse", prior_heldout_log_rmse_all},
         {"training_log_rmse", training_log_rmse_all},
         {"multi_angle", {{"reference", multi_angle.empty() ? "none (no ground truth)" : "ground truth"},
@@ -183,6 +204,7 @@ nlohmann::json FitReport::to_json() const {
         {"seconds", {{"stage1", seconds_stage1}, {"stage2", seconds_stage2}, {"validation", seconds_validation},
                      {"total", seconds_total}}},
         {"peak_memory_mb", peak_memory_mb},
+        {"energy_bound", {{"slices_scaled", energy_clamped_slices}, {"min_factor", energy_clamp_min_factor}}},
         {"warnings", warnings},
         {"stage1", stage1.to_json()},
         {"stage2", stage2.to_json()},
@@ -228,8 +250,10 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
 
     const std::vector<double> eps = log_offsets(*set, train);
     rep.eps = eps;
-    const FitSamples tr = prepare_fit_samples(*set, train, eps);
-    const FitSamples ho = prepare_fit_samples(*set, hold, eps);
+    LogResidualOptions lro;
+    lro.absolute_floor = eps;
+    const FitSamples tr = prepare_fit_samples(*set, train, eps, lro);
+    const FitSamples ho = prepare_fit_samples(*set, hold, eps, lro);
     coverage_warnings(tr, rep.warnings);
     for (const std::string& w : rep.warnings) kLog.warning("fit: " + w);
 
@@ -267,6 +291,16 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     }
     auto values = fit_table_values(tr, *prior, to, &rep.stage2);
     if (!values) return values.error();
+    if (o.max_albedo > 0) {
+        const EnergyBound ec = enforce_energy_bound(to.grid, tbands, *values, o.max_albedo);
+        rep.energy_clamped_slices = ec.slices;
+        rep.energy_clamp_min_factor = ec.min_factor;
+        if (ec.slices > 0)
+            rep.warnings.push_back("energy bound: " + std::to_string(ec.slices) + " (sigma slice, band) pairs from sigma " +
+                                   std::to_string(ec.from_sigma_deg) + " deg scaled down (strongest factor " +
+                                   std::to_string(ec.min_factor) + ") so the directional albedo stays <= " +
+                                   std::to_string(o.max_albedo));
+    }
     rep.seconds_stage2 = seconds_since(t);
 
     // Validation.
@@ -306,6 +340,25 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     };
     rep.heldout_log_rmse_all = rmse_over(ho, table_at(ho), &rep.heldout_log_rmse, &rep.heldout_log_rmse_cosine_weighted);
     rep.training_log_rmse_all = rmse_over(tr, table_at(tr), nullptr, nullptr);
+    {
+        // The same metric over the held-out values clearly above the band's noise floor
+        // (f > 3 ε_b): below it log(max(f, 0) + ε) is mostly noise, whatever the table does.
+        double sum = 0;
+        size_t n = 0, all = 0;
+        for (size_t i = 0; i < ho.size(); ++i) {
+            table.eval(ho.coords[i], std::span<float>(tv));
+            const Sample& smp = set->samples[ho.source_index[i]];
+            for (int b = 0; b < nb; ++b) {
+                ++all;
+                if (!(smp.f[size_t(b)] > 3 * eps[size_t(b)])) continue;
+                const double r = log_compress(tv[size_t(b)], eps[size_t(b)]) - ho.y_at(i, b);
+                sum += r * r;
+                ++n;
+            }
+        }
+        rep.heldout_log_rmse_above_floor = n ? std::sqrt(sum / double(n)) : 0;
+        rep.heldout_above_floor_fraction = all ? double(n) / double(all) : 0;
+    }
     rep.prior_heldout_log_rmse_all = rmse_over(ho, [&](size_t i) { prior->eval(ho.wi[i], ho.wo[i], std::span<double>(pv)); },
                                                nullptr, nullptr);
     const bool rgb = nb == 3 && rep.bands[0] == "r" && rep.bands[1] == "g" && rep.bands[2] == "b";

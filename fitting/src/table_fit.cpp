@@ -8,14 +8,13 @@
 #include "ceres_util.h"
 #include "table_fit_costs.h"
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <mutex>
 #include <numbers>
+#include <thread>
 #include <unordered_set>
 
 namespace brdfkit {
@@ -101,6 +100,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     for (size_t k = 0; k < nu; ++k) st.unknown_coords[k] = node_coords(g, st.unknowns.rep_node[k]);
 
     st.sample_corners.resize(s.size());
+    std::vector<double> own(nu, 0.0);
     for (size_t i = 0; i < s.size(); ++i) {
         const TableCorners c = table_corners(g, s.coords[i]);
         Merged m;
@@ -108,9 +108,31 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
             if (c.weight[size_t(k)] == 0) continue;
             const int id = st.unknowns.of_node[size_t(c.node[size_t(k)])];
             m.add(id, c.weight[size_t(k)], 0);
-            st.density[size_t(id)] += c.weight[size_t(k)];
+            own[size_t(id)] += c.weight[size_t(k)];
         }
         st.sample_corners[i] = m;
+    }
+    // "Has data" judged over the node's neighbourhood (±1 node on every axis, reflecting at φ's
+    // ends, clamped elsewhere), not the node alone: with more nodes than samples (the accurate
+    // grid) most nodes between the samples of a plan carry no interpolation weight of their own,
+    // yet the smoothness term ties them to samples one cell away; pulling them to the prior
+    // there put the prior's missing colour travel back between the samples.
+    for (size_t k = 0; k < nu; ++k) {
+        const int64_t rep = st.unknowns.rep_node[k];
+        const int ip = int(rep % g.phi.count), iv = int((rep / g.phi.count) % g.vartheta.count),
+                  is = int(rep / (int64_t(g.phi.count) * g.vartheta.count));
+        double d = 0;
+        for (int ds = -1; ds <= 1; ++ds)
+            for (int dv = -1; dv <= 1; ++dv)
+                for (int dp = -1; dp <= 1; ++dp) {
+                    const int js = std::clamp(is + ds, 0, g.sigma.count - 1);
+                    const int jv = std::clamp(iv + dv, 0, g.vartheta.count - 1);
+                    int jp = ip + dp;
+                    if (jp < 0) jp = 1;
+                    if (jp > g.phi.count - 1) jp = g.phi.count - 2;
+                    d += own[size_t(st.unknowns.of_node[size_t(table_node_id(g, js, jv, jp))])];
+                }
+        st.density[k] = d;
     }
 
     // Second differences in u along each axis, deduplicated in unknown space (tied rows would
@@ -195,14 +217,21 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
         }
     }
 
-    // Cost objects are built once and shared by both passes (the problems do not own them).
-    std::vector<std::unique_ptr<ceres::CostFunction>> data_costs, other_costs;
+    // Cost objects are built once and shared by every pass (the problems do not own them).
+    std::vector<std::unique_ptr<internal::LogInterpCost>> data_costs;
+    std::vector<std::unique_ptr<ceres::CostFunction>> other_costs;
     std::vector<std::vector<double*>> data_blocks, other_blocks;
+    std::vector<double> data_scale;  // each data residual's 1/σ_eff before any re-weighting
     data_costs.reserve(s.size());
     for (size_t i = 0; i < s.size(); ++i) {
         const Merged& m = st.sample_corners[i];
-        data_costs.push_back(std::make_unique<internal::LogInterpCost>(m.n, m.a, nullptr, eps, 1.0, s.y_at(i, band),
-                                                                       s.weight_at(i, band)));
+        // σ_eff² = σ_y² + model_sigma²: optionally no sample is trusted beyond what a trilinear
+        // table on this grid can represent. Off by default: 0.02 raised the held-out error of the
+        // pearl-colorshift fit (1.49 → 1.63× the noise floor) by under-weighting bright samples.
+        const double w = s.weight_at(i, band);
+        const double w_eff = 1 / std::sqrt(1 / (w * w) + o.model_sigma * o.model_sigma);
+        data_scale.push_back(w_eff);
+        data_costs.push_back(std::make_unique<internal::LogInterpCost>(m.n, m.a, nullptr, eps, 1.0, s.y_at(i, band), w_eff));
         std::vector<double*> b;
         for (int k = 0; k < m.n; ++k) b.push_back(&x[size_t(m.id[k])]);
         data_blocks.push_back(std::move(b));
@@ -211,10 +240,18 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
         other_costs.push_back(std::move(c));
         other_blocks.push_back(std::move(b));
     };
+    // Smoothness of the departure from the prior (x − log prior) when asked: the prior's lobes
+    // have curvatures in u of 10²–10³ near the mirror direction that a penalty on x itself would
+    // flatten, while the departure (colour travel, layer effects the prior cannot express) is
+    // smooth. Off by default: where the prior is poor (grazing incidence, σ beyond the data) the
+    // departure extrapolates linearly and the table's albedo grows past 1 (measured, docs/fitting.md).
+    const double rel = o.smooth_relative_to_prior ? 1.0 : 0.0;
+    auto pl = [&](int k) { return rel * prior_log[size_t(k)]; };
     for (const Structure::Triple& t : st.second_differences)
-        add_other(std::make_unique<internal::SecondDifferenceCost>(t.weight), {&x[size_t(t.a)], &x[size_t(t.b)], &x[size_t(t.c)]});
+        add_other(std::make_unique<internal::SecondDifferenceCost>(t.weight, pl(t.a) - 2 * pl(t.b) + pl(t.c)),
+                  {&x[size_t(t.a)], &x[size_t(t.b)], &x[size_t(t.c)]});
     for (const Structure::Pair& p : st.boundary_differences)
-        add_other(std::make_unique<internal::DifferenceCost>(p.weight), {&x[size_t(p.a)], &x[size_t(p.b)]});
+        add_other(std::make_unique<internal::DifferenceCost>(p.weight, pl(p.b) - pl(p.a)), {&x[size_t(p.a)], &x[size_t(p.b)]});
     const double inv_data = 1 / (o.prior_sigma_data * o.prior_sigma_data);
     const double inv_empty = 1 / (o.prior_sigma_empty * o.prior_sigma_empty);
     for (size_t k = 0; k < nu; ++k) {
@@ -228,20 +265,42 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
             add_other(std::make_unique<internal::LogInterpCost>(m.n, m.a, m.b, 0.0, 0.0, 0.0, 1 / o.reciprocity_sigma), b);
         }
 
-    // Two passes when a redescending loss is asked for: Cauchy started from the prior would
-    // treat every sample the prior misses by more than a few σ (colour travel the prior cannot
-    // follow) as an outlier and leave the table at the prior. Pass 1 uses the convex Huber loss
-    // (outliers still get bounded influence), pass 2 the chosen loss from there.
-    struct Pass { RobustLoss loss; int iterations; };
+    // Passes. Cauchy is done by iteratively re-weighted least squares: a plain least-squares
+    // solve first (it converges in a handful of Gauss–Newton steps; Ceres' Cauchy loss started
+    // from the prior, or even from a Huber solve, stalled at 20 iterations with 2–3× the
+    // held-out error — it treats every sample the table cannot yet follow as an outlier), then
+    // `irls_rounds` solves with each data residual scaled by sqrt(ρ'(r²)) = 1/sqrt(1 + (r/a)²)
+    // of its residual at the previous solution (a = loss_scale). With a = 5, a ×10 outlier at
+    // 2 % noise sits at |r| ≈ 2.3/0.02 ≈ 115 and its residual is scaled by 0.043, so it pulls
+    // like a 0.2 σ inlier; inliers (|r| ≲ 1.5) keep ≥ 95 %. The second round starts from a
+    // table the outliers no longer pull (one round left a 2.3 % median change in the outlier
+    // test, two 0.31 %). Huber uses Ceres' loss directly (convex: it converges from anywhere).
+    struct Pass { RobustLoss loss; int iterations; bool reweight; };
     std::vector<Pass> passes;
-    if (o.loss == RobustLoss::Cauchy && o.max_iterations >= 2)
-        passes = {{RobustLoss::Huber, o.max_iterations / 2}, {RobustLoss::Cauchy, o.max_iterations - o.max_iterations / 2}};
-    else
-        passes = {{o.loss, o.max_iterations}};
+    if (o.loss == RobustLoss::Cauchy) {
+        passes.push_back({RobustLoss::None, o.max_iterations, false});
+        for (int k = 0; k < o.irls_rounds; ++k) passes.push_back({RobustLoss::None, std::max(3, o.max_iterations / 2), true});
+    } else {
+        passes.push_back({o.loss, o.max_iterations, false});
+    }
+    int total_iterations = 0;
+    for (const Pass& p : passes) total_iterations += p.iterations;
     int iterations_before = 0;
     bool first = true;
     ceres::Solver::Summary summary;
     for (const Pass& pass : passes) {
+        if (pass.reweight) {
+            const double a2 = o.loss_scale * o.loss_scale;
+            for (size_t i = 0; i < data_costs.size(); ++i) {
+                internal::LogInterpCost& c = *data_costs[i];
+                c.set_scale(data_scale[i]);
+                std::vector<const double*> px;
+                for (double* b : data_blocks[i]) px.push_back(b);
+                double r = 0;
+                if (!c.Evaluate(px.data(), &r, nullptr)) continue;
+                c.set_scale(data_scale[i] / std::sqrt(1 + r * r / a2));
+            }
+        }
         ceres::Problem::Options po;
         po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
         po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -271,8 +330,8 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
         so.logging_type = ceres::SILENT;
         ProgressCallback shifted;
         if (progress)
-            shifted = [&](const Progress& p) { progress(Progress{p.stage, iterations_before + p.done, o.max_iterations}); };
-        internal::ProgressIterationCallback cb(shifted, "fitting table band " + rep.band, o.max_iterations);
+            shifted = [&](const Progress& p) { progress(Progress{p.stage, iterations_before + p.done, total_iterations}); };
+        internal::ProgressIterationCallback cb(shifted, "fitting table band " + rep.band, total_iterations);
         so.callbacks.push_back(&cb);
         internal::quiet_ceres_logging();
         ceres::Solve(so, &problem, &summary);
@@ -325,8 +384,10 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
     const Structure st = build_structure(s, o);
     const int nb = s.bands;
     const int threads = std::max(1, o.threads);
-    // Bands in parallel; leftover threads go to Ceres within a band.
-    const int parallel_bands = std::min(nb, threads);
+    // Bands in parallel; leftover threads go to Ceres within a band. Up to threads + 1 bands run
+    // at once (3 RGB bands on 2 cores): the OS shares the cores among them, so the wall time is
+    // the total work / cores instead of two bands back to back on one core.
+    const int parallel_bands = nb <= threads + 1 ? nb : threads;
     const int ceres_threads = std::max(1, threads / parallel_bands);
     std::mutex progress_mutex;
     ProgressCallback locked;
@@ -337,12 +398,17 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
         };
     std::vector<std::vector<double>> x(static_cast<size_t>(nb));
     std::vector<TableBandReport> reps(static_cast<size_t>(nb));
-    tbb::task_arena arena(parallel_bands);
-    arena.execute([&] {
-        tbb::parallel_for(0, nb, [&](int b) {
+    // Plain threads pulling band indices, not a TBB arena: TBB caps its workers at the hardware
+    // concurrency and would run the third RGB band after the other two.
+    std::atomic<int> next_band{0};
+    auto worker = [&] {
+        for (int b = next_band++; b < nb; b = next_band++)
             reps[size_t(b)] = solve_band(s, prior, o, st, b, ceres_threads, x[size_t(b)], locked);
-        });
-    });
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < parallel_bands; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
 
     std::vector<float> values(size_t(g.node_count()) * size_t(nb));
     for (int64_t n = 0; n < g.node_count(); ++n) {

@@ -39,8 +39,8 @@ bool gradient_check_table_costs(int trials, uint64_t seed, double tolerance, std
         if (!check(cost, px)) return false;
         double x3[3] = {u(rng), u(rng), u(rng)};
         const double* p3[3] = {&x3[0], &x3[1], &x3[2]};
-        if (!check(SecondDifferenceCost(1 + w(rng)), p3)) return false;
-        if (!check(DifferenceCost(1 + w(rng)), p3)) return false;
+        if (!check(SecondDifferenceCost(1 + w(rng), u(rng)), p3)) return false;
+        if (!check(DifferenceCost(1 + w(rng), u(rng)), p3)) return false;
         if (!check(PriorCost(1 + w(rng), u(rng)), p3)) return false;
     }
     return true;

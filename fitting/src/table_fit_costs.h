@@ -38,6 +38,9 @@ class LogInterpCost final : public ceres::CostFunction {
                 if (jac[k]) jac[k][0] = s_ * e[k] * (a_[k] / sa - b_[k] / sb);
         return std::isfinite(r[0]);
     }
+    // The residual's scale s (IRLS re-weights data residuals between solves).
+    double scale() const { return s_; }
+    void set_scale(double s) { s_ = s; }
 
   private:
     int n_;
@@ -45,12 +48,13 @@ class LogInterpCost final : public ceres::CostFunction {
     double ea_, eb_, y_, s_;
 };
 
-// r = c·(x0 − 2 x1 + x2)
+// r = c·(x0 − 2 x1 + x2 − d): with d the same difference of the prior's log, the penalty falls
+// on the table's departure from the prior, not on the lobe shapes the prior already carries.
 class SecondDifferenceCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
   public:
-    explicit SecondDifferenceCost(double c) : c_(c) {}
+    explicit SecondDifferenceCost(double c, double d = 0) : c_(c), d_(d) {}
     bool Evaluate(double const* const* x, double* r, double** jac) const override {
-        r[0] = c_ * (x[0][0] - 2 * x[1][0] + x[2][0]);
+        r[0] = c_ * (x[0][0] - 2 * x[1][0] + x[2][0] - d_);
         if (jac) {
             if (jac[0]) jac[0][0] = c_;
             if (jac[1]) jac[1][0] = -2 * c_;
@@ -60,15 +64,15 @@ class SecondDifferenceCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
     }
 
   private:
-    double c_;
+    double c_, d_;
 };
 
-// r = c·(x1 − x0)
+// r = c·(x1 − x0 − d)
 class DifferenceCost final : public ceres::SizedCostFunction<1, 1, 1> {
   public:
-    explicit DifferenceCost(double c) : c_(c) {}
+    explicit DifferenceCost(double c, double d = 0) : c_(c), d_(d) {}
     bool Evaluate(double const* const* x, double* r, double** jac) const override {
-        r[0] = c_ * (x[1][0] - x[0][0]);
+        r[0] = c_ * (x[1][0] - x[0][0] - d_);
         if (jac) {
             if (jac[0]) jac[0][0] = -c_;
             if (jac[1]) jac[1][0] = c_;
@@ -77,7 +81,7 @@ class DifferenceCost final : public ceres::SizedCostFunction<1, 1, 1> {
     }
 
   private:
-    double c_;
+    double c_, d_;
 };
 
 // r = s·(x − p)

@@ -79,6 +79,51 @@ AlbedoMax table_max_albedo(const BrdfTable& table, int subdivisions) {
     return best;
 }
 
+EnergyBound enforce_energy_bound(const TableGrid& g, const std::vector<TableBand>& bands, std::vector<float>& values,
+                                 double max_albedo) {
+    EnergyBound out;
+    const int nb = int(bands.size());
+    std::vector<double> sigmas;
+    for (int s = 0; s <= 85; s += 5) sigmas.push_back(s * kDeg);
+    sigmas.push_back(89 * kDeg);
+    for (int i = 0; i < g.sigma.count; ++i) sigmas.push_back(std::min(g.sigma.node(i), kPi / 2));
+    const int64_t slice = int64_t(g.vartheta.count) * g.phi.count;
+    std::vector<bool> touched(size_t(g.sigma.count) * size_t(nb), false);
+    for (int round = 0; round < 3; ++round) {
+        auto t = BrdfTable::create(g, bands, values);
+        if (!t) return out;  // values were valid before; a scaled-down copy stays valid
+        std::vector<double> factor(size_t(g.sigma.count) * size_t(nb), 1.0);
+        bool any = false;
+        for (double sg : sigmas)
+            for (int b = 0; b < nb; ++b) {
+                const double a = table_directional_albedo(*t, sg, b, 4);
+                if (!(a > max_albedo)) continue;
+                const double ci = g.sigma.continuous_index(sg);
+                const int i0 = int(std::floor(ci)), i1 = std::min(g.sigma.count - 1, i0 + 1);
+                const double f = max_albedo / a * (1 - 1e-6);
+                for (int i : {i0, i1}) {
+                    double& fi = factor[size_t(i) * size_t(nb) + size_t(b)];
+                    fi = std::min(fi, f);
+                }
+                any = true;
+            }
+        if (!any) break;
+        for (int i = 0; i < g.sigma.count; ++i)
+            for (int b = 0; b < nb; ++b) {
+                const double f = factor[size_t(i) * size_t(nb) + size_t(b)];
+                if (f >= 1) continue;
+                for (int64_t n = int64_t(i) * slice; n < int64_t(i + 1) * slice; ++n)
+                    values[size_t(n) * size_t(nb) + size_t(b)] = float(double(values[size_t(n) * size_t(nb) + size_t(b)]) * f);
+                if (!touched[size_t(i) * size_t(nb) + size_t(b)]) ++out.slices;
+                touched[size_t(i) * size_t(nb) + size_t(b)] = true;
+                out.min_factor = std::min(out.min_factor, f);
+                out.from_sigma_deg = std::min(out.from_sigma_deg, g.sigma.node(i) / kDeg);
+            }
+    }
+    return out;
+}
+
+
 ReciprocityError table_reciprocity_error(const BrdfTable& table, int pairs, uint64_t seed) {
     const int nb = table.band_count();
     std::vector<double> floor(static_cast<size_t>(nb));

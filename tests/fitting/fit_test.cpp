@@ -4,6 +4,8 @@
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/measured_import.h>
+#include <brdfkit/data_formats/merl.h>
+#include <brdfkit/fitting/fit_samples.h>
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/fitting/synthetic_samples.h>
 #include <brdfkit/fitting/table_metrics.h>
@@ -13,6 +15,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -183,35 +187,116 @@ TEST(Fit, RejectsTooFewSamplesAndBadPresets) {
     EXPECT_FALSE(parse_fit_bands("cmyk"));
 }
 
-// ---- must-show numbers (slow) ---------------------------------------------------------------
-
-TEST(FitSlow, LayeredPaintSimulatedCapture) {
-    if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
-        GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
+// The grid itself limits a fit: the truth sampled at the nodes and interpolated by the table,
+// against the noisy samples of the pearl-colorshift plan. The presets' grids must leave room
+// under the targets (1.5× / 1.25× the noise floor); the old 45×32×16 balanced grid did not.
+TEST(FitGrids, PresetGridsRepresentTheLayeredPaintUnderTheTargets) {
     auto truth = make_analytic_brdf("pearl-colorshift");
     SyntheticSampleOptions so;
-    so.layout = SampleLayout::Uniform;  // the uniform plan: 20 × 40 × 32 lattice, ~20k visible
+    so.layout = SampleLayout::Uniform;
     so.n_sigma = 20;
     so.n_vartheta = 40;
     so.n_phi = 32 / kScale;
     so.max_sigma_deg = 70;
     so.max_theta_o_deg = 80;
-    for (const char* preset : {"balanced", "accurate"}) {
-        FitRun run = run_fit(**truth, so, preset);
-        const FitReport& r = run.fit.report;
-        print_report("pearl-colorshift uniform plan", r);
-        EXPECT_TRUE(all_finite_positive(run.fit.table));
-        EXPECT_LT(r.heldout_log_rmse_all, r.prior_heldout_log_rmse_all);
-        EXPECT_LE(r.max_albedo.albedo, 1.0);
-        // Bounds from the measured numbers, not the issue's targets (1.25×/1.5× the noise floor,
-        // ΔE00 ≤ 1), which are not met yet: see docs/fitting.md. `accurate` is known to be worse
-        // than `balanced` (its empty nodes are pulled to the prior between samples), so only the
-        // balanced numbers are bounded.
-        if (std::string(preset) == "balanced") {
-            EXPECT_LT(r.heldout_log_rmse_all / r.noise_floor_log_rmse_all, 4.0);
-            EXPECT_LT(r.multi_angle_max_delta_e00, 2.5);
+    auto set = synthesize_samples(**truth, so);
+    ASSERT_TRUE(set);
+    std::vector<size_t> all(set->samples.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    const std::vector<double> eps = log_offsets(*set, all);
+    const FitSamples fs = prepare_fit_samples(*set, all, eps);
+    auto floor_of = [&](const TableGrid& g, double* noise) {
+        auto t = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return (*truth)->eval(wi, wo); }, g);
+        EXPECT_TRUE(t);
+        double s = 0, sn = 0;
+        float v[3];
+        for (size_t i = 0; i < fs.size(); ++i) {
+            t->eval(fs.coords[i], std::span<float>(v, 3));
+            const Rgb f = (*truth)->eval(fs.wi[i], fs.wo[i]);
+            const double tv[3] = {f.r, f.g, f.b};
+            for (int b = 0; b < 3; ++b) {
+                const double r = log_compress(v[b], eps[size_t(b)]) - fs.y_at(i, b);
+                const double rn = log_compress(tv[b], eps[size_t(b)]) - fs.y_at(i, b);
+                s += r * r;
+                sn += rn * rn;
+            }
         }
+        *noise = std::sqrt(sn / double(3 * fs.size()));
+        return std::sqrt(s / double(3 * fs.size()));
+    };
+    double noise = 0;
+    const double old_balanced = floor_of(*parse_table_grid("balanced"), &noise);
+    std::printf("tabulated truth vs %zu noisy samples (noise alone %.4f): 45x32x16 %.4f", fs.size(), noise, old_balanced);
+    double ratio[3] = {0, 0, 0};
+    int k = 0;
+    for (const char* preset : {"fast", "balanced", "accurate"}) {
+        const TableGrid g = fit_options_for_preset(preset)->table.grid;
+        ratio[k] = floor_of(g, &noise) / noise;
+        std::printf(", %s %s %.4f", preset, g.to_string().c_str(), ratio[k] * noise);
+        ++k;
     }
+    std::printf("\n");
+    EXPECT_GT(old_balanced / noise, 1.5);  // why the balanced grid changed
+    EXPECT_LT(ratio[0], 2.5);
+    EXPECT_LT(ratio[1], 1.25);  // leaves the fit room under 1.5×
+    EXPECT_LT(ratio[2], 1.1);   // and under 1.25×
+}
+
+// ---- must-show numbers (slow) ---------------------------------------------------------------
+
+// Process CPU time (user + system, every thread) in seconds. The time targets of issue 5 are
+// wall times on this 2-core machine; asserting CPU time ≤ 2 × the target keeps the assertion
+// meaningful when other jobs share the cores (wall time is printed beside it).
+double process_cpu_seconds() {
+    struct rusage ru {};
+    getrusage(RUSAGE_SELF, &ru);
+    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// The uniform plan of docs/fitting.md: σ ≤ 70°, θo ≤ 80°, lattice in (σ, √(ϑ/π), φ).
+SyntheticSampleOptions uniform_plan(int n_sigma, int n_vartheta, int n_phi) {
+    SyntheticSampleOptions so;
+    so.layout = SampleLayout::Uniform;
+    so.n_sigma = n_sigma;
+    so.n_vartheta = n_vartheta;
+    so.n_phi = n_phi / kScale;
+    so.max_sigma_deg = 70;
+    so.max_theta_o_deg = 80;
+    return so;
+}
+
+// Issue 5's targets for a simulated layered-paint capture, asserted: held-out log-RMSE ≤
+// `ratio` × the noise floor, ΔE00 ≤ 1 at every multi-angle geometry, max albedo ≤ 1, and the
+// time (as process CPU time ≤ 2 cores × `wall_target_s`).
+void check_layered_paint(const std::string& preset, SyntheticSampleOptions so, double ratio, double wall_target_s) {
+    auto truth = make_analytic_brdf("pearl-colorshift");
+    const double cpu0 = process_cpu_seconds();
+    FitRun run = run_fit(**truth, so, preset);
+    const double cpu = process_cpu_seconds() - cpu0;
+    const FitReport& r = run.fit.report;
+    print_report("pearl-colorshift uniform plan", r);
+    std::printf("  %lld samples, CPU %.1f s (target: wall %.0f s on 2 cores)\n", (long long)r.samples, cpu, wall_target_s);
+    EXPECT_TRUE(all_finite_positive(run.fit.table));
+    EXPECT_LE(r.heldout_log_rmse_all / r.noise_floor_log_rmse_all, ratio);
+    EXPECT_LE(r.multi_angle_max_delta_e00, 1.0);
+    EXPECT_LE(r.max_albedo.albedo, 1.0);
+#if !defined(__SANITIZE_ADDRESS__)
+    EXPECT_LE(cpu, 2 * wall_target_s);
+#endif
+}
+
+TEST(FitSlow, LayeredPaintSimulatedCapture) {
+    if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
+        GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
+    // 20 × 40 × 32 lattice: 16.5k visible samples (the issue's "20k").
+    check_layered_paint("balanced", uniform_plan(20, 40, 32), 1.5, 10);
+}
+
+TEST(FitSlow, LayeredPaintAccurate100kSamples) {
+    if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
+        GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
+    // 40 × 70 × 56 lattice: 101k visible samples.
+    check_layered_paint("accurate", uniform_plan(40, 70, 56), 1.25, 120);
 }
 
 TEST(FitSlow, OutliersWithAndWithoutRobustLoss) {
@@ -263,13 +348,17 @@ TEST(FitSlow, ClearcoatRoughness0005KeepsItsEnergy) {
         const double exact = directional_albedo(truth, s_deg * kDeg, 1e-5).g;
         std::printf("clearcoat alpha 0.005, sigma %.0f deg: albedo table %.4f, truth %.4f (%.2f %%)\n", s_deg, table,
                     exact, 100 * (table / exact - 1));
-        // Issue target 2 %, NOT met: measured −0.8 %, +5.8 %, −13.9 % at σ = 10°, 30°, 50° with
-        // `balanced` (see docs/fitting.md); bounded at 15 % so a regression still fails.
-        EXPECT_NEAR(table / exact, 1, 0.15);
+        // Issue target 2 %: measured −0.9 %, −1.0 %, −1.95 % at σ = 10°, 30°, 50° with `balanced`
+        // (its 64 square-warped ϑ nodes put 4 nodes inside the lobe's first degree).
+        EXPECT_NEAR(table / exact, 1, 0.02);
     }
 }
 
-void fit_cornell(const char* file) {
+// The Cornell files carry no uncertainties: ε is the band's noise floor estimated from its
+// negative values (fit_samples.h), and the bound is on the held-out log-RMSE over the values
+// above 3 ε (below it log(max(f, 0) + ε) is noise whatever the table does). `above_floor_bound`
+// comes from the measured numbers in docs/accuracy.md, with ~20 % headroom.
+void fit_cornell(const char* file, double above_floor_bound) {
     if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
         GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
     auto set = read_cornell_brdf(test::shared_data(std::string("brdf/") + file));
@@ -280,17 +369,24 @@ void fit_cornell(const char* file) {
         auto r = fit_brdf(*set, *o);
         ASSERT_TRUE(r) << r.error().message;
         const FitReport& rep = r->report;
-        std::printf("%s %s: held-out log-RMSE %.4f (prior %.4f, training %.4f), held-out dE00 median %.2f p95 %.2f, "
-                    "max albedo %.3f, %.1f s\n",
-                    file, preset, rep.heldout_log_rmse_all, rep.prior_heldout_log_rmse_all, rep.training_log_rmse_all,
-                    rep.heldout_delta_e00_median, rep.heldout_delta_e00_p95, rep.max_albedo.albedo, rep.seconds_total);
+        std::printf("%s %s: held-out log-RMSE %.4f, above the noise floor %.4f (%.0f %% of values; prior %.4f, "
+                    "training %.4f), held-out dE00 median %.2f p95 %.2f, max albedo %.3f, %.1f s, eps %.3g %.3g %.3g\n",
+                    file, preset, rep.heldout_log_rmse_all, rep.heldout_log_rmse_above_floor,
+                    100 * rep.heldout_above_floor_fraction, rep.prior_heldout_log_rmse_all, rep.training_log_rmse_all,
+                    rep.heldout_delta_e00_median, rep.heldout_delta_e00_p95, rep.max_albedo.albedo, rep.seconds_total,
+                    rep.eps[0], rep.eps[1], rep.eps[2]);
         EXPECT_TRUE(all_finite_positive(r->table));
         EXPECT_LT(rep.heldout_log_rmse_all, rep.prior_heldout_log_rmse_all);
+        EXPECT_LE(rep.heldout_log_rmse_above_floor, above_floor_bound) << preset;
+        EXPECT_LE(rep.max_albedo.albedo, 1.0);
     }
 }
 
-TEST(FitSlow, CornellGarnetRed) { fit_cornell("cornell_garnet_red.brdf"); }
-TEST(FitSlow, CornellMystique) { fit_cornell("cornell_mystique.brdf"); }
+// Measured 0.171 / 0.181 / 0.209 (fast / balanced / accurate); 90 % of the values above 3 ε.
+TEST(FitSlow, CornellGarnetRed) { fit_cornell("cornell_garnet_red.brdf", 0.25); }
+// A dark lacquer: 19 % of the values above 3 ε; measured 0.64 / 0.79 / 1.05 — far from the
+// simulated-capture accuracy (docs/accuracy.md, open), so only a regression bound.
+TEST(FitSlow, CornellMystique) { fit_cornell("cornell_mystique.brdf", 1.2); }
 
 }  // namespace
 }  // namespace brdfkit

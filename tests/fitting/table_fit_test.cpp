@@ -62,6 +62,32 @@ TEST(TableMetrics, AlbedoOfTabulatedLambertIsItsAlbedo) {
     EXPECT_LT(rec.max, 1e-5);
 }
 
+TEST(TableMetrics, EnergyBoundScalesOnlyTheSlicesAboveOne) {
+    // A Lambert table whose albedo is 1.3 at σ ≥ 60° and 0.5 below: the projection must bring
+    // every checked incidence to ≤ 1 and leave the energy-conserving incidences untouched.
+    auto grid = parse_table_grid("16x48x8");
+    ASSERT_TRUE(grid);
+    std::vector<float> v(size_t(grid->node_count()));
+    const int64_t slice = int64_t(grid->vartheta.count) * grid->phi.count;
+    for (int is = 0; is < grid->sigma.count; ++is)
+        for (int64_t n = 0; n < slice; ++n)
+            v[size_t(is * slice + n)] = float((grid->sigma.node(is) >= 60 * kPi / 180 ? 1.3 : 0.5) / kPi);
+    const std::vector<float> before = v;
+    const std::vector<TableBand> band{{"y", 0}};
+    const EnergyBound e = enforce_energy_bound(*grid, band, v, 1.0);
+    auto table = BrdfTable::create(*grid, band, v);
+    ASSERT_TRUE(table);
+    EXPECT_LE(table_max_albedo(*table).albedo, 1.0);
+    EXPECT_GT(e.slices, 0);
+    EXPECT_NEAR(e.min_factor, 1 / 1.3, 0.02);
+    EXPECT_GE(e.from_sigma_deg, 50.0);  // the bracketing slice of the first σ above 1 at most
+    // Slices well below the step keep their values exactly.
+    for (int64_t n = 0; n < 8 * slice; ++n) EXPECT_EQ(v[size_t(n)], before[size_t(n)]);
+    // Nothing to do for an energy-conserving table.
+    std::vector<float> ok(size_t(grid->node_count()), float(0.5 / kPi));
+    EXPECT_EQ(enforce_energy_bound(*grid, band, ok, 1.0).slices, 0);
+}
+
 FitSamples samples_of(const SampleSet& set) {
     std::vector<size_t> all(set.samples.size());
     std::iota(all.begin(), all.end(), size_t(0));

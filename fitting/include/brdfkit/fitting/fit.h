@@ -46,19 +46,24 @@ struct FitOptions {
     uint64_t seed = 1;                // held-out split and stage-1 validation split
     AnalyticFitOptions analytic;      // stage 1
     TableFitOptions table;            // stage 2 (grid, smoothness, solver effort)
-    // Coarse-to-fine: solve this grid first and start `table.grid` from its result (the accurate
-    // preset does: the coarse solve fixes the large scales, the fine one adds the detail).
+    // Coarse-to-fine: solve this grid first and start `table.grid` from its result. No preset
+    // does any more: the plain least-squares pass converges from the prior in ~6 Gauss–Newton
+    // steps, so the coarse solve only added time.
     bool coarse_to_fine = false;
     TableGrid coarse_grid = table_grid_preset_balanced();
     int coarse_iterations = 15;
+    // Energy bound: σ slices whose directional albedo exceeds this are scaled down to it after
+    // stage 2 (enforce_energy_bound in table_metrics.h explains why); 0 disables it.
+    double max_albedo = 1.0;
     const AnalyticBrdf* ground_truth = nullptr;  // simulations: the true BRDF (RGB bands only)
     ProgressCallback progress;                   // per solver iteration
     int threads = 2;
     nlohmann::json provenance = nlohmann::json::object();  // copied into the table header
 };
 
-// The options of a named preset (fast: 23×16×8, ≤ 2 lobes, 10 iterations; balanced: 45×32×16,
-// ≤ 3 lobes, 20 iterations; accurate: 90×64×32 from a balanced start, 3 lobes, 25 iterations).
+// The options of a named preset (fast: 16×48×8, ≤ 2 lobes, 10 iterations; balanced: 23×64×16,
+// ≤ 3 lobes, 20 iterations; accurate: 45×96×24, 3 lobes, 25 iterations; all with the square ϑ
+// warp — fit.cpp and docs/fitting.md give the measurements behind the sizes).
 // Errors: InvalidArgument naming the valid presets.
 [[nodiscard]] Result<FitOptions> fit_options_for_preset(std::string_view preset);
 
@@ -72,10 +77,13 @@ struct FitReport {
     std::string preset, grid, observer_note;
     std::vector<std::string> bands;
     int64_t samples = 0, training = 0, held_out = 0;
-    std::vector<double> eps;                        // log offsets per band (1/sr)
+    std::vector<double> eps;                        // log offsets per band (1/sr): the absolute noise
+                                                    // floor (fit_samples.h absolute_noise_floor)
     std::vector<double> heldout_log_rmse;           // per band
     double heldout_log_rmse_all = 0;                // pooled over bands
     double heldout_log_rmse_cosine_weighted = 0;    // pooled, weights cos θo
+    double heldout_log_rmse_above_floor = 0;        // pooled over held-out values f > 3 ε_b
+    double heldout_above_floor_fraction = 0;        // the share of held-out values above it
     double prior_heldout_log_rmse_all = 0;          // stage 1 alone, pooled
     std::vector<double> noise_floor_log_rmse;       // per band; empty without a ground truth
     double noise_floor_log_rmse_all = 0;
@@ -87,6 +95,8 @@ struct FitReport {
     AlbedoMax max_albedo;
     double seconds_stage1 = 0, seconds_stage2 = 0, seconds_validation = 0, seconds_total = 0;
     double peak_memory_mb = 0;  // the process's peak RSS so far (getrusage), not the fit's alone
+    int energy_clamped_slices = 0;         // (σ node, band) pairs scaled by the energy bound
+    double energy_clamp_min_factor = 1;    // the strongest such scaling
     std::vector<std::string> warnings;
     AnalyticFitReport stage1;
     TableFitReport stage2;

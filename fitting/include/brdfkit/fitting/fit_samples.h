@@ -34,6 +34,10 @@ const char* to_string(RobustLoss loss);
 struct LogResidualOptions {
     double default_relative_uncertainty = 0.05;  // σ_y when a sample's u is unknown
     double min_relative_uncertainty = 0.005;     // no sample is trusted beyond this
+    // Absolute noise floor per band (1/sr, absolute_noise_floor()); when given, a sample with
+    // unknown u gets u = sqrt((default_relative_uncertainty·f)² + floor²) instead of the bare
+    // relative default, so values at the noise level do not weigh like bright ones.
+    std::vector<double> absolute_floor;
 };
 
 struct FitSamples {
@@ -50,9 +54,15 @@ struct FitSamples {
     double weight_at(size_t i, int b) const { return weight[i * size_t(bands) + size_t(b)]; }
 };
 
-// ε_b per band from the samples at `indices`: the 5th percentile of the known uncertainties (the
-// absolute noise floor b of u = sqrt((a f)² + b²)) when at least half the samples state u, else
-// 1e-3 × the median |f|; never below 1e-6 × max |f| or 1e-12 1/sr.
+// The absolute noise floor b_b per band (1/sr) of the samples at `indices`: the 5th percentile of
+// the known uncertainties (the b of u = sqrt((a f)² + b²)) when at least half the samples state
+// u; else, from the data themselves, the RMS of the band's negative values when there are at
+// least 5 (dark-subtracted measurements of near-zero values scatter around 0 with spread b;
+// the Cornell paints carry no u); else 1e-3 × the median |f|. Never below 1e-6 × max |f| or
+// 1e-12 1/sr.
+std::vector<double> absolute_noise_floor(const SampleSet& set, std::span<const size_t> indices);
+
+// ε_b per band: the absolute noise floor above.
 std::vector<double> log_offsets(const SampleSet& set, std::span<const size_t> indices);
 
 // The samples at `indices` of `set`, with offsets `eps` (one per band). Directions are rebuilt

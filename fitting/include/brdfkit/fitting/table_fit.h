@@ -14,8 +14,9 @@
 //    clearcoat lobes are smooth in u; a penalty on ∂²/∂ϑ² would flatten the 1°-wide peak the
 //    warp exists to resolve. At φ = 0 and φ = π the mirror symmetry f(φ) = f(−φ) gives ∂x/∂φ = 0,
 //    used as a reflecting boundary (ghost node x₋₁ = x₁).
-//  * prior: (x − log prior)/s_n, with s_n = prior_sigma_data where a node carries data (its summed
-//    interpolation weight d_n ≥ 1) rising smoothly to prior_sigma_empty where it carries none:
+//  * prior: (x − log prior)/s_n, with s_n = prior_sigma_data where a node's neighbourhood carries
+//    data (d_n, the samples' interpolation weight summed over the node and its 26 neighbours,
+//    ≥ 1) rising smoothly to prior_sigma_empty where it carries none:
 //    1/s_n² = 1/s_data² + (1/s_empty² − 1/s_data²)/(1 + 4 d_n).
 //  * singular lines: on σ = 0 and on ϑ = 0 all φ nodes share one unknown, so the table is
 //    exactly constant in φ there.
@@ -44,13 +45,31 @@ enum class TableLinearSolver { SparseCholesky, Cgnr };
 
 struct TableFitOptions {
     TableGrid grid = table_grid_preset_balanced();
-    double smoothness = 1.0;                      // λ
-    double smoothness_axis[3] = {1.0, 1.0, 1.0};  // multipliers of λ for σ, ϑ, φ
-    double prior_sigma_empty = 0.3;               // s where no data (log units)
-    double prior_sigma_data = 3.0;                // s where data are dense
-    double reciprocity_sigma = 0.05;              // 0 disables the reciprocity term
+    // Smoothness λ and its multipliers for σ, ϑ, φ. Measured on the pearl-colorshift plan of
+    // docs/fitting.md: λ = 1 on every axis held the clearcoat peak down (the log of a lobe has
+    // curvatures of 10²–10³ in u near ϑ = 0) and left 3.5× the noise floor; ϑ needs ~15× less
+    // than σ and φ, which carry the information between the samples of a measurement plan.
+    double smoothness = 3.0;                      // λ
+    double smoothness_axis[3] = {3.0, 0.2, 3.0};  // multipliers of λ for σ, ϑ, φ
+    // Pull toward the prior: s where a node's neighbourhood carries no data, rising to
+    // prior_sigma_data (≈ no pull) where it does. A pull of 3 log units at data nodes (the old
+    // default) still dragged low-signal grazing regions toward a prior that is off there by
+    // e-folds: 92 of 147 units of held-out squared error came from ϑ > 88° (docs/fitting.md).
+    double prior_sigma_empty = 1.0;
+    double prior_sigma_data = 30.0;
+    double reciprocity_sigma = 0.5;               // log units; 0 disables the reciprocity term
     RobustLoss loss = RobustLoss::Cauchy;
-    double loss_scale = 2;                        // σ_y units
+    // In σ_y units. Wider than stage 1's 2: a trilinear table misses the data near the mirror
+    // peak by 2–4 σ systematically, and rejecting those samples costs accuracy (pearl-colorshift,
+    // balanced: held-out 1.51× the noise floor at 2, 1.43× at 4, 1.41× at 5; the α = 0.005
+    // clearcoat loses 2.4 % of its energy at σ = 50° at 4, 1.95 % at 5), while a ×10 outlier,
+    // ~100 σ away, keeps only an influence ψ(r) = r/(1 + r²/a²) ≈ a²/r (outlier test, fast:
+    // 0.31 % median table change at 5 with two IRLS rounds, 2.3 % with one).
+    double loss_scale = 5;
+    int irls_rounds = 2;                          // Cauchy: re-weighted solves after the plain one
+                                                  // (one left 1.8 % of the outliers' pull)
+    bool smooth_relative_to_prior = false;        // smoothness on x − log prior instead of x
+    double model_sigma = 0;                       // log units, added in quadrature to every σ_y
     int max_iterations = 20;                      // Levenberg–Marquardt iterations per band
     TableLinearSolver solver = TableLinearSolver::Cgnr;
     int max_linear_iterations = 300;              // CGNR only

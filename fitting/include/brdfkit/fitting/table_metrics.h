@@ -49,6 +49,24 @@ struct AlbedoMax {
 };
 AlbedoMax table_max_albedo(const BrdfTable& table, int subdivisions = 4);
 
+// Energy conservation as a projection on node values (BrdfTable order, as fit_table_values
+// returns them): where the directional albedo ρ(σ) of a band exceeds `max_albedo` (checked at
+// table_max_albedo's incidences and at every σ node, with its 4×4 integration), the σ slices
+// bracketing that incidence are scaled down by the factor that brings ρ(σ) to the bound. ρ is
+// linear in the values and slices only ever shrink, so a fix never creates a violation
+// elsewhere; three rounds settle neighbouring incidences. Why a fit needs it: beyond the data
+// (σ above the largest measured incidence) the table is the prior's extrapolation, and a GGX
+// prior tabulated at grazing incidence piles its peak onto the horizon nodes, whose trilinear
+// spread over the horizon cells integrates to ρ > 1 (3.4 at σ = 89° for the pearl-colorshift
+// prior). `values` must hold grid.node_count()·bands.size() finite values ≥ 0.
+struct EnergyBound {
+    int slices = 0;              // (σ node, band) pairs scaled
+    double min_factor = 1;       // the strongest scaling
+    double from_sigma_deg = 90;  // the lowest σ node scaled
+};
+EnergyBound enforce_energy_bound(const TableGrid& grid, const std::vector<TableBand>& bands,
+                                 std::vector<float>& values, double max_albedo = 1.0);
+
 // Reciprocity of the table: for `pairs` random direction pairs with θi, θo ≤ 80° (seeded), the
 // relative difference |f(ωi, ωo) − f(ωo, ωi)| / max(mean of the two, floor_b) pooled over bands.
 // floor_b = 1e-3 × the band's mean value in the domain keeps near-zero values from dominating.
