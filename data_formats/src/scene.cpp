@@ -406,9 +406,57 @@ Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
     return o;
 }
 
+// environment.extract_sources: a bool, or an object of extraction settings (enables it).
+Result<void> parse_extraction(const Ctx& ctx, const json& v, SceneEnvironment& env) {
+    const std::string path = "environment.extract_sources";
+    if (env.kind != SceneEnvironment::Kind::Hdri)
+        return ctx.error(ErrorCode::InvalidArgument, path, "needs an hdri environment");
+    SceneEnvironment::Extraction& x = env.extract;
+    if (v.is_boolean()) {
+        x.enabled = v.get<bool>();
+        return {};
+    }
+    BRDFKIT_TRY(check_keys(ctx, v, path,
+                           {"peak_factor", "max_radius_deg", "member_factor", "min_energy_fraction", "sun_ratio",
+                            "day_of_year", "nits_scale"}));
+    x.enabled = true;
+    struct Coef {
+        const char* key;
+        std::optional<double>* out;
+        double lo, hi;
+        bool lo_open;
+    };
+    const Coef coefs[] = {{"peak_factor", &x.peak_factor, 1, 1e12, true},
+                          {"max_radius_deg", &x.max_radius_deg, 0, 45, true},
+                          {"member_factor", &x.member_factor, 0, 1e12, true},
+                          {"min_energy_fraction", &x.min_energy_fraction, 0, 0.999999, false}};
+    for (const Coef& c : coefs)
+        if (auto* e = find(v, c.key)) {
+            auto d = get_number_in(ctx, *e, path + "." + c.key, c.lo, c.hi, c.lo_open);
+            if (!d) return d.error();
+            *c.out = *d;
+        }
+    if (auto* e = find(v, "sun_ratio")) {
+        auto s = get_string(ctx, *e, path + ".sun_ratio");
+        if (!s) return s.error();
+        x.sun_ratio = *s;
+    }
+    if (auto* e = find(v, "day_of_year")) {
+        auto d = get_int_in(ctx, *e, path + ".day_of_year", 1, 366);
+        if (!d) return d.error();
+        x.day_of_year = *d;
+    }
+    if (auto* e = find(v, "nits_scale")) {
+        auto d = get_number_in(ctx, *e, path + ".nits_scale", 0, 1e12, true);
+        if (!d) return d.error();
+        x.nits_scale = *d;
+    }
+    return {};
+}
+
 Result<void> parse_environment(Ctx& ctx, const json& j, SceneEnvironment& env) {
     const std::string path = "environment";
-    BRDFKIT_TRY(check_keys(ctx, j, path, {"hdri", "uniform", "rotation_deg", "scale"}));
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"hdri", "uniform", "rotation_deg", "scale", "extract_sources"}));
     const json* h = find(j, "hdri");
     const json* u = find(j, "uniform");
     if (h && u) return ctx.error(ErrorCode::InvalidArgument, path, "give hdri or uniform, not both");
@@ -433,6 +481,7 @@ Result<void> parse_environment(Ctx& ctx, const json& j, SceneEnvironment& env) {
         if (!d) return d.error();
         env.scale = *d;
     }
+    if (auto* v = find(j, "extract_sources")) BRDFKIT_TRY(parse_extraction(ctx, *v, env));
     return {};
 }
 
@@ -514,6 +563,70 @@ Result<void> parse_render(const Ctx& ctx, const json& j, SceneRenderSettings& r)
     return {};
 }
 
+Result<void> parse_shadow_catcher(const Ctx& ctx, const json& j, SceneShadowCatcher& c) {
+    const std::string path = "shadow_catcher";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"height", "size"}));
+    c.enabled = true;
+    if (auto* v = find(j, "height")) {
+        auto d = get_number_in(ctx, *v, path + ".height", -1e6, 1e6);
+        if (!d) return d.error();
+        c.height = *d;
+    }
+    if (auto* v = find(j, "size")) {
+        auto d = get_number_in(ctx, *v, path + ".size", 0, 1e7, true);
+        if (!d) return d.error();
+        c.size = *d;
+    }
+    return {};
+}
+
+Result<void> parse_backplate(Ctx& ctx, const json& j, SceneBackplate& b) {
+    const std::string path = "backplate";
+    BRDFKIT_TRY(check_keys(ctx, j, path, {"file", "hfov_deg", "yaw_deg", "pitch_deg", "roll_deg", "align", "scale"}));
+    b.enabled = true;
+    const json* f = find(j, "file");
+    if (!f) return ctx.error(ErrorCode::Malformed, path + ".file", "required (the backplate image)");
+    auto file = get_file(ctx, *f, path + ".file");
+    if (!file) return file.error();
+    b.file = *file;
+    const json* h = find(j, "hfov_deg");
+    if (!h) return ctx.error(ErrorCode::Malformed, path + ".hfov_deg", "required (the backplate's horizontal field of view)");
+    auto hfov = get_number_in(ctx, *h, path + ".hfov_deg", 0, 179, true);
+    if (!hfov) return hfov.error();
+    b.hfov_deg = *hfov;
+    if (auto* v = find(j, "align")) {
+        if (!v->is_boolean()) return ctx.error(ErrorCode::Malformed, path + ".align", "expected true or false");
+        b.align = v->get<bool>();
+    }
+    const bool angles = find(j, "yaw_deg") || find(j, "pitch_deg") || find(j, "roll_deg");
+    if (b.align && angles)
+        return ctx.error(ErrorCode::InvalidArgument, path, "give yaw_deg/pitch_deg/roll_deg or align, not both");
+    if (!b.align && !find(j, "yaw_deg"))
+        return ctx.error(ErrorCode::Malformed, path, "needs yaw_deg (and pitch_deg, roll_deg) or \"align\": true");
+    struct Angle {
+        const char* key;
+        double lo, hi;
+        double* out;
+    } const list[] = {{"yaw_deg", -3600, 3600, &b.yaw_deg}, {"pitch_deg", -89.9, 89.9, &b.pitch_deg}, {"roll_deg", -180, 180, &b.roll_deg}};
+    for (const Angle& a : list)
+        if (auto* v = find(j, a.key)) {
+            auto d = get_number_in(ctx, *v, path + "." + a.key, a.lo, a.hi);
+            if (!d) return d.error();
+            *a.out = *d;
+        }
+    if (auto* v = find(j, "scale")) {
+        if (v->is_string()) {
+            if (v->get<std::string>() != "auto")
+                return ctx.error(ErrorCode::InvalidArgument, path + ".scale", "expected \"auto\" or a number > 0");
+        } else {
+            auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e12, true);
+            if (!d) return d.error();
+            b.scale = *d;
+        }
+    }
+    return {};
+}
+
 Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
     json j;
     try {
@@ -521,7 +634,8 @@ Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
     } catch (const json::exception& e) {
         return unexpected(ErrorCode::Malformed, ctx.name + ": not valid JSON: " + e.what());
     }
-    BRDFKIT_TRY(check_keys(ctx, j, "(top level)", {"camera", "materials", "objects", "environment", "lights", "render"}));
+    BRDFKIT_TRY(check_keys(ctx, j, "(top level)",
+                           {"camera", "materials", "objects", "environment", "lights", "render", "shadow_catcher", "backplate"}));
     SceneDescription s;
     if (auto* v = find(j, "camera")) BRDFKIT_TRY(parse_camera(ctx, *v, s.camera));
     if (auto* v = find(j, "materials")) {
@@ -553,6 +667,10 @@ Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
         }
     }
     if (auto* v = find(j, "render")) BRDFKIT_TRY(parse_render(ctx, *v, s.render));
+    if (auto* v = find(j, "shadow_catcher")) BRDFKIT_TRY(parse_shadow_catcher(ctx, *v, s.shadow_catcher));
+    if (auto* v = find(j, "backplate")) BRDFKIT_TRY(parse_backplate(ctx, *v, s.backplate));
+    if (s.backplate.align && s.environment.kind != SceneEnvironment::Kind::Hdri)
+        return ctx.error(ErrorCode::InvalidArgument, "backplate.align", "needs an environment.hdri to align against");
 
     // The hash covers the text and the content of every named file.
     Fnv1a h;

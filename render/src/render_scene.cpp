@@ -4,8 +4,10 @@
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/render/sun_correction.h>
 
 #include <algorithm>
+#include <optional>
 #include <cfloat>
 #include <cmath>
 
@@ -87,6 +89,85 @@ std::string RenderScene::to_string() const {
                materials_.size(), " materials, ", lights_.size(), " lights, ", environment_.to_string(), "}");
 }
 
+namespace {
+
+// environment.extract_sources: the sun and bright sources of the HDRI as directional lights
+// (sun_extraction.h, corrected per sun_correction.h when asked), and `image` replaced by the
+// clipped map.
+Result<std::vector<DirectionalLight>> extract_environment_lights(HdrImage& image, const SceneEnvironment& env) {
+    const SceneEnvironment::Extraction& e = env.extract;
+    SunPipelineOptions po;
+    if (e.peak_factor) po.extraction.peak_factor = *e.peak_factor;
+    if (e.max_radius_deg) po.extraction.max_radius_deg = *e.max_radius_deg;
+    if (e.member_factor) po.extraction.member_factor = *e.member_factor;
+    if (e.min_energy_fraction) po.extraction.min_energy_fraction = *e.min_energy_fraction;
+    auto ratio = parse_sun_ratio(e.sun_ratio);
+    if (!ratio) return unexpected(ratio.error().code, "environment.extract_sources.sun_ratio: " + ratio.error().message);
+    po.correction.ratio = *ratio;
+    po.correction.day_of_year = e.day_of_year;
+    po.nits_scale = e.nits_scale;
+    auto r = extract_and_correct(image, po);
+    if (!r) return r.error();
+    kLog.info(str("environment: ", r->extraction.to_string(), "; ", r->correction.to_string()));
+    // The map rotates by +rotation about z (scene.h): so do its lights. The scale multiplies both.
+    const double c = std::cos(env.rotation_rad), s = std::sin(env.rotation_rad);
+    std::vector<DirectionalLight> lights;
+    for (const BrightSource& b : r->extraction.sources) {
+        const Vec3d d{c * b.direction.x - s * b.direction.y, s * b.direction.x + c * b.direction.y, b.direction.z};
+        const Rgb irr{b.irradiance.r * env.scale, b.irradiance.g * env.scale, b.irradiance.b * env.scale};
+        lights.emplace_back(d, irr, b.angular_radius_rad);
+    }
+    image = std::move(r->extraction.clipped);
+    return lights;
+}
+
+}  // namespace
+
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+// The scene's backplate: read, oriented (given or aligned against the HDRI as read; the
+// environment's rotation about z turns the result into the world frame), and scaled.
+Result<BackplateLayer> make_backplate_layer(const SceneDescription& d, const HdrImage* hdri) {
+    const SceneBackplate& b = d.backplate;
+    auto image = read_backplate(b.file);
+    if (!image) return image.error();
+    BackplateLayer layer;
+    CameraOrientation in_image;  // orientation in the HDRI's own frame
+    if (b.align) {
+        if (!hdri) return unexpected(ErrorCode::InvalidArgument, "backplate.align needs an environment HDRI");
+        AlignOptions ao;
+        ao.hfov_deg = b.hfov_deg;
+        auto found = align_backplate(*hdri, *image, ao);
+        if (!found) return unexpected(found.error().code, b.file.string() + ": " + found.error().message);
+        kLog.info(b.file.string() + ": aligned to the HDRI: " + found->to_string());
+        in_image = found->orientation;
+    }
+    // Image frame → world frame: the map is turned by +rotation about z (scene.h).
+    const double c = std::cos(d.environment.rotation_rad), s = std::sin(d.environment.rotation_rad);
+    auto turn = [&](const Vec3d& v, double sign) { return Vec3d{c * v.x - sign * s * v.y, sign * s * v.x + c * v.y, v.z}; };
+    CameraOrientation world = CameraOrientation::from_yaw_pitch_roll(b.yaw_deg, b.pitch_deg, b.roll_deg);
+    if (b.align) world = {turn(in_image.right, 1), turn(in_image.up, 1), turn(in_image.forward, 1)};
+    else in_image = {turn(world.right, -1), turn(world.up, -1), turn(world.forward, -1)};
+    layer.camera = ViewCamera{world, b.hfov_deg, image->width, image->height};
+    if (b.scale) {
+        layer.scale = *b.scale;
+    } else if (hdri) {
+        // "auto": the plate's median luminance matched to the HDRI's through the same camera.
+        const int w = 320, h = std::max(1, int(std::lround(w * double(image->height) / image->width)));
+        const HdrImage seen = reproject_equirect(*hdri, ViewCamera{in_image, b.hfov_deg, w, h});
+        const double plate_median = luminance_stats(*image).median;
+        const double hdri_median = luminance_stats(seen).median * d.environment.scale;
+        layer.scale = plate_median > 0 ? hdri_median / plate_median : 1.0;
+        kLog.info(str(b.file.string(), ": backplate scale ", layer.scale, " (median luminance matched to the HDRI's)"));
+    }
+    layer.image = std::move(*image);
+    return layer;
+}
+
+}  // namespace
+
 Result<RenderScene> build_render_scene(const SceneDescription& d, const ProgressCallback& progress) {
     auto scene = RenderScene::create();
     if (!scene) return scene.error();
@@ -113,9 +194,16 @@ Result<RenderScene> build_render_scene(const SceneDescription& d, const Progress
             return unexpected(ok.error().code, label + ": " + ok.error().message);
         report();
     }
+    std::optional<HdrImage> hdri;  // as read (before any extraction clips it): for the backplate
     if (d.environment.kind == SceneEnvironment::Kind::Hdri) {
         auto img = read_hdr_image(d.environment.file);
         if (!img) return img.error();
+        if (d.backplate.enabled) hdri = *img;
+        if (d.environment.extract.enabled) {
+            auto lights = extract_environment_lights(*img, d.environment);
+            if (!lights) return unexpected(lights.error().code, d.environment.file.string() + ": " + lights.error().message);
+            for (const DirectionalLight& l : *lights) scene->add_light(l);
+        }
         auto env = Environment::from_image(*img, d.environment.rotation_rad, d.environment.scale);
         if (!env) return unexpected(env.error().code, d.environment.file.string() + ": " + env.error().message);
         scene->set_environment(std::move(*env));
@@ -127,7 +215,21 @@ Result<RenderScene> build_render_scene(const SceneDescription& d, const Progress
     report();
     for (const SceneDirectionalLight& l : d.lights)
         scene->add_light(DirectionalLight(l.direction, l.irradiance, l.angular_radius_rad));
-    scene->set_camera(PinholeCamera::from(d.camera));
+    if (d.shadow_catcher.enabled) scene->set_shadow_catcher(ShadowCatcher{d.shadow_catcher.height, d.shadow_catcher.size});
+    if (d.backplate.enabled) {
+        auto plate = make_backplate_layer(d, hdri ? &*hdri : nullptr);
+        if (!plate) return plate.error();
+        // The camera looks through the backplate: its position, the plate's aim and field of
+        // view, the requested width and the plate's aspect.
+        const int w = d.camera.width;
+        const int h = std::max(1, int(std::lround(w * double(plate->image.height) / plate->image.width)));
+        const double vfov = 2 * std::atan(std::tan(0.5 * plate->camera.hfov_deg * kDegToRad) * h / w);
+        const CameraOrientation& o = plate->camera.orientation;
+        scene->set_camera(PinholeCamera(d.camera.position, d.camera.position + o.forward, o.up, vfov, w, h));
+        scene->set_backplate(std::move(*plate));
+    } else {
+        scene->set_camera(PinholeCamera::from(d.camera));
+    }
     BRDFKIT_TRY(scene->commit());
     report();
     kLog.info(scene->to_string());

@@ -9,6 +9,7 @@
 
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 
 namespace brdfkit {
@@ -99,6 +100,44 @@ TEST(RenderCli, ErrorsAndUsage) {
     EXPECT_EQ(bad.exit_code, 1);
     EXPECT_NE(bad.err.find("bad.obj"), std::string::npos) << bad.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
+// environment.extract_sources (issue 7): the renderer extracts the HDRI's sun as a directional
+// light (and corrects it when asked); the image stays close to the HDRI-only render, whose
+// energy it conserves (the sun's light is moved from the map into the light, not added).
+TEST(RenderCli, SceneAsksForSunExtraction) {
+    test::TempDir dir;
+    std::string scene = small_scene();
+    const std::string env_key = R"("environment": {"hdri": ")";
+    const size_t at = scene.find(env_key);
+    ASSERT_NE(at, std::string::npos);
+    const size_t close = scene.find("\"}", at);
+    auto with_env = [&](const std::string& extra) {
+        std::string s = scene;
+        s.insert(close + 1, ", " + extra);
+        return s;
+    };
+    test::write_bytes(dir / "plain.json", scene);
+    test::write_bytes(dir / "extract.json", with_env(R"("extract_sources": true)"));
+    test::write_bytes(dir / "corrected.json", with_env(R"("extract_sources": {"sun_ratio": "fixed:20"})"));
+    test::write_bytes(dir / "bad.json", with_env(R"("extract_sources": {"sun_ratio": "fixed:-2"})"));
+    auto mean_of = [&](const char* name) {
+        RunResult r = run(dir, std::string("render ") + quoted(dir / name) + " --out " + quoted(dir / (std::string(name) + ".exr")) +
+                                   " --spp 64 --threads 2");
+        EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+        auto img = read_exr(dir / (std::string(name) + ".exr"));
+        if (!img) return -1.0;
+        double m = 0;
+        for (float v : img->pixels) m += v;
+        return m / double(img->pixels.size());
+    };
+    const double plain = mean_of("plain.json"), extracted = mean_of("extract.json"), corrected = mean_of("corrected.json");
+    std::printf("mean pixel: HDRI only %.4f, extracted %.4f, corrected (fixed:20) %.4f\n", plain, extracted, corrected);
+    EXPECT_NEAR(extracted / plain, 1, 0.1);
+    EXPECT_GT(corrected, extracted);
+    RunResult bad = run(dir, "render " + quoted(dir / "bad.json") + " --out " + quoted(dir / "b.exr"));
+    EXPECT_EQ(bad.exit_code, 1);
+    EXPECT_NE(bad.err.find("sun_ratio"), std::string::npos) << bad.err;
 }
 
 }  // namespace

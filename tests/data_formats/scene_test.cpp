@@ -148,3 +148,59 @@ TEST(Scene, ShippedComparisonSceneParses) {
 
 }  // namespace
 }  // namespace brdfkit
+
+namespace brdfkit {
+namespace {
+
+// environment.extract_sources (issue 7): off by default, a bool or an object of settings,
+// strict like the rest, and only with an HDRI.
+TEST(Scene, EnvironmentSourceExtraction) {
+    const std::string hdri = test::shared_data("hdri/syferfontein_18d_clear_1k.hdr").string();
+    auto scene = [&](const std::string& env) {
+        return parse_scene(R"({"materials": {"w": {"type": "lambert"}}, "objects": [{"type": "sphere", "material": "w"}],
+                              "environment": )" + env + "}",
+                           "/", "x.json");
+    };
+    auto plain = scene(R"({"hdri": ")" + hdri + R"("})");
+    ASSERT_TRUE(plain) << plain.error().to_string();
+    EXPECT_FALSE(plain->environment.extract.enabled);
+    auto on = scene(R"({"hdri": ")" + hdri + R"(", "extract_sources": true})");
+    ASSERT_TRUE(on) << on.error().to_string();
+    EXPECT_TRUE(on->environment.extract.enabled);
+    EXPECT_EQ(on->environment.extract.sun_ratio, "none");
+    EXPECT_FALSE(on->environment.extract.peak_factor.has_value());
+    auto full = scene(R"({"hdri": ")" + hdri + R"(", "extract_sources": {"peak_factor": 30, "max_radius_deg": 2,
+                         "member_factor": 4, "min_energy_fraction": 1e-3, "sun_ratio": "fixed:4", "day_of_year": 100,
+                         "nits_scale": 1}})");
+    ASSERT_TRUE(full) << full.error().to_string();
+    const SceneEnvironment::Extraction& x = full->environment.extract;
+    EXPECT_TRUE(x.enabled);
+    EXPECT_EQ(*x.peak_factor, 30);
+    EXPECT_EQ(*x.max_radius_deg, 2);
+    EXPECT_EQ(*x.member_factor, 4);
+    EXPECT_EQ(*x.min_energy_fraction, 1e-3);
+    EXPECT_EQ(x.sun_ratio, "fixed:4");
+    EXPECT_EQ(x.day_of_year, 100);
+    EXPECT_EQ(x.nits_scale, 1);
+    struct Bad {
+        std::string env, needle;
+    };
+    const Bad bad[] = {
+        {R"({"uniform": 1, "extract_sources": true})", "needs an hdri"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": {"peak_factr": 3}})", "extract_sources.peak_factr"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": {"peak_factor": 1}})", "extract_sources.peak_factor"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": {"max_radius_deg": 90}})", "max_radius_deg"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": {"day_of_year": 400}})", "day_of_year"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": {"sun_ratio": 4}})", "sun_ratio"},
+        {R"({"hdri": ")" + hdri + R"(", "extract_sources": "yes"})", "extract_sources"},
+    };
+    for (const Bad& b : bad) {
+        auto s = scene(b.env);
+        ASSERT_FALSE(s) << b.env;
+        EXPECT_NE(s.error().message.find(b.needle), std::string::npos) << s.error().message;
+        EXPECT_NE(s.error().message.find("x.json"), std::string::npos) << s.error().message;
+    }
+}
+
+}  // namespace
+}  // namespace brdfkit

@@ -29,11 +29,33 @@
 //                  each with "material": NAME (required), optional "name", "rotate_deg": [rx,ry,rz]
 //                  (applied about x, then y, then z, about the object's centre) and
 //                  "resolution" (tessellation of built-in shapes, 0 = default);
-//     "environment": {"hdri": "sky.hdr", "rotation_deg": 0, "scale": 1} | {"uniform": [r,g,b]},
+//     "environment": {"hdri": "sky.hdr", "rotation_deg": 0, "scale": 1,
+//                     "extract_sources": false | true | {"peak_factor": 20, "max_radius_deg": 3,
+//                        "member_factor": 3, "min_energy_fraction": 2e-4,
+//                        "sun_ratio": "none" | "model" | "fixed:K" | "measured:DNI,DHI",
+//                        "day_of_year": 172, "nits_scale": 179}}
+//                  | {"uniform": [r,g,b]},
+//       extract_sources (hdri only): the renderer finds the sun and other bright sources in the
+//       HDRI (render/sun_extraction.h), clips them in the map and adds them as directional
+//       lights, rotated and scaled with the map; sun_ratio other than "none" also corrects the
+//       sun (render/sun_correction.h). Unset coefficients take render's defaults; sun_ratio is
+//       checked when the scene is built.
 //     "lights": [ {"type": "directional", "direction": [x,y,z] (toward the light)
 //                  | "elevation_deg": e, "azimuth_deg": a (from +x toward +y),
 //                  "irradiance": E | [r,g,b], "angular_radius_deg": 0.265} ],
-//     "render": {"spp": 64, "time_s": 0, "max_depth": 8, "rr_depth": 3, "seed": 1, "threads": 0}
+//     "render": {"spp": 64, "time_s": 0, "max_depth": 8, "rr_depth": 3, "seed": 1, "threads": 0},
+//     "shadow_catcher": {"height": 0, "size": 40},
+//       a transparent horizontal square (metres, centred on the z axis) that shows the background
+//       × the shadow the objects cast on it (render/render_scene.h ShadowCatcher);
+//     "backplate": {"file": "plate.jpg", "hfov_deg": 60,
+//                   "yaw_deg": y, "pitch_deg": p, "roll_deg": r  |  "align": true,
+//                   "scale": "auto" | K}
+//       the visible background photograph (render/backplate.h). The render camera looks through
+//       it: camera.position stays, its aim, up and field of view come from the backplate, and
+//       camera.resolution keeps its width (the height follows the plate's aspect). "align"
+//       finds yaw/pitch/roll by feature matching against the HDRI (needs environment.hdri).
+//       "scale" turns the plate's linear values into scene radiance; "auto" (default) matches
+//       its median luminance to the HDRI's seen through the same camera.
 //   }
 // A rotation of the environment by +r turns the sky counter-clockwise seen from above: the
 // world direction at azimuth φ sees the image at azimuth φ − r.
@@ -45,6 +67,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -109,6 +132,15 @@ struct SceneEnvironment {
     Rgb radiance{0, 0, 0};       // uniform, W/(sr·m²)
     double rotation_rad = 0;     // about +z
     double scale = 1;            // multiplies the HDRI's values
+    // Bright-source extraction and sun correction inside the renderer (hdri only).
+    struct Extraction {
+        bool enabled = false;
+        // The three coefficients and the energy floor; unset: render's defaults.
+        std::optional<double> peak_factor, max_radius_deg, member_factor, min_energy_fraction;
+        std::string sun_ratio = "none";  // syntax checked by render (parse_sun_ratio)
+        int day_of_year = 172;           // 1–366
+        double nits_scale = 179;         // cd/m² per stored unit of Y, for the sky classification
+    } extract;
 };
 
 struct SceneDirectionalLight {
@@ -126,6 +158,21 @@ struct SceneRenderSettings {
     int threads = 0;          // 0: all cores
 };
 
+struct SceneShadowCatcher {
+    bool enabled = false;
+    double height = 0;  // z of the plane, m
+    double size = 40;   // side of the square, m
+};
+
+struct SceneBackplate {
+    bool enabled = false;
+    std::filesystem::path file;
+    double hfov_deg = 60;
+    bool align = false;                         // find the orientation by feature matching
+    double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  // when not aligned
+    std::optional<double> scale;                // nullopt: "auto"
+};
+
 struct SceneDescription {
     std::filesystem::path file;  // the scene file itself ("" when parsed from a string)
     SceneCamera camera;
@@ -134,6 +181,8 @@ struct SceneDescription {
     SceneEnvironment environment;
     std::vector<SceneDirectionalLight> lights;
     SceneRenderSettings render;
+    SceneShadowCatcher shadow_catcher;
+    SceneBackplate backplate;
     // FNV-1a 64 (16 hex digits) of the scene text and of the bytes of every file it names,
     // in order: the same hash means the same inputs.
     std::string hash;
