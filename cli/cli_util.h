@@ -41,6 +41,7 @@ void add_fit_command(CLI::App& root, CommandList& commands);      // cmd_fit.cpp
 void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.cpp (issue 6)
 void add_sky_command(CLI::App& root, CommandList& commands);      // cmd_sky.cpp (issue 7)
 void add_hdri_command(CLI::App& root, CommandList& commands);     // cmd_hdri.cpp (issue 7)
+void add_backplate_command(CLI::App& root, CommandList& commands); // cmd_backplate.cpp (issue 8)
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

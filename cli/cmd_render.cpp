@@ -11,13 +11,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 
 namespace brdfkit::cli {
 namespace {
 
 struct RenderCliOptions {
-    std::string scene, out, png;
+    std::string scene, out, png, shadow_out;
     int spp = 0;
     double time_s = 0;
     int threads = -1;
@@ -29,6 +30,40 @@ struct RenderCliOptions {
     std::string strategy = "mis";
     bool json = false;
 };
+
+double luminance(const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+
+// The catcher's numbers: the horizontal irradiance of the sky (the environment's upper
+// hemisphere) and of the directional lights (the sun), the sky-only fraction E_sky/(E_sky + E_sun)
+// — the shadow factor of an umbra that hides no sky — and the median shadow factor of the umbra
+// pixels (catcher pixels whose factor is below the midpoint between that fraction and 1).
+nlohmann::json catcher_summary(const RenderScene& scene, const RenderResult& r) {
+    const double e_sky = luminance(scene.environment().horizontal_irradiance());
+    double e_sun = 0;
+    for (const DirectionalLight& l : scene.lights())
+        if (l.direction().z > 0) e_sun += luminance(l.irradiance()) * l.direction().z;
+    const double fraction = e_sky + e_sun > 0 ? e_sky / (e_sky + e_sun) : 1;
+    std::vector<double> umbra;
+    int64_t on_catcher = 0;
+    for (size_t i = 0; i < r.catcher_coverage.size(); ++i) {
+        if (r.catcher_coverage[i] < 0.99f) continue;  // pixels wholly on the catcher
+        ++on_catcher;
+        const float* p = &r.shadow_factor.pixels[3 * i];
+        const double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        if (y < 0.5 * (1 + fraction)) umbra.push_back(y);
+    }
+    double median = 0;
+    if (!umbra.empty()) {
+        std::nth_element(umbra.begin(), umbra.begin() + std::ptrdiff_t(umbra.size() / 2), umbra.end());
+        median = umbra[umbra.size() / 2];
+    }
+    return {{"sky_horizontal_irradiance", e_sky},
+            {"sun_horizontal_irradiance", e_sun},
+            {"sky_only_fraction", fraction},
+            {"catcher_pixels", on_catcher},
+            {"umbra_pixels", umbra.size()},
+            {"umbra_median_shadow_factor", median}};
+}
 
 int run_render(const RenderCliOptions& o) {
     auto desc = read_scene(o.scene);
@@ -55,6 +90,8 @@ int run_render(const RenderCliOptions& o) {
     ro.strategy = o.strategy == "brdf" ? LightStrategy::BrdfOnly
                   : o.strategy == "light" ? LightStrategy::LightOnly
                                           : LightStrategy::Mis;
+    if (!o.shadow_out.empty() && !scene->shadow_catcher())
+        return fail(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
     auto result = render(*scene, ro, progress_bar());
     if (!result) return fail(result.error());
 
@@ -74,10 +111,26 @@ int run_render(const RenderCliOptions& o) {
         tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
         if (auto w = write_tonemapped_png(result->image, tm, o.png); !w) return fail(w.error());
     }
+    if (!o.shadow_out.empty()) {
+        // The catcher's shadow factor alone (1 where the camera does not see the catcher).
+        if (std::filesystem::path(o.shadow_out).extension() == ".png") {
+            // A picture of the factor: S itself, sRGB-encoded, clipped to [0, 1].
+            ToneMapOptions tm;
+            tm.curve = ToneCurve::Clamp;
+            if (auto w = write_tonemapped_png(result->shadow_factor, tm, o.shadow_out); !w) return fail(w.error());
+        } else {
+            RenderMetadata shadow_meta = meta;
+            shadow_meta.strategy += ", shadow factor";
+            if (auto w = write_render_exr(result->shadow_factor, shadow_meta, o.shadow_out); !w) return fail(w.error());
+        }
+    }
     const RenderStats& s = result->stats;
+    nlohmann::json catcher_json;
+    if (scene->shadow_catcher()) catcher_json = catcher_summary(*scene, *result);
     if (o.json) {
         nlohmann::json j{{"out", o.out},
                          {"png", o.png},
+                         {"shadow_out", o.shadow_out},
                          {"width", result->image.width},
                          {"height", result->image.height},
                          {"spp", s.spp},
@@ -88,6 +141,7 @@ int run_render(const RenderCliOptions& o) {
                          {"threads", s.threads},
                          {"seed", ro.seed},
                          {"scene_hash", desc->hash}};
+        if (!catcher_json.is_null()) j["catcher"] = catcher_json;
         std::printf("%s\n", j.dump(2).c_str());
     } else {
         std::printf("rendered %dx%d, %d spp in %.2f s (%.2f M camera samples/s, %.2f M rays/s, %d threads)\n",
@@ -95,6 +149,7 @@ int run_render(const RenderCliOptions& o) {
                     s.seconds > 0 ? double(s.camera_samples) / s.seconds / 1e6 : 0.0,
                     s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.threads);
         std::printf("wrote %s%s%s\n", o.out.c_str(), o.png.empty() ? "" : " and ", o.png.c_str());
+        if (!o.shadow_out.empty()) std::printf("wrote %s (shadow factor)\n", o.shadow_out.c_str());
     }
     return kExitOk;
 }
@@ -111,6 +166,7 @@ void add_render_command(CLI::App& root, CommandList& commands) {
                      ->check(CLI::Range(0.001, 1e7));
     spp->excludes(time);
     app->add_option("--png", o->png, "Also write a tone-mapped sRGB PNG");
+    app->add_option("--shadow-out", o->shadow_out, "Also write the shadow catcher's shadow factor (.exr, or .png for a picture; the scene needs a shadow_catcher)");
     app->add_option("--threads", o->threads, "Worker threads (0 = all cores; default: the scene's)")->check(CLI::Range(0, 1024));
     app->add_option("--seed", o->seed, "Random seed (overrides the scene)")->check(CLI::NonNegativeNumber);
     app->add_option("--max-depth", o->max_depth, "Surface interactions per path (overrides the scene)")

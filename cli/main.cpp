@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
     add_fit_command(app, commands);
     add_render_command(app, commands);
     add_capture_command(app, commands);
+    add_backplate_command(app, commands);
     add_sky_command(app, commands);
+    add_hdri_command(app, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
