@@ -1,6 +1,6 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 add_executable(brdfkit ${cli_sources})
-target_link_libraries(brdfkit PRIVATE brdfkit::acquisition brdfkit::fitting brdfkit::render brdfkit::data_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(brdfkit PRIVATE brdfkit::acquisition brdfkit::fitting brdfkit::render brdfkit::report brdfkit::data_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_include_directories(brdfkit PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_definitions(brdfkit PRIVATE BRDFKIT_VERSION="${PROJECT_VERSION}")
 brdfkit_warnings(brdfkit)

@@ -1,29 +1,43 @@
-// brdfkit demo [--out DIR] [--quick] — the pipeline as far as it exists, end to end on real and
-// synthetic data, with every result written to DIR and a report (report.json, summary.txt).
-// Stages now: import a real measured car paint (Cornell, 31 bands) and reduce it to RGB;
-// synthesise a MERL file from the colour-shifting analytic paint, resample it into a table,
-// measure the table against the ground truth (relative error, ΔE00 at the multi-angle set),
-// export it back to MERL; analyse and convert a real HDRI. Capture, fit and render join as
-// their modules land.
+// brdfkit demo [--out DIR] [--quick] — a simulated lab session end to end, through the library
+// APIs: plan → capture of the colour-shifting paint on the simulated gonio and camera → fit →
+// HDRI analysis of a real HDRI (../shared/data/hdri) and of a generated CIE clear sky → sun
+// extraction and correction → renders of the fitted paint on the car-like body, on the shadow
+// catcher, in front of a backplate, and of the analytic ground truth the same way with a
+// difference image. Everything goes to DIR with the report DIR/index.html (report/html_report.h:
+// one static file, images beside it, no network) and DIR/report.json (the numbers for scripts).
+// Budget on the 2-core machine: ≤ 5 min, --quick ≤ 1 min (docs/report.md has the measurements).
 #include "cli_util.h"
-#include "describe.h"
+#include "report_sections.h"
 
+#include <brdfkit/acquisition/capture.h>
+#include <brdfkit/acquisition/instruments.h>
+#include <brdfkit/acquisition/plan.h>
 #include <brdfkit/core/analytic_brdf.h>
-#include <brdfkit/core/color.h>
-#include <brdfkit/core/coords.h>
+#include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/data_formats/measured_import.h>
-#include <brdfkit/data_formats/merl.h>
 #include <brdfkit/data_formats/sample_set.h>
+#include <brdfkit/fitting/fit.h>
+#include <brdfkit/render/backplate.h>
+#include <brdfkit/render/cie_sky.h>
+#include <brdfkit/render/hdri_analysis.h>
+#include <brdfkit/render/integrator.h>
+#include <brdfkit/render/material.h>
+#include <brdfkit/render/mesh.h>
+#include <brdfkit/render/render_output.h>
+#include <brdfkit/render/render_scene.h>
+#include <brdfkit/render/sun_correction.h>
+#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/report/html_report.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <numbers>
-#include <random>
+#include <optional>
 
 namespace brdfkit::cli {
 namespace {
@@ -36,196 +50,420 @@ struct DemoOptions {
     bool quick = false;
     std::string paint = "pearl-colorshift";
     std::string hdri = "syferfontein_18d_clear_1k.hdr";
+    uint64_t seed = 1;
 };
+
+// Sizes of each stage: --quick keeps the whole run under a minute on two loaded cores.
+struct DemoSizes {
+    int n_sigma, n_vartheta, n_phi;  // uniform plan
+    std::string preset;              // fit
+    int sky_width;                   // generated CIE sky, px
+    int render_width, render_height, spp, mesh_resolution, max_depth;
+};
+
+DemoSizes sizes_for(bool quick) {
+    if (quick) return {8, 10, 6, "fast", 512, 320, 180, 16, 64, 4};
+    return {12, 16, 10, "balanced", 1024, 640, 360, 64, 128, 6};
+}
 
 class StageTimer {
   public:
-    explicit StageTimer(nlohmann::json& timings) : timings_(timings) {}
     template <typename F>
     auto run(const std::string& name, F&& f) {
         std::fprintf(stderr, "demo: %s ...\n", name.c_str());
         const auto t0 = std::chrono::steady_clock::now();
         auto result = f();
-        timings_[name] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        stages.push_back({name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
         return result;
     }
-
-  private:
-    nlohmann::json& timings_;
+    std::vector<StageTiming> stages;
 };
 
-// Colour of π·f as a reflectance factor under D65 (the paint-QA convention: relative to a
-// perfect white diffuser), in CIELAB.
-Lab lab_of(const Rgb& f) {
-    const Xyz xyz = linear_rec709_to_xyz({kPi * f.r, kPi * f.g, kPi * f.b});
-    return xyz_to_lab(xyz, d65_white());
+// A stage failure: the report still gets written with what worked, and the demo exits 1.
+struct DemoState {
+    std::vector<std::string> errors;
+    nlohmann::json json = nlohmann::json::object();
+    bool check(const Result<void>& r, const std::string& stage) {
+        if (r) return true;
+        errors.push_back(stage + ": " + r.error().message);
+        return false;
+    }
+};
+
+double luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+// The render camera: `distance` m from the car's centre, 1.5 m above the ground, looking at the
+// car from the side opposite the sun (the sun behind and 40° to the left of the camera, so the
+// lit side faces the viewer and the shadow falls beside the car), `hfov_deg` wide.
+struct DemoCamera {
+    CameraOrientation orientation;
+    Vec3d position;
+    double hfov_deg = 40;
+};
+
+DemoCamera demo_camera(double sun_azimuth_deg) {
+    const double yaw = (sun_azimuth_deg + 180 + 40) * kDeg;
+    const Vec3d target{0, 0, 0.6};
+    DemoCamera c;
+    c.position = Vec3d{0, 0, 1.5} - Vec3d{std::cos(yaw), std::sin(yaw), 0} * 10.0;
+    const Vec3d f = normalize(target - c.position);
+    c.orientation = CameraOrientation::from_yaw_pitch_roll(std::atan2(f.y, f.x) / kDeg, std::asin(f.z) / kDeg, 0);
+    return c;
 }
 
-Rgb table_rgb(const BrdfTable& t, const SpecularCoordsd& c) {
-    float v[3];
-    t.eval(c, std::span<float>(v, 3));
-    return {v[0], v[1], v[2]};
+struct Lighting {
+    std::string name;
+    HdrImage map;                          // the environment (original or clipped)
+    std::vector<BrightSource> sources;     // extracted lights (none for "HDRI only")
+};
+
+struct RenderSetup {
+    const HdrImage* original = nullptr;  // for the backplate
+    DemoCamera camera;
+    DemoSizes sizes;
+    uint64_t seed = 1;
+};
+
+Result<RenderResult> render_paint(const RenderSetup& s, const Lighting& light, std::shared_ptr<const Material> material) {
+    auto scene = RenderScene::create();
+    if (!scene) return scene.error();
+    const int m = scene->add_material(std::move(material));
+    BRDFKIT_TRY(scene->add_mesh(make_car_body({4.4, 1.8, 1.4}, s.sizes.mesh_resolution), m));
+    auto env = Environment::from_image(light.map, 0, 1);
+    if (!env) return env.error();
+    scene->set_environment(std::move(*env));
+    for (const BrightSource& b : light.sources) scene->add_light(DirectionalLight(b.direction, b.irradiance, b.angular_radius_rad));
+    scene->set_shadow_catcher(ShadowCatcher{0, 40});
+    // No photographed backplate exists in ../shared/data: the plate is the HDRI itself seen
+    // through the render camera (reproject_equirect), which is what a plate shot from the
+    // HDRI's position with this lens would show, minus the photo's own resolution.
+    const int w = s.sizes.render_width, h = s.sizes.render_height;
+    const ViewCamera view{s.camera.orientation, s.camera.hfov_deg, w, h};
+    BackplateLayer plate;
+    plate.image = reproject_equirect(*s.original, view);
+    plate.camera = view;
+    plate.scale = 1;
+    const double vfov = 2 * std::atan(std::tan(0.5 * s.camera.hfov_deg * kDeg) * h / w);
+    const CameraOrientation& o = s.camera.orientation;
+    scene->set_camera(PinholeCamera(s.camera.position, s.camera.position + o.forward, o.up, vfov, w, h));
+    scene->set_backplate(std::move(plate));
+    BRDFKIT_TRY(scene->commit());
+    RenderOptions ro;
+    ro.spp = s.sizes.spp;
+    ro.max_depth = s.sizes.max_depth;
+    ro.seed = s.seed;
+    ro.threads = 0;
+    return render(*scene, ro);
 }
 
-nlohmann::json stage_measured_import(const DemoOptions& o, const std::filesystem::path& data) {
-    const std::filesystem::path src = data / "brdf" / "cornell_mystique.brdf";
-    auto set = read_measured(src);
-    if (!set) return {{"error", set.error().message}};
-    const std::filesystem::path out = std::filesystem::path(o.out) / "mystique.samples.csv";
-    const std::filesystem::path out_rgb = std::filesystem::path(o.out) / "mystique_rgb.samples.csv";
-    if (auto w = write_sample_set(*set, out); !w) return {{"error", w.error().message}};
-    auto rgb = reduce_bands(*set, BandReduction::Rgb);
-    if (!rgb) return {{"error", rgb.error().message}};
-    if (auto w = write_sample_set(*rgb, out_rgb); !w) return {{"error", w.error().message}};
-    // Colour travel of the measured paint: hue at the smallest and largest aspecular angle
-    // seen at 40° incidence.
-    const Sample* near = nullptr;
-    const Sample* far = nullptr;
-    for (const Sample& s : rgb->samples) {
-        if (std::abs(s.theta_i_deg - 40) > 0.5) continue;
-        if (!near || s.vartheta_deg < near->vartheta_deg) near = &s;
-        if (!far || s.vartheta_deg > far->vartheta_deg) far = &s;
-    }
-    nlohmann::json j = {{"source", src.filename().string()},
-                        {"samples", set->samples.size()},
-                        {"spectral_bands", set->bands.size()},
-                        {"written", {out.filename().string(), out_rgb.filename().string()}}};
-    if (near && far) {
-        const Lab a = lab_of({near->f[0], near->f[1], near->f[2]}), b = lab_of({far->f[0], far->f[1], far->f[2]});
-        j["hue_deg_near_specular"] = std::atan2(a.b, a.a) / kDeg;
-        j["hue_deg_far_from_specular"] = std::atan2(b.b, b.a) / kDeg;
-        j["aspecular_range_deg"] = {near->vartheta_deg, far->vartheta_deg};
-    }
-    return j;
+// The HDRI stage of one map: analysis (with its extraction), overlay, correction.
+struct AnalysedMap {
+    HdriReportEntry entry;
+    ExtractionResult extraction;  // as found (uncorrected)
+    ExtractionResult corrected;
+};
+
+Result<AnalysedMap> analyse_map(const HdrImage& image, const std::string& name, const std::string& overlay,
+                                const std::filesystem::path& dir, int day_of_year) {
+    AnalysedMap out;
+    HdriAnalysisOptions ao;
+    ao.day_of_year = day_of_year;
+    ao.view = ViewSpec{};  // a 60° × 45° background at 2000 × 1500
+    auto a = analyze_hdri(image, ao, &out.extraction);
+    if (!a) return unexpected(a.error().code, name + ": " + a.error().message);
+    BRDFKIT_TRY(write_analysis_overlay(image, *a, dir / overlay, 1024));
+    out.corrected = out.extraction;
+    std::optional<SkyClass> sky_class;
+    if (a->sky) sky_class = a->sky->sky_class;
+    SunCorrectionOptions co;
+    co.day_of_year = day_of_year;
+    auto c = correct_sun(out.corrected, sky_class, co);
+    if (!c) return unexpected(c.error().code, name + ": " + c.error().message);
+    out.entry = {name, std::move(*a), overlay, *c, ""};
+    return out;
 }
 
-nlohmann::json stage_merl_table(const DemoOptions& o, StageTimer& timer) {
-    auto brdf_result = make_analytic_brdf(o.paint);
-    if (!brdf_result) return {{"error", brdf_result.error().message}};
-    const AnalyticBrdf& paint = **brdf_result;
-    const BrdfFunction f = [&](const Vec3d& wi, const Vec3d& wo) { return paint.eval(wi, wo); };
-    const std::filesystem::path dir(o.out);
-    const MerlBrdf merl = timer.run("synthesise MERL", [&] { return merl_from_function(f, MerlPositions::Center); });
-    if (auto w = write_merl(merl, dir / "paint.binary"); !w) return {{"error", w.error().message}};
-    const std::string grid_name = o.quick ? "balanced" : "accurate";
-    auto table = timer.run("MERL to table", [&] {
-        return merl_to_table(merl, parse_table_grid(grid_name).value(), MerlPositions::Center, progress_bar());
-    });
-    if (!table) return {{"error", table.error().message}};
-    if (auto w = write_brdf_table(*table, dir / "paint.bkt"); !w) return {{"error", w.error().message}};
-
-    // Table against the analytic ground truth at random geometries within 80° of the normal.
-    std::mt19937_64 rng(1);
-    std::uniform_real_distribution<double> u(0, 1);
-    auto random_dir = [&] {
-        const double z = 1 - u(rng) * (1 - std::cos(80 * kDeg));
-        return spherical_direction(std::acos(z), 2 * kPi * u(rng));
-    };
-    std::vector<double> errors;
-    const int n = o.quick ? 20000 : 100000;
-    for (int k = 0; k < n; ++k) {
-        const Vec3d wi = random_dir(), wo = random_dir();
-        const Rgb t = paint.eval(wi, wo), a = table_rgb(*table, to_specular(wi, wo));
-        for (auto [tv, av] : {std::pair{t.r, a.r}, {t.g, a.g}, {t.b, a.b}})
-            errors.push_back(std::abs(av - tv) / std::max(tv, 1e-6));
-    }
-    std::sort(errors.begin(), errors.end());
-
-    // ΔE00 at the multi-angle set, and the colour travel itself.
-    nlohmann::json angles = nlohmann::json::array();
-    std::string csv = "geometry,L_true,a_true,b_true,L_table,a_table,b_table,dE00\n";
-    double max_de = 0;
-    for (auto [inc, as] : {std::pair{45, -15}, {45, 15}, {45, 25}, {45, 45}, {45, 75}, {45, 110},
-                           {15, -45}, {15, -15}, {15, 15}, {15, 45}, {15, 80}}) {
-        const SpecularCoordsd c = aspecular_coords(inc * kDeg, as * kDeg);
-        const DirectionPair<double> d = from_specular(c);
-        const Lab t = lab_of(paint.eval(d.wi, d.wo)), a = lab_of(table_rgb(*table, c));
-        const double de = ciede2000(t, a);
-        max_de = std::max(max_de, de);
-        const std::string name = std::to_string(inc) + "as" + std::to_string(as);
-        angles.push_back({{"geometry", name}, {"dE00", de}, {"hue_deg", std::atan2(t.b, t.a) / kDeg}});
-        char row[256];
-        std::snprintf(row, sizeof row, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", name.c_str(), t.l, t.a, t.b, a.l,
-                      a.a, a.b, de);
-        csv += row;
-    }
-    if (auto w = write_file_atomic(dir / "multiangle.csv", csv); !w) return {{"error", w.error().message}};
-
-    auto back = timer.run("table to MERL", [&] { return table_to_merl(*table, MerlPositions::Center); });
-    if (!back) return {{"error", back.error().message}};
-    if (auto w = write_merl(*back, dir / "paint_from_table.binary"); !w) return {{"error", w.error().message}};
-
-    return {{"paint", paint.to_string()},
-            {"grid", table->grid().to_string()},
-            {"table_vs_truth", {{"geometries", n},
-                                {"median_relative_error", errors[errors.size() / 2]},
-                                {"p95_relative_error", errors[errors.size() * 95 / 100]}}},
-            {"multi_angle", angles},
-            {"max_dE00_multi_angle", max_de},
-            {"written", {"paint.binary", "paint.bkt", "multiangle.csv", "paint_from_table.binary"}}};
+HdrImage abs_difference(const HdrImage& a, const HdrImage& b) {
+    HdrImage d = a;
+    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = std::abs(a.pixels[i] - b.pixels[i]);
+    return d;
 }
 
-nlohmann::json stage_hdri(const DemoOptions& o, const std::filesystem::path& data) {
-    const std::filesystem::path src = data / "hdri" / o.hdri;
-    auto facts = describe_file(src);
-    if (!facts) return {{"error", facts.error().message}};
-    auto img = read_hdr_image(src);
-    if (!img) return {{"error", img.error().message}};
-    const std::filesystem::path exr = std::filesystem::path(o.out) / (std::filesystem::path(o.hdri).stem().string() + ".exr");
-    ExrWriteOptions w;
-    w.pixel_type = ExrPixelType::Half;
-    if (auto r = write_exr(*img, exr, w); !r) return {{"error", r.error().message}};
-    auto back = read_exr(exr);
-    if (!back) return {{"error", back.error().message}};
-    const LuminanceStats a = luminance_stats(*img), b = luminance_stats(*back);
-    return {{"info", *facts},
-            {"exr_round_trip", {{"file", exr.filename().string()},
-                                {"pixel_type", back->source.pixel_type},
-                                {"mean_luminance_relative_change", (b.mean - a.mean) / a.mean},
-                                {"max_luminance_relative_change", (b.max - a.max) / a.max}}}};
+std::string utc_now() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[64];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+    return buf;
 }
 
 int run_demo(const DemoOptions& o) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.out, ec);
-    if (ec) return fail(o.out + ": cannot create the output folder: " + ec.message());
-    const std::filesystem::path data = shared_data_dir();
-    if (!std::filesystem::is_directory(data / "hdri"))
-        return fail(data.string() + ": shared reference data not found (set BRDFKIT_SHARED_DATA or run from the checkout)");
-    nlohmann::json report = {{"tool", std::string("brdfkit ") + BRDFKIT_VERSION}, {"quick", o.quick}};
-    nlohmann::json timings = nlohmann::json::object();
-    StageTimer timer(timings);
-    const auto t0 = std::chrono::steady_clock::now();
-    report["measured_import"] = timer.run("import measured paint", [&] { return stage_measured_import(o, data); });
-    report["analytic_paint_merl_table"] = stage_merl_table(o, timer);
-    report["hdri"] = timer.run("HDRI info and EXR round trip", [&] { return stage_hdri(o, data); });
-    timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    report["timings_s"] = timings;
-    bool ok = true;
-    for (const char* stage : {"measured_import", "analytic_paint_merl_table", "hdri"})
-        if (report[stage].contains("error")) {
-            ok = false;
-            std::fprintf(stderr, "brdfkit: error: demo stage %s: %s\n", stage,
-                         report[stage]["error"].get<std::string>().c_str());
-        }
+    const auto t_start = std::chrono::steady_clock::now();
+    const DemoSizes sz = sizes_for(o.quick);
     const std::filesystem::path dir(o.out);
-    if (auto w = write_file_atomic(dir / "report.json", report.dump(2) + "\n"); !w) return fail(w.error());
-    const std::string summary = render_text(report);
-    if (auto w = write_file_atomic(dir / "summary.txt", summary); !w) return fail(w.error());
-    std::fputs(summary.c_str(), stdout);
-    std::printf("\nreport: %s\n", std::filesystem::absolute(dir / "report.json").string().c_str());
-    return ok ? kExitOk : kExitRuntimeError;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return fail(o.out + ": cannot create the output folder: " + ec.message());
+    DemoState st;
+    StageTimer timer;
+    HtmlReport report("brdfkit demo: a simulated lab session");
+    report.set_subtitle(std::string("brdfkit ") + BRDFKIT_VERSION + (o.quick ? ", --quick" : "") + ", " + utc_now());
+
+    auto paint = make_analytic_brdf(o.paint);
+    if (!paint) return fail(paint.error());
+    const std::shared_ptr<const AnalyticBrdf> truth(std::move(*paint));
+
+    report.section("What this is");
+    report.paragraph("A measurement of the analytic colour-shifting paint '" + o.paint +
+                     "' on the simulated gonioreflectometer and camera (their drivers run against device simulators over "
+                     "the in-process USB transport), fitted into a tabulated BRDF, checked against the ground truth, and "
+                     "rendered on a car-like body standing on a shadow catcher in front of a backplate, under a real HDRI "
+                     "and with its sun extracted and corrected. Every number here is recomputed on each run.");
+    report.paragraph("Backplate: no photographed backplate exists in the shared data, so the backplate is made by "
+                     "reprojecting the HDRI itself at the render camera (reproject_equirect). A real shoot would use a "
+                     "photo from the HDRI's position, aligned with `brdfkit backplate`.");
+    report.preformatted(std::string("brdfkit demo") + (o.quick ? " --quick" : "") + " --out " + dir.filename().string());
+
+    // ---- plan and capture ------------------------------------------------------------------
+    SimInstrumentOptions so;
+    so.seed = o.seed;
+    so.material = "analytic:" + o.paint;
+    so.cooled_sensor = true;
+    auto sim = SimInstruments::create(so);
+    if (!sim) return fail(sim.error());
+    const GonioKinematics kinematics((*sim)->options().gonio.kinematics);
+    const PlanMotion motion = plan_motion_from((*sim)->options().gonio);
+    PlanOptions po;
+    po.kind = PlanKind::Uniform;
+    po.n_sigma = sz.n_sigma, po.n_vartheta = sz.n_vartheta, po.n_phi = sz.n_phi;
+    auto plan = timer.run("plan", [&] { return make_plan(po, kinematics, motion); });
+    if (!plan) return fail(plan.error());
+    if (auto w = write_plan(*plan, dir / "plan.csv"); !w) return fail(w.error());
+
+    // The session folder must be new; a previous demo's session (recognised by its
+    // session.json) is replaced, anything else is left alone and reported.
+    const std::filesystem::path session = dir / "capture-session";
+    if (std::filesystem::exists(session / kSessionFileName, ec)) std::filesystem::remove_all(session, ec);
+    CaptureOptions co;
+    co.session = session;
+    co.progress = progress_bar();
+    co.extra_metadata = {{"device", "sim"}, {"seed", o.seed}, {"sim_material", so.material}, {"demo", true}};
+    CaptureSummary summary;
+    auto captured = timer.run("capture (simulated bench)", [&] { return run_capture(**sim, *plan, co, &summary); });
+    if (!captured) return fail(captured.error());
+    auto samples = read_sample_set(captured->journal);
+    if (!samples) return fail(samples.error());
+    write_capture_section(report, *plan, &*captured, *samples, (*sim)->describe());
+    st.json["capture"] = {{"positions", plan->positions.size()}, {"unreachable", plan->unreachable.size()},
+                          {"motor_time_s", plan->motor_time_s}, {"motor_time_lower_bound_s", plan->motor_time_lower_bound_s},
+                          {"simulated_duration_s", captured->duration_s}, {"samples", samples->samples.size()}};
+
+    // ---- fit -------------------------------------------------------------------------------
+    auto fo = fit_options_for_preset(sz.preset);
+    if (!fo) return fail(fo.error());
+    fo->bands = FitBands::Input;  // the journal is already r, g, b
+    fo->ground_truth = truth.get();
+    fo->seed = o.seed;
+    fo->threads = 2;
+    fo->provenance = {{"input_file", "capture.samples.csv"}, {"command", "brdfkit demo"}, {"version", BRDFKIT_VERSION}};
+    auto fit = timer.run("fit (" + sz.preset + ")", [&] { return fit_brdf(*samples, *fo); });
+    if (!fit) return fail(fit.error());
+    const std::filesystem::path table_file = dir / "paint.bkt";
+    if (auto w = write_brdf_table(fit->table, table_file); !w) return fail(w.error());
+    write_fit_section(report, *samples, *fit, truth.get());
+    const FitReport& fr0 = fit->report;
+    st.json["fit_summary"] = {{"preset", fr0.preset}, {"grid", fr0.grid}, {"samples", fr0.samples},
+                              {"heldout_log_rmse_all", fr0.heldout_log_rmse_all},
+                              {"prior_heldout_log_rmse_all", fr0.prior_heldout_log_rmse_all},
+                              {"noise_floor_log_rmse_all", fr0.noise_floor_log_rmse_all},
+                              {"multi_angle_max_delta_e00", fr0.multi_angle_max_delta_e00},
+                              {"seconds", fr0.seconds_total}};
+    st.json["fit"] = fr0.to_json();
+
+    // ---- HDRI analysis -----------------------------------------------------------------------
+    std::vector<HdriReportEntry> entries;
+    const std::filesystem::path hdri_file = shared_data_dir() / "hdri" / o.hdri;
+    std::optional<HdrImage> hdri;
+    std::optional<AnalysedMap> real_map;
+    auto img = read_hdr_image(hdri_file);
+    if (!img) {
+        const std::string msg = "The real HDRI is missing, so it was not analysed and the renders use the generated sky: " +
+                                img.error().message + " (the shared reference data belong in ../shared/data beside the "
+                                "checkout, or set BRDFKIT_SHARED_DATA).";
+        std::fprintf(stderr, "brdfkit: warning: %s\n", msg.c_str());
+        report.warning(msg);
+        st.errors.push_back("hdri: " + img.error().message);
+    } else {
+        hdri = std::move(*img);
+        auto m = timer.run("HDRI analysis (" + o.hdri + ")", [&] { return analyse_map(*hdri, o.hdri, "hdri_overlay.png", dir, 172); });
+        if (!m) {
+            st.errors.push_back("hdri analysis: " + m.error().message);
+        } else {
+            m->entry.note = "Real HDRI from the shared data (" + o.hdri + "; sources in ../shared/data/hdri/SOURCES.md).";
+            entries.push_back(m->entry);
+            real_map = std::move(*m);
+        }
+    }
+    CieSkyOptions sky_options;
+    sky_options.type = 12;  // CIE standard clear sky, low luminance turbidity
+    sky_options.sun_elevation_rad = 35 * kDeg;
+    sky_options.sun_azimuth_rad = 200 * kDeg;
+    sky_options.width = sz.sky_width;
+    auto sky = timer.run("CIE clear sky (generate)", [&] { return make_cie_sky(sky_options); });
+    if (!sky) return fail(sky.error());
+    std::optional<AnalysedMap> sky_map;
+    {
+        auto m = timer.run("HDRI analysis (CIE sky)", [&] {
+            return analyse_map(sky->image, "CIE clear sky (type 12, generated)", "cie_sky_overlay.png", dir, 172);
+        });
+        if (!m) {
+            st.errors.push_back("CIE sky analysis: " + m.error().message);
+        } else {
+            m->entry.note = "Generated: " + sky->to_string() + ". Its sun is exact, so the analysis should find the model's "
+                            "ratio and call it fit for sunlight.";
+            entries.push_back(m->entry);
+            sky_map = std::move(*m);
+        }
+    }
+    write_hdri_section(report, entries);
+    st.json["hdri"] = nlohmann::json::array();
+    for (const HdriReportEntry& e : entries)
+        st.json["hdri"].push_back({{"name", e.name}, {"dynamic_range", e.analysis.dynamic_range},
+                                   {"found_ratio", e.analysis.found_ratio}, {"target_ratio", e.analysis.model.ratio},
+                                   {"factor", e.correction ? e.correction->factor : 1.0},
+                                   {"fit_for_sunlight", e.analysis.fit_for_sunlight}, {"verdict", e.analysis.verdict}});
+
+    // ---- renders -----------------------------------------------------------------------------
+    const AnalysedMap* lit = real_map ? &*real_map : sky_map ? &*sky_map : nullptr;
+    const HdrImage* lit_image = real_map ? &*hdri : sky_map ? &sky->image : nullptr;
+    std::vector<RenderReportImage> images;
+    ReportTable rstats{"Render statistics",
+                       {"render", "size [px]", "samples per pixel", "time [s]", "rays [million]"},
+                       {}};
+    std::vector<std::string> notes;
+    if (!lit) {
+        report.section("Renders");
+        report.warning("No analysed map to light the scene with: renders skipped.");
+    } else {
+        auto source = open_brdf_source(table_file.string());
+        if (!source) return fail(source.error());
+        auto table_material = make_table_material(std::shared_ptr<const BrdfSource>(std::move(*source)), fit->table);
+        if (!table_material) return fail(table_material.error());
+        const std::shared_ptr<const Material> fitted(std::move(*table_material));
+        const std::shared_ptr<const Material> analytic(make_analytic_material(truth));
+        RenderSetup rs{lit_image, demo_camera(lit->entry.analysis.has_sun ? lit->entry.analysis.sun_azimuth_deg : 0), sz,
+                       o.seed};
+        const Lighting only{"HDRI only", *lit_image, {}};
+        const Lighting extracted{"extracted", lit->extraction.clipped, lit->extraction.sources};
+        const Lighting corrected{"corrected", lit->corrected.clipped, lit->corrected.sources};
+        // One exposure for every render: the backplate's median luminance at mid-grey (0.18).
+        const HdrImage plate = reproject_equirect(*lit_image, ViewCamera{rs.camera.orientation, rs.camera.hfov_deg,
+                                                                          sz.render_width, sz.render_height});
+        const double median = luminance_stats(plate).median;
+        ToneMapOptions tm;
+        tm.exposure_ev = median > 0 ? std::log2(0.18 / median) : 0;
+        struct Job {
+            std::string file, caption;
+            const Lighting* light;
+            std::shared_ptr<const Material> material;
+        };
+        const std::string map_name = lit->entry.name;
+        const std::vector<Job> jobs = {
+            {"render_hdri_only.png", "Fitted paint lit by the HDRI alone (" + map_name + ", the sun left in the map).", &only,
+             fitted},
+            {"render_extracted.png", "Fitted paint: the sun extracted as a directional light, the map clipped (energy kept).",
+             &extracted, fitted},
+            {"render_corrected.png", "Fitted paint: the extracted sun scaled to the daylight model's E_sun : E_sky.",
+             &corrected, fitted},
+            {"render_truth.png", "Ground truth: the analytic paint, same scene and lighting as the corrected render.",
+             &corrected, analytic},
+        };
+        std::vector<HdrImage> out_images;
+        for (const Job& j : jobs) {
+            auto r = timer.run("render " + j.file, [&] { return render_paint(rs, *j.light, j.material); });
+            if (!r) {
+                st.errors.push_back(j.file + ": " + r.error().message);
+                break;
+            }
+            if (!st.check(write_tonemapped_png(r->image, tm, dir / j.file), j.file)) break;
+            images.push_back({j.file, j.caption});
+            rstats.rows.push_back({j.file, std::to_string(r->image.width) + " × " + std::to_string(r->image.height),
+                                   r->stats.spp, r->stats.seconds, double(r->stats.rays) / 1e6});
+            out_images.push_back(std::move(r->image));
+        }
+        if (out_images.size() == jobs.size()) {
+            const HdrImage& fit_img = out_images[2];
+            const HdrImage& true_img = out_images[3];
+            const HdrImage diff = abs_difference(fit_img, true_img);
+            ToneMapOptions dm = tm;
+            dm.exposure_ev += 2;  // ×4: the differences are small
+            dm.curve = ToneCurve::Clamp;
+            if (st.check(write_tonemapped_png(diff, dm, dir / "render_difference.png"), "render_difference.png"))
+                images.push_back({"render_difference.png",
+                                  "|fitted − truth| per channel, 4× brighter than the renders (same tone curve otherwise)."});
+            // Relative luminance error where the two renders differ at all: the car and what
+            // the paint changes around it (background pixels are identical, same seed and plate).
+            std::vector<double> rel;
+            for (size_t p = 0; p + 2 < fit_img.pixels.size(); p += size_t(fit_img.channels)) {
+                const double a = luminance(&fit_img.pixels[p]), b = luminance(&true_img.pixels[p]);
+                if (a != b && b > 0) rel.push_back(std::abs(a - b) / b);
+            }
+            std::sort(rel.begin(), rel.end());
+            if (!rel.empty()) {
+                const double med = rel[rel.size() / 2], p95 = rel[rel.size() * 95 / 100];
+                notes.push_back("Fitted against true paint under the corrected lighting: relative luminance difference "
+                                "median " + format_number(100 * med, 3) + " %, p95 " + format_number(100 * p95, 3) +
+                                " % over the " + std::to_string(rel.size()) + " pixels that differ (Monte Carlo noise " +
+                                "included: both renders use " + std::to_string(sz.spp) + " samples per pixel).");
+                st.json["render"] = {{"relative_luminance_difference_median", med}, {"p95", p95}, {"pixels", rel.size()}};
+            }
+        }
+        notes.insert(notes.begin(), "Car-like body (4.4 × 1.8 × 1.4 m) on a 40 m shadow catcher, camera 10 m away at 1.5 m, " +
+                                        format_number(rs.camera.hfov_deg, 3) + "° wide, " + rs.camera.orientation.to_string() +
+                                        "; lit by " + map_name + ". Exposure " + format_number(tm.exposure_ev, 3) +
+                                        " EV (the backplate's median at 18 % grey), ACES tone curve, sRGB.");
+        write_render_section(report, notes, images, rstats);
+    }
+
+    // ---- timings and the files ---------------------------------------------------------------
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    report.section("Timings");
+    report.paragraph("Wall-clock time of every stage on this machine; the whole demo took " + format_number(total, 3) + " s.");
+    report.timings(timer.stages);
+    for (const std::string& e : st.errors) report.warning("Stage failed: " + e);
+    st.json["timings_s"] = nlohmann::json::object();
+    for (const StageTiming& t : timer.stages) st.json["timings_s"][t.stage] = t.seconds;
+    st.json["timings_s"]["total"] = total;
+    st.json["quick"] = o.quick;
+    st.json["errors"] = st.errors;
+    if (auto w = write_file_atomic(dir / "report.json", st.json.dump(2) + "\n"); !w) return fail(w.error());
+    if (auto w = report.write(dir); !w) return fail(w.error());
+
+    const FitReport& fr = fit->report;
+    std::printf("capture: %zu positions (%zu unreachable), %zu samples, motor %.0f s, simulated %.0f s\n",
+                plan->positions.size(), plan->unreachable.size(), samples->samples.size(), plan->motor_time_s,
+                captured->duration_s);
+    std::printf("fit %s: held-out log-RMSE %.4f (noise floor %.4f), max dE00 %.2f at the multi-angle geometries\n",
+                fr.preset.c_str(), fr.heldout_log_rmse_all, fr.noise_floor_log_rmse_all, fr.multi_angle_max_delta_e00);
+    for (const HdriReportEntry& e : entries)
+        std::printf("hdri %s: %s\n", e.name.c_str(), e.analysis.verdict.c_str());
+    std::printf("renders: %zu images; total %.1f s\n", images.size(), total);
+    for (const std::string& e : st.errors) std::fprintf(stderr, "brdfkit: error: demo stage %s\n", e.c_str());
+    std::printf("report: %s\n", std::filesystem::absolute(dir / "index.html").string().c_str());
+    return st.errors.empty() ? kExitOk : kExitRuntimeError;
 }
 
 }  // namespace
 
 void add_demo_command(CLI::App& root, CommandList& commands) {
     auto o = std::make_shared<DemoOptions>();
-    CLI::App* app = root.add_subcommand("demo", "Run the pipeline end to end and write the results to a folder");
-    app->add_option("--out", o->out, "Output folder (default demo-out)");
-    app->add_flag("--quick", o->quick, "Smaller tables and fewer test geometries");
-    app->add_option("--paint", o->paint, "Analytic paint preset (default pearl-colorshift)");
+    CLI::App* app = root.add_subcommand("demo", "A simulated lab session end to end, with an HTML report");
+    app->add_option("--out", o->out, "Output folder (default demo-out); the report is OUT/index.html");
+    app->add_flag("--quick", o->quick, "Smaller plan, fast fit preset, small renders (about a minute)");
+    app->add_option("--paint", o->paint, "Analytic paint preset to measure (default pearl-colorshift)");
     app->add_option("--hdri", o->hdri, "HDRI file name in ../shared/data/hdri (default syferfontein_18d_clear_1k.hdr)");
+    app->add_option("--seed", o->seed, "Seed of the simulated bench, the held-out split and the renders (default 1)");
     commands.push_back({app, [o] { return run_demo(*o); }});
 }
 

@@ -1,9 +1,10 @@
 // brdfkit fit INPUT --preset fast|balanced|accurate --out TABLE.bkt [--bands rgb|xyz|input]
-//   [--holdout 0.1] [--seed N] [--report REPORT.json] [--loss cauchy|huber|none] [--json]
+//   [--holdout 0.1] [--seed N] [--report REPORT.json|DIR] [--loss cauchy|huber|none] [--json]
 // INPUT: a sample set (*.samples.csv), any measured format data_formats reads (Cornell .brdf,
 // ALTA, ASTM), or a capture session folder holding exactly one *.samples.csv. Fits the table
 // (fitting/fit.h), writes it with the fit report in its header, prints the held-out numbers.
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -42,6 +43,26 @@ Result<std::filesystem::path> session_samples(const std::filesystem::path& dir) 
         return unexpected(ErrorCode::InvalidArgument, dir.string() + ": " + std::to_string(found.size()) +
                                                           " *.samples.csv files; name the one to fit");
     return found.front();
+}
+
+// `brdfkit fit --report DIR`: the fit section of the lab report alone, on the samples as fitted
+// (reduced to the table's bands, so measured and fitted compare like with like).
+Result<void> write_fit_report_folder(const std::filesystem::path& dir, const SampleSet& set, const FitOptions& options,
+                                     const FitResult& result) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot create the report folder: " + ec.message());
+    SampleSet fitted = set;
+    if (options.bands != FitBands::Input) {
+        auto reduced = reduce_bands(set, options.bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+        if (!reduced) return reduced.error();
+        fitted = std::move(*reduced);
+    }
+    HtmlReport report("brdfkit fit: " + result.report.preset + " fit of " + options.provenance.value("input_file", ""));
+    report.set_subtitle(std::string("brdfkit ") + BRDFKIT_VERSION);
+    write_fit_section(report, fitted, result, nullptr);
+    BRDFKIT_TRY(write_file_atomic(dir / "fit_report.json", result.report.to_json().dump(2) + "\n"));
+    return report.write(dir);
 }
 
 int run_fit(const FitCliOptions& o) {
@@ -90,8 +111,15 @@ int run_fit(const FitCliOptions& o) {
     if (auto w = write_brdf_table(result->table, o.out); !w) return fail(w.error());
     const FitReport& r = result->report;
     const nlohmann::json j = r.to_json();
-    if (!o.report.empty())
-        if (auto w = write_file_atomic(o.report, j.dump(2) + "\n"); !w) return fail(w.error());
+    if (!o.report.empty()) {
+        // R.json: the report as JSON (as before); any other name is a folder that gets the HTML
+        // report of this stage alone (index.html, report_sections.h) beside fit_report.json.
+        if (lower_extension(o.report) == "json") {
+            if (auto w = write_file_atomic(o.report, j.dump(2) + "\n"); !w) return fail(w.error());
+        } else if (auto w = write_fit_report_folder(o.report, *set, *options, *result); !w) {
+            return fail(w.error());
+        }
+    }
     if (o.json) {
         std::printf("%s\n", j.dump(2).c_str());
         return kExitOk;
@@ -102,7 +130,9 @@ int run_fit(const FitCliOptions& o) {
     std::printf("held-out log-RMSE %.4f (prior alone %.4f, training %.4f)", r.heldout_log_rmse_all,
                 r.prior_heldout_log_rmse_all, r.training_log_rmse_all);
     if (!r.noise_floor_log_rmse.empty()) std::printf(", noise floor %.4f", r.noise_floor_log_rmse_all);
-    std::printf("\nheld-out dE00 median %.2f p95 %.2f; reciprocity error median %.2g p95 %.2g; max albedo %.3f (sigma %.0f deg)\n",
+    std::printf("\nheld-out log-RMSE above the noise floor (f > 3 eps) %.4f over %.0f %% of the values\n",
+                r.heldout_log_rmse_above_floor, 100 * r.heldout_above_floor_fraction);
+    std::printf("held-out dE00 median %.2f p95 %.2f; reciprocity error median %.2g p95 %.2g; max albedo %.3f (sigma %.0f deg)\n",
                 r.heldout_delta_e00_median, r.heldout_delta_e00_p95, r.reciprocity.median, r.reciprocity.p95,
                 r.max_albedo.albedo, r.max_albedo.sigma_deg);
     std::printf("time %.1f s (stage 1 %.1f s, stage 2 %.1f s), peak memory %.0f MiB\n", r.seconds_total, r.seconds_stage1,
@@ -126,7 +156,8 @@ void add_fit_command(CLI::App& root, CommandList& commands) {
     app->add_option("--holdout", o->holdout, "Fraction of samples held out for validation (default 0.1)")
         ->check(CLI::Range(0.0, 0.9));
     app->add_option("--seed", o->seed, "Seed of the held-out split (default 1)");
-    app->add_option("--report", o->report, "Also write the fit report (JSON) here");
+    app->add_option("--report", o->report,
+                    "Also write the fit report: R.json as JSON, or a folder DIR with the HTML report (DIR/index.html)");
     app->add_option("--loss", o->loss, "Robust loss: cauchy (default), huber, none")
         ->check(CLI::IsMember({"cauchy", "huber", "none"}));
     app->add_option("--threads", o->threads, "Threads (default 2)")->check(CLI::Range(1, 256));

@@ -31,7 +31,7 @@ packages=(
   libceres-dev libopencv-dev libopenexr-dev libusb-1.0-0-dev libembree-dev
   libgtest-dev libgmock-dev libtbb-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libtinyobjloader-dev libsuitesparse-dev libbenchmark-dev
-  umockdev libumockdev-dev
+  umockdev libumockdev-dev chromium
 )
 
 missing=()

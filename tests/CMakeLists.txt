@@ -3,11 +3,17 @@ brdfkit_test_suite(data_formats_tests "${CMAKE_CURRENT_SOURCE_DIR}/data_formats"
 brdfkit_test_suite(acquisition_tests "${CMAKE_CURRENT_SOURCE_DIR}/acquisition" brdfkit::acquisition)
 brdfkit_test_suite(fitting_tests "${CMAKE_CURRENT_SOURCE_DIR}/fitting" brdfkit::fitting)
 brdfkit_test_suite(render_tests "${CMAKE_CURRENT_SOURCE_DIR}/render" brdfkit::render)
+# The report tests decode Chromium's screenshot (OpenCV) and read its net log (JSON); the demo's
+# CLI test (tests/cli/demo_cli_test.cpp) shares that browser check, so cli_tests links them too.
+brdfkit_test_suite(report_tests "${CMAKE_CURRENT_SOURCE_DIR}/report" brdfkit::report opencv_imgcodecs
+                   opencv_core nlohmann_json::nlohmann_json)
 # The CLI tests run the real binary: exit codes, messages and files, as a user sees them.
 brdfkit_test_suite(cli_tests "${CMAKE_CURRENT_SOURCE_DIR}/cli" brdfkit::data_formats)
 if(TARGET cli_tests)
   add_dependencies(cli_tests brdfkit)
   target_compile_definitions(cli_tests PRIVATE BRDFKIT_CLI="$<TARGET_FILE:brdfkit>")
+  # demo_cli_test.cpp opens the demo's report in Chromium (report/browser_check.h).
+  target_link_libraries(cli_tests PRIVATE opencv_imgcodecs opencv_core)
 endif()
 
 # ---- umockdev integration tests: the real libusb path (issue 3) ------------------------------

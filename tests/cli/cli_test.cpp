@@ -158,17 +158,5 @@ TEST(Cli, PlanWritesAnOrderedPlanAndReportsUnreachable) {
     EXPECT_NE(bad.err.find("bad.csv"), std::string::npos) << bad.err;
 }
 
-TEST(Cli, DemoQuickWritesItsReport) {
-    test::TempDir dir;
-    RunResult r = run(dir, "demo --quick --out " + quoted(dir / "demo"));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find("report: "), std::string::npos);
-    const nlohmann::json report = nlohmann::json::parse(test::read_bytes(dir / "demo" / "report.json"));
-    EXPECT_LT(report["analytic_paint_merl_table"]["table_vs_truth"]["median_relative_error"].get<double>(), 0.02);
-    EXPECT_LT(report["analytic_paint_merl_table"]["max_dE00_multi_angle"].get<double>(), 1.0);
-    for (const char* f : {"paint.bkt", "paint.binary", "mystique.samples.csv", "syferfontein_18d_clear_1k.exr"})
-        EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
-}
-
 }  // namespace
 }  // namespace brdfkit

@@ -59,11 +59,17 @@ TEST(FitCli, FitsASampleSetAndWritesTableAndReport) {
     EXPECT_NE(r.err.find("fitting"), std::string::npos) << "progress on stderr: " << r.err;
     auto table = read_brdf_table(dir / "t.bkt");
     ASSERT_TRUE(table) << table.error().message;
-    EXPECT_EQ(table->grid().sigma.count, 23);
+    // The fast preset's grid (fit.h): 16 × 48 × 8 with the square ϑ warp.
+    EXPECT_EQ(table->grid().sigma.count, 16);
+    EXPECT_EQ(table->grid().vartheta.count, 48);
+    EXPECT_EQ(table->grid().phi.count, 8);
+    EXPECT_NE(r.out.find("above the noise floor"), std::string::npos) << r.out;
     EXPECT_EQ(table->metadata()["input_file"], "paint.samples.csv");
     const nlohmann::json rep = nlohmann::json::parse(test::read_bytes(dir / "report.json"));
     EXPECT_EQ(rep["samples"]["held_out"], 150);
     EXPECT_LT(rep["heldout_log_rmse"]["all"].get<double>(), 0.5);
+    EXPECT_TRUE(rep["heldout_log_rmse_above_floor"]["value"].is_number());
+    EXPECT_TRUE(rep["energy_bound"]["slices_scaled"].is_number());
 }
 
 TEST(FitCli, SessionFolderInput) {

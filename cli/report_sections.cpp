@@ -1,0 +1,329 @@
+// report_sections.cpp — the report's capture, fit, HDRI and render sections (report_sections.h).
+#include "report_sections.h"
+
+#include <brdfkit/core/coords.h>
+#include <brdfkit/fitting/fit_samples.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+namespace brdfkit::cli {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+bool is_rgb(const SampleSet& s) {
+    return s.bands.size() == 3 && s.bands[0].name == "r" && s.bands[1].name == "g" && s.bands[2].name == "b";
+}
+
+// The plotted scalar of a band vector: Rec.709 luminance Y for r, g, b; else the band mean.
+double scalar_of(const std::vector<double>& f, bool rgb) {
+    if (rgb && f.size() == 3) return 0.2126 * f[0] + 0.7152 * f[1] + 0.0722 * f[2];
+    double s = 0;
+    for (double v : f) s += v;
+    return f.empty() ? std::nan("") : s / double(f.size());
+}
+
+std::vector<double> table_values(const BrdfTable& t, const SpecularCoordsd& c) {
+    std::vector<float> v(size_t(t.band_count()));
+    t.eval(c, std::span<float>(v));
+    return {v.begin(), v.end()};
+}
+
+// Unreachable reasons carry the pose's numbers; "#" for each number groups them by kind.
+std::string reason_kind(const std::string& reason) {
+    std::string out;
+    bool in_number = false;
+    for (size_t i = 0; i < reason.size(); ++i) {
+        const char c = reason[i];
+        const bool digit = (c >= '0' && c <= '9') || ((c == '.' || c == '-') && in_number);
+        if (digit) {
+            if (!in_number) out += '#';
+            in_number = true;
+        } else {
+            in_number = false;
+            out += c;
+        }
+    }
+    return out;
+}
+
+std::string pct(double fraction) { return format_number(100 * fraction, 3) + " %"; }
+
+}  // namespace
+
+Lab reflectance_lab(const Rgb& f) {
+    const double pi = std::numbers::pi;
+    return xyz_to_lab(linear_rec709_to_xyz({pi * f.r, pi * f.g, pi * f.b}), d65_white());
+}
+
+void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const CaptureSummary* summary,
+                           const SampleSet& samples, const std::string& instruments) {
+    r.section("Capture");
+    const size_t requested = plan.positions.size() + plan.unreachable.size();
+    r.paragraph("Plan '" + plan.kind + "': " + std::to_string(requested) + " geometries requested, " +
+                std::to_string(plan.positions.size()) + " reachable, " + std::to_string(plan.unreachable.size()) +
+                " unreachable (coverage " + pct(plan.coverage()) + "). Bench: " + instruments + ".");
+    r.paragraph("Motor time: " + format_number(plan.motor_time_s, 4) + " s in the planned order, " +
+                format_number(plan.motor_time_given_order_s, 4) + " s in the order the geometries were generated; " +
+                "no order can take less than " + format_number(plan.motor_time_lower_bound_s, 4) +
+                " s (minimum spanning tree over the poses).");
+    if (summary)
+        r.paragraph("Captured " + std::to_string(summary->measured) + " of " + std::to_string(summary->planned) +
+                    " plan rows" + (summary->complete ? " (complete)" : " (INCOMPLETE)") + " in " +
+                    format_number(summary->duration_s, 4) + " s on the bench's clock (motor " +
+                    format_number(summary->motor_s, 4) + " s, the rest exposures, filter wheel and " +
+                    std::to_string(summary->epochs) + " calibration epoch(s)).");
+
+    r.section("Coverage in σ, ϑ, φ", 3);
+    std::vector<double> sig, var, phi;
+    for (const Sample& s : samples.samples) {
+        sig.push_back(s.sigma_deg);
+        var.push_back(s.vartheta_deg);
+        phi.push_back(std::abs(s.phi_deg));  // isotropic: φ and −φ are the same geometry
+    }
+    r.plot(histogram_plot("σ of the captured samples", sig, 18, {"σ, mirror direction from the normal", "deg"}, 0.0, 90.0)
+               .set_size(400, 280),
+           "σ: the incidence of the mirror direction.");
+    r.plot(histogram_plot("ϑ of the captured samples", var, 18, {"ϑ, aspecular angle", "deg"}, 0.0, 180.0).set_size(400, 280),
+           "ϑ: the view's angle from the mirror direction (square-warped grid: dense near 0).");
+    r.plot(histogram_plot("|φ| of the captured samples", phi, 18, {"|φ|, rotation about the mirror direction", "deg"}, 0.0,
+                          180.0)
+               .set_size(400, 280),
+           "φ: 0 toward the normal, 180° away from it.");
+
+    r.section("Samples rejected or flagged", 3);
+    ReportTable t{"Why geometries were not measured or are not trusted", {"reason", "count"}, {}};
+    std::map<std::string, int64_t> by_reason;
+    for (const UnreachableGeometry& u : plan.unreachable) ++by_reason["not reachable — " + reason_kind(u.reason)];
+    for (const auto& [why, n] : by_reason) t.rows.push_back({why, (long long)n});
+    int64_t saturated = 0;
+    for (const Sample& s : samples.samples) saturated += s.saturated ? 1 : 0;
+    t.rows.push_back({"saturated even at the shortest exposure (value is a lower bound, kept flagged)", (long long)saturated});
+    if (summary) {
+        t.rows.push_back({"saturated frames that did not repeat (dropped, grabbed again)", (long long)summary->saturation_glitches});
+        t.rows.push_back({"geometries redone after a recoverable device fault", (long long)summary->retries});
+        t.rows.push_back({"dark frames retaken after the black level moved", (long long)summary->dark_refreshes});
+        for (const auto& [fault, n] : summary->faults) t.rows.push_back({"recovered fault: " + fault, (long long)n});
+    }
+    r.table(t);
+}
+
+void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult& fit, const AnalyticBrdf* truth) {
+    const FitReport& rep = fit.report;
+    const BrdfTable& table = fit.table;
+    const bool rgb = is_rgb(samples) && table.band_count() == 3;
+    r.section("Fit");
+    r.paragraph("Preset '" + rep.preset + "': grid " + rep.grid + ", " + std::to_string(rep.samples) + " samples (" +
+                std::to_string(rep.training) + " training, " + std::to_string(rep.held_out) + " held out), " +
+                std::to_string(rep.bands.size()) + " bands; " + format_number(rep.seconds_total, 3) + " s (stage 1 " +
+                format_number(rep.seconds_stage1, 3) + " s, stage 2 " + format_number(rep.seconds_stage2, 3) +
+                " s), peak memory " + format_number(rep.peak_memory_mb, 3) + " MiB.");
+    r.paragraph("Reciprocity error of the table: median " + format_number(rep.reciprocity.median, 2) + ", p95 " +
+                format_number(rep.reciprocity.p95, 2) + "; maximum directional albedo " +
+                format_number(rep.max_albedo.albedo, 3) + " (at σ = " + format_number(rep.max_albedo.sigma_deg, 3) + "°).");
+    for (const std::string& w : rep.warnings) r.warning("Fit warning: " + w);
+    const bool same_bands = samples.bands.size() == size_t(table.band_count());
+    if (!same_bands)
+        r.warning("The samples have " + std::to_string(samples.bands.size()) + " bands and the table " +
+                  std::to_string(table.band_count()) + ": slices and residuals compare like with like only, so they are skipped.");
+
+    // --- slices --------------------------------------------------------------------------
+    r.section("Measured vs fitted slices", 3);
+    r.paragraph(std::string("In the plane of incidence (φ = 0, the view between the mirror direction and the normal), ") +
+                (rgb ? "luminance Y of the RGB BRDF" : "the mean over the bands") + ", logarithmic axis.");
+    std::map<long, int> sigma_count;  // σ in tenths of a degree → in-plane samples
+    for (const Sample& s : samples.samples)
+        if (std::abs(s.phi_deg) < 0.5 || s.vartheta_deg < 0.01) ++sigma_count[std::lround(s.sigma_deg * 10)];
+    std::vector<long> chosen;
+    for (double want : {10.0, 30.0, 50.0, 70.0}) {
+        long best = -1;
+        for (const auto& [k, n] : sigma_count)
+            if (n >= 3 && (best < 0 || std::abs(k / 10.0 - want) < std::abs(best / 10.0 - want))) best = k;
+        if (best >= 0 && std::find(chosen.begin(), chosen.end(), best) == chosen.end()) chosen.push_back(best);
+    }
+    if (!same_bands) chosen.clear();
+    if (chosen.empty() && same_bands) r.warning("No σ has three or more samples in the plane of incidence: no slices to show.");
+    for (long k : chosen) {
+        const double sigma_deg = k / 10.0;
+        std::vector<double> mx, my;
+        for (const Sample& s : samples.samples)
+            if (std::lround(s.sigma_deg * 10) == k && (std::abs(s.phi_deg) < 0.5 || s.vartheta_deg < 0.01)) {
+                mx.push_back(s.vartheta_deg);
+                my.push_back(scalar_of(s.f, rgb));
+            }
+        std::vector<double> fx, fy, tx, ty;
+        for (double v = 0; v <= 179; v += 0.5) {
+            const SpecularCoordsd c{sigma_deg * kDeg, v * kDeg, 0};
+            const DirectionPair<double> d = from_specular(c);
+            if (d.wo.z <= 0.01) break;  // the view has gone below the horizon
+            fx.push_back(v);
+            fy.push_back(scalar_of(table_values(table, c), rgb));
+            if (truth) {
+                const Rgb t = truth->eval(d.wi, d.wo);
+                tx.push_back(v);
+                ty.push_back(scalar_of({t.r, t.g, t.b}, true));
+            }
+        }
+        SvgPlot p("σ = " + format_number(sigma_deg, 3) + "°", {"aspecular angle ϑ", "deg"},
+                  {rgb ? "BRDF luminance Y" : "BRDF (band mean)", "1/sr", AxisScale::Log10});
+        p.set_size(440, 300);
+        p.add_series({"measured", mx, my, SeriesStyle::Scatter, "#000000"});
+        p.add_series({"fitted table", fx, fy, SeriesStyle::Line, "#0072b2"});
+        if (truth) p.add_series({"ground truth", tx, ty, SeriesStyle::Line, "#d55e00"});
+        r.plot(p, std::to_string(mx.size()) + " measured samples at σ = " + format_number(sigma_deg, 3) + "°.");
+    }
+
+    // --- held-out errors ---------------------------------------------------------------------
+    r.section("Held-out error", 3);
+    const bool floor = !rep.noise_floor_log_rmse.empty();
+    ReportTable e{"log-RMSE of log(f + ε) on the held-out samples (never seen by the fit)",
+                  {"band", "fitted table [–]", "stage-1 prior alone [–]", "noise floor [–]", "ε [1/sr]"},
+                  {}};
+    for (size_t b = 0; b < rep.bands.size(); ++b)
+        e.rows.push_back({rep.bands[b], b < rep.heldout_log_rmse.size() ? rep.heldout_log_rmse[b] : NAN, "",
+                          floor && b < rep.noise_floor_log_rmse.size() ? ReportCell(rep.noise_floor_log_rmse[b])
+                                                                       : ReportCell("n/a (truth unknown)"),
+                          b < rep.eps.size() ? rep.eps[b] : NAN});
+    e.rows.push_back({"all (pooled)", rep.heldout_log_rmse_all, rep.prior_heldout_log_rmse_all,
+                      floor ? ReportCell(rep.noise_floor_log_rmse_all) : ReportCell("n/a"), ""});
+    e.rows.push_back({"all, values above 3 ε", rep.heldout_log_rmse_above_floor, "", "", ""});
+    e.rows.push_back({"training (pooled)", rep.training_log_rmse_all, "", "", ""});
+    r.table(e);
+    r.paragraph("Held-out ΔE00 against the samples themselves: median " + format_number(rep.heldout_delta_e00_median, 3) +
+                ", p95 " + format_number(rep.heldout_delta_e00_p95, 3) + ". The noise floor is the log-RMSE of the " +
+                "ground truth against the same noisy held-out samples: no fit can beat it.");
+
+    // --- multi-angle colour ----------------------------------------------------------------
+    r.section("ΔE00 at the multi-angle geometries", 3);
+    if (rep.multi_angle.empty()) {
+        r.paragraph("Not computed: the fit had no ground truth (a real measurement). " + rep.observer_note);
+    } else {
+        ReportTable m{"CIELAB (D65, 2°) of π·f, fitted table against the ground truth",
+                      {"geometry", "L* fit", "a* fit", "b* fit", "L* true", "a* true", "b* true", "ΔE00"},
+                      {}};
+        for (const MultiAngleColor& c : rep.multi_angle)
+            m.rows.push_back({c.geometry, ReportCell(c.table.l, 3), ReportCell(c.table.a, 3), ReportCell(c.table.b, 3),
+                              ReportCell(c.reference.l, 3), ReportCell(c.reference.a, 3), ReportCell(c.reference.b, 3),
+                              ReportCell(c.delta_e00, 3)});
+        r.table(m);
+        r.paragraph("Largest ΔE00: " + format_number(rep.multi_angle_max_delta_e00, 3) +
+                    " (1 is about the smallest difference a trained eye sees side by side). " + rep.observer_note);
+    }
+
+    // --- residuals ---------------------------------------------------------------------------
+    r.section("Residuals", 3);
+    std::vector<double> res;
+    for (const Sample& s : samples.samples) {
+        if (!same_bands) break;
+        const SpecularCoordsd c{s.sigma_deg * kDeg, s.vartheta_deg * kDeg, std::abs(s.phi_deg) * kDeg};
+        const std::vector<double> ft = table_values(table, c);
+        for (size_t b = 0; b < s.f.size() && b < ft.size() && b < rep.eps.size(); ++b)
+            res.push_back(log_compress(ft[b], rep.eps[b]) - log_compress(s.f[b], rep.eps[b]));
+    }
+    r.plot(histogram_plot("log residuals, all samples and bands", res, 40, {"log(f_fit + ε) − log(f_measured + ε)", ""},
+                          -1.0, 1.0),
+           "Over every sample (training and held out) and band; 0.1 is a 10 % error. Values beyond ±1 (a factor e) "
+           "are counted in the plot's note, not hidden.");
+
+    // --- colour travel -------------------------------------------------------------------------
+    r.section("Colour travel: the a*b* path over the aspecular angle", 3);
+    if (!rgb) {
+        r.paragraph("Skipped: the colour path needs r, g, b bands (this fit has " + std::to_string(table.band_count()) + ").");
+        return;
+    }
+    SvgPlot hue("a*b* over the aspecular angle", {"a*", ""}, {"b*", ""});
+    hue.set_size(520, 420);
+    for (double inc : {45.0, 15.0}) {
+        std::vector<double> fa, fb, ta, tb;
+        for (double as = -45; as <= 110; as += 1) {
+            const SpecularCoordsd c = aspecular_coords(inc * kDeg, as * kDeg);
+            const DirectionPair<double> d = from_specular(c);
+            if (d.wo.z <= 0.02) continue;  // geometry below the horizon at this incidence
+            const std::vector<double> v = table_values(table, c);
+            const Lab lf = reflectance_lab({v[0], v[1], v[2]});
+            fa.push_back(lf.a), fb.push_back(lf.b);
+            if (truth) {
+                const Lab lt = reflectance_lab(truth->eval(d.wi, d.wo));
+                ta.push_back(lt.a), tb.push_back(lt.b);
+            }
+        }
+        const std::string tag = format_number(inc, 3) + "° incidence";
+        hue.add_series({"fitted, " + tag, fa, fb, SeriesStyle::Line, inc == 45 ? "#0072b2" : "#56b4e9"});
+        if (truth) hue.add_series({"true, " + tag, ta, tb, SeriesStyle::Line, inc == 45 ? "#d55e00" : "#e69f00"});
+    }
+    r.plot(hue, "CIELAB a*, b* (D65, 2°) of π·f from aspecular −45° to 110° in 1° steps: the paint's hue moves along "
+                "this path as the view leaves the mirror direction.");
+}
+
+void write_hdri_section(HtmlReport& r, const std::vector<HdriReportEntry>& hdris) {
+    r.section("HDRI analysis");
+    r.paragraph("Luminance is 179 lm/W × Y of the stored values (Radiance's efficacy) unless stated. Values below 1 cd/m² "
+                "count as 1 for the dynamic range. E_sun and E_sky are horizontal illuminances; the target ratio comes "
+                "from the IES daylight model for the sky class and the sun's elevation.");
+    ReportTable cmp{"All analysed maps",
+                    {"map", "dynamic range [–]", "needed [–]", "E_sun [lx]", "E_sky [lx]", "E_sun:E_sky found [–]",
+                     "target [–]", "after correction [–]", "verdict"},
+                    {}};
+    for (const HdriReportEntry& h : hdris) {
+        const HdriAnalysis& a = h.analysis;
+        r.section(h.name, 3);
+        if (!h.note.empty()) r.paragraph(h.note);
+        if (!h.overlay_png.empty())
+            r.image(h.overlay_png, h.name + ": the 16 segments (white, mean luminance in cd/m²), the horizon, extracted "
+                                            "sources (red outline; the sun in yellow).");
+        const double after = h.correction ? h.correction->found_ratio * h.correction->factor : a.found_ratio;
+        ReportTable t{"", {"quantity", "value", "unit"}, {}};
+        t.rows.push_back({"size", std::to_string(a.width) + " × " + std::to_string(a.height), "px"});
+        t.rows.push_back({"luminance min / median / max",
+                          format_number(a.min_cd_m2, 3) + " / " + format_number(a.median_cd_m2, 3) + " / " +
+                              format_number(a.max_cd_m2, 3),
+                          "cd/m²"});
+        t.rows.push_back({"dynamic range (needed for the sky class)",
+                          format_number(a.dynamic_range, 3) + " (" + format_number(a.required_dynamic_range, 3) + ")", "–"});
+        t.rows.push_back({"sky", a.sky ? a.sky->to_string() : "not classified: " + a.sky_error, ""});
+        if (a.has_sun)
+            t.rows.push_back({"sun elevation / azimuth",
+                              format_number(a.sun_elevation_deg, 3) + " / " + format_number(a.sun_azimuth_deg, 4), "deg"});
+        t.rows.push_back({"sources extracted (below the energy floor)",
+                          std::to_string(a.sources.size()) + " (" + std::to_string(a.sources_below_floor) + ")", ""});
+        t.rows.push_back({"E_sun / E_sky", format_number(a.e_sun_lux, 4) + " / " + format_number(a.e_sky_lux, 4), "lx"});
+        t.rows.push_back({"E_sun : E_sky found", a.found_ratio, "–"});
+        t.rows.push_back({"target (" + a.model.model + ")", a.model.ratio, "–"});
+        if (h.correction) {
+            t.rows.push_back({"sun scaled by", h.correction->factor, "×"});
+            t.rows.push_back({"E_sun : E_sky after correction", after, "–"});
+            if (!h.correction->note.empty()) t.rows.push_back({"correction note", h.correction->note, ""});
+        }
+        if (a.resolution)
+            t.rows.push_back({"resolution for a " + format_number(a.resolution->view.fov_h_deg, 3) + "° view at " +
+                                  std::to_string(a.resolution->view.width) + " px",
+                              format_number(a.resolution->have_px_per_deg, 3) + " of " +
+                                  format_number(a.resolution->needed_px_per_deg, 3) +
+                                  (a.resolution->sufficient ? " (sufficient)" : " (too coarse for a background)"),
+                              "px/deg"});
+        t.rows.push_back({"analysis time", a.seconds, "s"});
+        r.table(t);
+        if (a.fit_for_sunlight)
+            r.paragraph("Verdict: " + a.verdict);
+        else
+            r.warning("Verdict: " + a.verdict);
+        for (const std::string& why : a.reasons) r.paragraph("• " + why);
+        cmp.rows.push_back({h.name, a.dynamic_range, a.required_dynamic_range, a.e_sun_lux, a.e_sky_lux, a.found_ratio,
+                            a.model.ratio, after, a.verdict});
+    }
+    r.section("Maps compared", 3);
+    r.table(cmp);
+}
+
+void write_render_section(HtmlReport& r, const std::vector<std::string>& notes, const std::vector<RenderReportImage>& images,
+                          const ReportTable& stats) {
+    r.section("Renders");
+    for (const std::string& n : notes) r.paragraph(n);
+    for (const RenderReportImage& i : images) r.image(i.file, i.caption);
+    if (!stats.rows.empty()) r.table(stats);
+}
+
+}  // namespace brdfkit::cli
