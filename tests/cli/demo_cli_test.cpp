@@ -53,7 +53,12 @@ TEST(DemoCli, QuickRunWritesAReportChromiumCanOpen) {
         EXPECT_NE(html.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
     EXPECT_EQ(html.find("http://"), std::string::npos);
     EXPECT_EQ(html.find("https://"), std::string::npos);
-    EXPECT_EQ(html.find("/work/"), std::string::npos) << "no machine paths in the report";
+    // No machine paths: neither the folder holding the checkout and the shared data, nor the
+    // output folder, may appear (images are referenced relative to index.html).
+    const std::string data_root =
+        std::filesystem::weakly_canonical(std::filesystem::path(BRDFKIT_SHARED_DATA_DIR)).parent_path().parent_path().string();
+    EXPECT_EQ(html.find(data_root + "/"), std::string::npos) << "machine path " << data_root << " in the report";
+    EXPECT_EQ(html.find(out.string()), std::string::npos) << "output path in the report";
     const std::vector<std::string> images = image_sources(html);
     EXPECT_GE(images.size(), 7u) << "2 overlays, 4 renders, 1 difference";
     for (const std::string& img : images) EXPECT_TRUE(std::filesystem::is_regular_file(out / img)) << img;
