@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include "cie_sky_fixture.h"
 
 namespace brdfkit {
 namespace {
@@ -19,14 +20,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 CieSkyImage sky(int type, double elevation_deg, double azimuth_deg, int width) {
-    CieSkyOptions o;
-    o.type = type;
-    o.sun_elevation_rad = elevation_deg * kDeg;
-    o.sun_azimuth_rad = azimuth_deg * kDeg;
-    o.width = width;
-    auto s = make_cie_sky(o);
-    EXPECT_TRUE(s) << s.error().to_string();
-    return std::move(*s);
+    return test::cie_sky(type, elevation_deg, azimuth_deg, width);
 }
 
 TEST(HdriAnalysis, ResolutionRule) {

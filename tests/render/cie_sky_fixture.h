@@ -1,0 +1,23 @@
+// A generated CIE sky for the daylight tests (hdri_analysis_test, sun_extraction_test).
+#pragma once
+#include <brdfkit/render/cie_sky.h>
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+namespace brdfkit::test {
+
+inline CieSkyImage cie_sky(int type, double elevation_deg, double azimuth_deg, int width) {
+    constexpr double deg = std::numbers::pi / 180.0;
+    CieSkyOptions o;
+    o.type = type;
+    o.sun_elevation_rad = elevation_deg * deg;
+    o.sun_azimuth_rad = azimuth_deg * deg;
+    o.width = width;
+    auto s = make_cie_sky(o);
+    EXPECT_TRUE(s) << s.error().to_string();
+    return std::move(*s);
+}
+
+}  // namespace brdfkit::test
