@@ -1,12 +1,16 @@
-// brdfkit capture --device sim|usb --plan PLAN --out SESSION [--resume] [--seed N] — runs a
-// measurement plan on the gonio and the camera (real ones over USB, or the simulated bench) into a
-// session folder: calibrated absolute BRDF samples with uncertainties, journaled row by row so a
-// run cut off anywhere continues with --resume. Ctrl-C stops cleanly after the current geometry.
+// brdfkit capture --device sim|usb --plan PLAN --out SESSION [--resume] [--seed N]
+//   [--report DIR|R.json] — runs a measurement plan on the gonio and the camera (real ones over
+// USB, or the simulated bench) into a session folder: calibrated absolute BRDF samples with
+// uncertainties, journaled row by row so a run cut off anywhere continues with --resume. Ctrl-C
+// stops cleanly after the current geometry. --report writes the capture section of the lab
+// report (plan coverage, motor time, rejected samples; report_sections.h) for the session.
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/acquisition/capture.h>
 #include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/data_formats/sample_set.h>
 
 #include <atomic>
 #include <csignal>
@@ -27,6 +31,7 @@ struct CaptureCliOptions {
     std::string gonio_faults, camera_faults, stream_faults;
     bool sim_no_replug = false, sim_cooled = false;
     std::string gonio_serial, camera_serial;
+    std::string report;
     int reference_every = 200;
     double reconnect_timeout_s = 10;
 };
@@ -76,6 +81,14 @@ int run_capture_command(const CaptureCliOptions& o) {
             return fail(o.plan + ": differs from the plan of session " + o.out + " (omit --plan to use the session's)");
     }
 
+    // The report folder is made (and checked) before the capture, not after it.
+    std::optional<ReportTarget> report_target;
+    if (!o.report.empty()) {
+        auto t = open_report_target(o.report);
+        if (!t) return fail(t.error());
+        report_target = std::move(*t);
+    }
+
     CaptureOptions co;
     co.session = o.out;
     co.resume = o.resume;
@@ -100,6 +113,17 @@ int run_capture_command(const CaptureCliOptions& o) {
     std::printf("capture: %s\n", r->to_string().c_str());
     for (const auto& [fault, count] : r->faults) std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
     std::printf("wrote %s\n", r->journal.string().c_str());
+    if (report_target) {
+        // The whole session's samples (a resumed run's earlier rows included), as fit reads them.
+        auto samples = read_sample_set(r->journal);
+        if (!samples) return fail(samples.error());
+        HtmlReport report("brdfkit capture: " + std::filesystem::path(o.out).filename().string());
+        report.set_subtitle(command_report_subtitle("capture --device " + o.device + (o.resume ? " --resume" : "")));
+        write_capture_section(report, *plan, &*r, *samples, instruments->describe());
+        if (auto w = write_report(*report_target, report, "capture_report.json", capture_numbers(*plan, &*r, *samples)); !w)
+            return fail(w.error());
+        std::printf("wrote %s\n", report_target->main_file().c_str());
+    }
     return kExitOk;
 }
 
@@ -127,6 +151,8 @@ void add_capture_command(CLI::App& root, CommandList& commands) {
         ->check(CLI::PositiveNumber);
     app->add_option("--reconnect-timeout", o->reconnect_timeout_s,
                     "USB: seconds to wait for an unplugged device to come back");
+    app->add_option("--report", o->report,
+                    "Also write the capture report: a folder DIR (DIR/index.html, DIR/capture_report.json) or R.json");
     commands.push_back({app, [o] { return run_capture_command(*o); }});
 }
 

@@ -1,8 +1,10 @@
 // brdfkit demo [--out DIR] [--quick] — a simulated lab session end to end, through the library
 // APIs: plan → capture of the colour-shifting paint on the simulated gonio and camera → fit →
-// HDRI analysis of a real HDRI (../shared/data/hdri) and of a generated CIE clear sky → sun
-// extraction and correction → renders of the fitted paint on the car-like body, on the shadow
-// catcher, in front of a backplate, and of the analytic ground truth the same way with a
+// HDRI analysis of a real HDRI (../shared/data/hdri) and of a generated CIE clear sky whose sun
+// was clipped the way a camera clips it (the source paper's case: E_sun : E_sky about 1:5) →
+// sun extraction and correction → renders of the fitted paint on the car-like body, on the
+// shadow catcher, in front of a backplate — lit by the map whose sun needed the correction, so
+// "extracted" and "corrected" differ — and of the analytic ground truth the same way with a
 // difference image. Everything goes to DIR with the report DIR/index.html (report/html_report.h:
 // one static file, images beside it, no network) and DIR/report.json (the numbers for scripts).
 // Budget on the 2-core machine: ≤ 5 min, --quick ≤ 1 min (docs/report.md has the measurements).
@@ -21,6 +23,7 @@
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/render/backplate.h>
 #include <brdfkit/render/cie_sky.h>
+#include <brdfkit/render/daylight_model.h>
 #include <brdfkit/render/hdri_analysis.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/material.h>
@@ -35,7 +38,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <numbers>
 #include <optional>
 
@@ -44,6 +46,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180;
+// E_sun : E_sky the generated sky's clipped sun is left with: the source paper's second case
+// (its first is 1:1); the IES clear-day target at the demo's 35° sun is 3.9, so the correction
+// has to raise the sun about twentyfold.
+constexpr double kClippedSunRatio = 0.2;
 
 struct DemoOptions {
     std::string out = "demo-out";
@@ -124,7 +130,12 @@ struct RenderSetup {
     uint64_t seed = 1;
 };
 
-Result<RenderResult> render_paint(const RenderSetup& s, const Lighting& light, std::shared_ptr<const Material> material) {
+struct PaintRender {
+    RenderResult result;
+    nlohmann::json catcher;  // catcher_numbers()
+};
+
+Result<PaintRender> render_paint(const RenderSetup& s, const Lighting& light, std::shared_ptr<const Material> material) {
     auto scene = RenderScene::create();
     if (!scene) return scene.error();
     const int m = scene->add_material(std::move(material));
@@ -153,7 +164,73 @@ Result<RenderResult> render_paint(const RenderSetup& s, const Lighting& light, s
     ro.max_depth = s.sizes.max_depth;
     ro.seed = s.seed;
     ro.threads = 0;
-    return render(*scene, ro);
+    auto r = render(*scene, ro);
+    if (!r) return r.error();
+    nlohmann::json catcher = catcher_numbers(*scene, *r);
+    return PaintRender{std::move(*r), std::move(catcher)};
+}
+
+// The paper's case, generated: a type-12 clear sky at the IES clear-day levels (so its true
+// E_sun : E_sky is the model's) whose every channel is then clipped at one saturation level, as
+// a camera's shortest exposure clips the sun. The level is found by bisection (in log space,
+// between the median pixel and the peak) so that the sun the extraction finds is left with
+// `ratio` of the sky's horizontal illuminance.
+struct ClippedSky {
+    CieSkyImage sky;             // unclipped
+    HdrImage clipped;
+    double saturation_cd_m2 = 0; // the clipping level × the efficacy
+    double true_ratio = 0;       // E_sun : E_sky of the unclipped sky
+    double clipped_ratio = 0;    // what the extraction finds in the clipped one
+};
+
+HdrImage clip_channels(const HdrImage& image, float level) {
+    HdrImage out = image;
+    for (float& v : out.pixels) v = std::min(v, level);
+    return out;
+}
+
+Result<ClippedSky> make_clipped_sky(int width, double ratio) {
+    CieSkyOptions o;
+    o.type = 12;  // CIE standard clear sky, low luminance turbidity
+    o.sun_elevation_rad = 35 * kDeg;
+    o.sun_azimuth_rad = 200 * kDeg;
+    o.width = width;
+    const DaylightAvailability day = ies_daylight_availability(SkyClass::Clear, o.sun_elevation_rad, o.day_of_year);
+    auto k = cie_sky_coefficients(o.type);
+    if (!k) return k.error();
+    const double h = o.sun_elevation_rad;
+    const Vec3d sun{std::sin(o.sun_azimuth_rad) * std::cos(h), std::cos(o.sun_azimuth_rad) * std::cos(h), std::sin(h)};
+    o.zenith_luminance_cd_m2 = day.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(*k, sun);
+    o.sun_normal_illuminance_lux = day.direct_normal_lux;
+    auto sky = make_cie_sky(o);
+    if (!sky) return sky.error();
+    ClippedSky c{std::move(*sky), {}, 0, 0, 0};
+    c.true_ratio = c.sky.sky_horizontal_lux > 0 ? c.sky.sun_horizontal_lux / c.sky.sky_horizontal_lux : 0;
+    auto found_ratio = [](const HdrImage& img) -> Result<double> {
+        auto x = extract_bright_sources(img);
+        if (!x) return x.error();
+        if (x->sources.empty() || x->sources[0].direction.z <= 0) return 0.0;
+        const double e_sky = sky_horizontal_y(*x, 0);
+        return e_sky > 0 ? x->sources[0].horizontal_y / e_sky : 0.0;
+    };
+    std::vector<float> values = c.sky.image.pixels;
+    std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
+    double lo = std::max(double(values[values.size() / 2]), 1e-30);
+    double hi = *std::max_element(c.sky.image.pixels.begin(), c.sky.image.pixels.end());
+    // 20 halvings of a ≤ 8-decade log range: the level to < 0.002 % — far finer than the
+    // ratio's own step as whole pixels leave or join the sun's region.
+    for (int i = 0; i < 20; ++i) {
+        const double mid = std::sqrt(lo * hi);
+        auto r = found_ratio(clip_channels(c.sky.image, float(mid)));
+        if (!r) return r.error();
+        (*r < ratio ? lo : hi) = mid;
+    }
+    c.clipped = clip_channels(c.sky.image, float(hi));
+    c.saturation_cd_m2 = hi * o.efficacy_lm_per_w;
+    auto r = found_ratio(c.clipped);
+    if (!r) return r.error();
+    c.clipped_ratio = *r;
+    return c;
 }
 
 // The HDRI stage of one map: analysis (with its extraction), overlay, correction.
@@ -189,26 +266,16 @@ HdrImage abs_difference(const HdrImage& a, const HdrImage& b) {
     return d;
 }
 
-std::string utc_now() {
-    const std::time_t t = std::time(nullptr);
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char buf[64];
-    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
-    return buf;
-}
-
 int run_demo(const DemoOptions& o) {
     const auto t_start = std::chrono::steady_clock::now();
     const DemoSizes sz = sizes_for(o.quick);
     const std::filesystem::path dir(o.out);
+    if (auto p = prepare_report_folder(dir); !p) return fail(p.error());
     std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) return fail(o.out + ": cannot create the output folder: " + ec.message());
     DemoState st;
     StageTimer timer;
     HtmlReport report("brdfkit demo: a simulated lab session");
-    report.set_subtitle(std::string("brdfkit ") + BRDFKIT_VERSION + (o.quick ? ", --quick" : "") + ", " + utc_now());
+    report.set_subtitle(std::string("brdfkit ") + BRDFKIT_VERSION + (o.quick ? ", --quick" : "") + ", " + report_time_utc());
 
     auto paint = make_analytic_brdf(o.paint);
     if (!paint) return fail(paint.error());
@@ -218,8 +285,10 @@ int run_demo(const DemoOptions& o) {
     report.paragraph("A measurement of the analytic colour-shifting paint '" + o.paint +
                      "' on the simulated gonioreflectometer and camera (their drivers run against device simulators over "
                      "the in-process USB transport), fitted into a tabulated BRDF, checked against the ground truth, and "
-                     "rendered on a car-like body standing on a shadow catcher in front of a backplate, under a real HDRI "
-                     "and with its sun extracted and corrected. Every number here is recomputed on each run.");
+                     "rendered on a car-like body standing on a shadow catcher in front of a backplate. A real HDRI and a "
+                     "generated clear sky whose sun was clipped like a camera clips it are analysed; the renders use the one "
+                     "whose sun needed correcting, with the HDRI alone, the sun extracted, and the sun corrected. Every number "
+                     "here is recomputed on each run.");
     report.paragraph("Backplate: no photographed backplate exists in the shared data, so the backplate is made by "
                      "reprojecting the HDRI itself at the render camera (reproject_equirect). A real shoot would use a "
                      "photo from the HDRI's position, aligned with `brdfkit backplate`.");
@@ -255,9 +324,7 @@ int run_demo(const DemoOptions& o) {
     auto samples = read_sample_set(captured->journal);
     if (!samples) return fail(samples.error());
     write_capture_section(report, *plan, &*captured, *samples, (*sim)->describe());
-    st.json["capture"] = {{"positions", plan->positions.size()}, {"unreachable", plan->unreachable.size()},
-                          {"motor_time_s", plan->motor_time_s}, {"motor_time_lower_bound_s", plan->motor_time_lower_bound_s},
-                          {"simulated_duration_s", captured->duration_s}, {"samples", samples->samples.size()}};
+    st.json["capture"] = capture_numbers(*plan, &*captured, *samples);
 
     // ---- fit -------------------------------------------------------------------------------
     auto fo = fit_options_for_preset(sz.preset);
@@ -305,41 +372,56 @@ int run_demo(const DemoOptions& o) {
             real_map = std::move(*m);
         }
     }
-    CieSkyOptions sky_options;
-    sky_options.type = 12;  // CIE standard clear sky, low luminance turbidity
-    sky_options.sun_elevation_rad = 35 * kDeg;
-    sky_options.sun_azimuth_rad = 200 * kDeg;
-    sky_options.width = sz.sky_width;
-    auto sky = timer.run("CIE clear sky (generate)", [&] { return make_cie_sky(sky_options); });
+    auto sky = timer.run("CIE clear sky (generate, clip the sun)", [&] { return make_clipped_sky(sz.sky_width, kClippedSunRatio); });
     if (!sky) return fail(sky.error());
     std::optional<AnalysedMap> sky_map;
     {
         auto m = timer.run("HDRI analysis (CIE sky)", [&] {
-            return analyse_map(sky->image, "CIE clear sky (type 12, generated)", "cie_sky_overlay.png", dir, 172);
+            return analyse_map(sky->clipped, "CIE clear sky (type 12, generated, sun clipped)", "cie_sky_overlay.png", dir, 172);
         });
         if (!m) {
             st.errors.push_back("CIE sky analysis: " + m.error().message);
         } else {
-            m->entry.note = "Generated: " + sky->to_string() + ". Its sun is exact, so the analysis should find the model's "
-                            "ratio and call it fit for sunlight.";
+            m->entry.note = "Generated: " + sky->sky.to_string() + ", at the IES clear-day levels, so its true E_sun : E_sky is " +
+                            format_number(sky->true_ratio, 3) + ". Then every channel was clipped at " +
+                            format_number(sky->saturation_cd_m2, 3) + " cd/m², as a camera's shortest exposure clips the sun "
+                            "(the source paper's case), which leaves the sun " + format_number(sky->clipped_ratio, 3) +
+                            " of the sky's illuminance. The analysis should call it fit only after a sun correction, and "
+                            "the correction should bring back the true ratio.";
             entries.push_back(m->entry);
             sky_map = std::move(*m);
         }
     }
     write_hdri_section(report, entries);
     st.json["hdri"] = nlohmann::json::array();
-    for (const HdriReportEntry& e : entries)
+    for (const HdriReportEntry& e : entries) {
+        const double factor = e.correction ? e.correction->factor : 1.0;
         st.json["hdri"].push_back({{"name", e.name}, {"dynamic_range", e.analysis.dynamic_range},
+                                   {"required_dynamic_range", e.analysis.required_dynamic_range},
                                    {"found_ratio", e.analysis.found_ratio}, {"target_ratio", e.analysis.model.ratio},
-                                   {"factor", e.correction ? e.correction->factor : 1.0},
-                                   {"fit_for_sunlight", e.analysis.fit_for_sunlight}, {"verdict", e.analysis.verdict}});
+                                   {"factor", factor}, {"after_ratio", e.analysis.found_ratio * factor},
+                                   {"correction_applied", e.correction && e.correction->applied},
+                                   {"fit_for_sunlight", e.analysis.fit_for_sunlight},
+                                   {"fit_after_correction", e.analysis.fit_after_correction}, {"verdict", e.analysis.verdict}});
+    }
+    if (sky_map) {
+        nlohmann::json& j = st.json["hdri"].back();
+        j["generated"] = {{"true_ratio", sky->true_ratio}, {"clipped_ratio", sky->clipped_ratio},
+                          {"saturation_cd_m2", sky->saturation_cd_m2}, {"asked_ratio", kClippedSunRatio}};
+    }
 
     // ---- renders -----------------------------------------------------------------------------
-    const AnalysedMap* lit = real_map ? &*real_map : sky_map ? &*sky_map : nullptr;
-    const HdrImage* lit_image = real_map ? &*hdri : sky_map ? &sky->image : nullptr;
+    // Light the renders with a map whose sun needed the correction, so that "extracted" and
+    // "corrected" show what it changes: the real HDRI if its sun was raised, else the clipped
+    // CIE sky (whose sun always is); the real HDRI when the sky stage failed.
+    const bool real_corrected = real_map && real_map->entry.correction && real_map->entry.correction->applied;
+    const bool use_sky = sky_map && !real_corrected;
+    const AnalysedMap* lit = use_sky ? &*sky_map : real_map ? &*real_map : nullptr;
+    const HdrImage* lit_image = use_sky ? &sky->clipped : real_map ? &*hdri : nullptr;
     std::vector<RenderReportImage> images;
-    ReportTable rstats{"Render statistics",
-                       {"render", "size [px]", "samples per pixel", "time [s]", "rays [million]"},
+    ReportTable rstats{"Render statistics and the shadow catcher",
+                       {"render", "size [px]", "samples per pixel", "time [s]", "rays [million]",
+                        "sky-only fraction E_sky/(E_sky+E_sun) [–]", "umbra median shadow factor [–]"},
                        {}};
     std::vector<std::string> notes;
     if (!lit) {
@@ -386,11 +468,15 @@ int run_demo(const DemoOptions& o) {
                 st.errors.push_back(j.file + ": " + r.error().message);
                 break;
             }
-            if (!st.check(write_tonemapped_png(r->image, tm, dir / j.file), j.file)) break;
+            const RenderResult& rr = r->result;
+            if (!st.check(write_tonemapped_png(rr.image, tm, dir / j.file), j.file)) break;
             images.push_back({j.file, j.caption});
-            rstats.rows.push_back({j.file, std::to_string(r->image.width) + " × " + std::to_string(r->image.height),
-                                   r->stats.spp, r->stats.seconds, double(r->stats.rays) / 1e6});
-            out_images.push_back(std::move(r->image));
+            rstats.rows.push_back({j.file, std::to_string(rr.image.width) + " × " + std::to_string(rr.image.height),
+                                   rr.stats.spp, rr.stats.seconds, double(rr.stats.rays) / 1e6,
+                                   r->catcher["sky_only_fraction"].get<double>(),
+                                   r->catcher["umbra_median_shadow_factor"].get<double>()});
+            st.json["renders"][j.file] = {{"seconds", rr.stats.seconds}, {"spp", rr.stats.spp}, {"catcher", r->catcher}};
+            out_images.push_back(std::move(r->result.image));
         }
         if (out_images.size() == jobs.size()) {
             const HdrImage& fit_img = out_images[2];
@@ -419,6 +505,27 @@ int run_demo(const DemoOptions& o) {
                 st.json["render"] = {{"relative_luminance_difference_median", med}, {"p95", p95}, {"pixels", rel.size()}};
             }
         }
+        if (st.json.contains("renders") && st.json["renders"].contains("render_extracted.png") &&
+            st.json["renders"].contains("render_corrected.png") && lit->entry.correction) {
+            const nlohmann::json& ex = st.json["renders"]["render_extracted.png"]["catcher"];
+            const nlohmann::json& cr = st.json["renders"]["render_corrected.png"]["catcher"];
+            notes.insert(notes.begin(),
+                         "The correction raised the extracted sun " + format_number(lit->entry.correction->factor, 3) +
+                             "×: the sky-only fraction of the light on the catcher fell from " +
+                             format_number(ex["sky_only_fraction"].get<double>(), 3) + " to " +
+                             format_number(cr["sky_only_fraction"].get<double>(), 3) +
+                             ", and the car's shadow deepened from a median shadow factor of " +
+                             format_number(ex["umbra_median_shadow_factor"].get<double>(), 3) + " to " +
+                             format_number(cr["umbra_median_shadow_factor"].get<double>(), 3) + " (1 = no shadow).");
+        }
+        notes.insert(notes.begin(),
+                     !use_sky ? "Lit by the real HDRI " + map_name + ", whose sun needed the correction."
+                     : real_map
+                         ? std::string("Lit by the generated clear sky with the clipped sun: it is the map whose sun needed "
+                                       "the correction (the real HDRI's sun already meets the model's ratio, so under it the "
+                                       "extracted and corrected renders would be the same). The backplate is that sky seen "
+                                       "through the camera.")
+                         : std::string("Lit by the generated clear sky with the clipped sun (the real HDRI is missing)."));
         notes.insert(notes.begin(), "Car-like body (4.4 × 1.8 × 1.4 m) on a 40 m shadow catcher, camera 10 m away at 1.5 m, " +
                                         format_number(rs.camera.hfov_deg, 3) + "° wide, " + rs.camera.orientation.to_string() +
                                         "; lit by " + map_name + ". Exposure " + format_number(tm.exposure_ev, 3) +
@@ -437,8 +544,7 @@ int run_demo(const DemoOptions& o) {
     st.json["timings_s"]["total"] = total;
     st.json["quick"] = o.quick;
     st.json["errors"] = st.errors;
-    if (auto w = write_file_atomic(dir / "report.json", st.json.dump(2) + "\n"); !w) return fail(w.error());
-    if (auto w = report.write(dir); !w) return fail(w.error());
+    if (auto w = write_report(ReportTarget{dir, false}, report, "report.json", st.json); !w) return fail(w.error());
 
     const FitReport& fr = fit->report;
     std::printf("capture: %zu positions (%zu unreachable), %zu samples, motor %.0f s, simulated %.0f s\n",
@@ -446,8 +552,13 @@ int run_demo(const DemoOptions& o) {
                 captured->duration_s);
     std::printf("fit %s: held-out log-RMSE %.4f (noise floor %.4f), max dE00 %.2f at the multi-angle geometries\n",
                 fr.preset.c_str(), fr.heldout_log_rmse_all, fr.noise_floor_log_rmse_all, fr.multi_angle_max_delta_e00);
-    for (const HdriReportEntry& e : entries)
+    for (const HdriReportEntry& e : entries) {
         std::printf("hdri %s: %s\n", e.name.c_str(), e.analysis.verdict.c_str());
+        if (e.correction && e.correction->applied)
+            std::printf("  sun corrected %.2fx: E_sun:E_sky %.3g -> %.3g (target %.3g)\n", e.correction->factor,
+                        e.correction->found_ratio, e.correction->found_ratio * e.correction->factor,
+                        e.correction->target_ratio);
+    }
     std::printf("renders: %zu images; total %.1f s\n", images.size(), total);
     for (const std::string& e : st.errors) std::fprintf(stderr, "brdfkit: error: demo stage %s\n", e.c_str());
     std::printf("report: %s\n", std::filesystem::absolute(dir / "index.html").string().c_str());

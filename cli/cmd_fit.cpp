@@ -46,23 +46,22 @@ Result<std::filesystem::path> session_samples(const std::filesystem::path& dir) 
 }
 
 // `brdfkit fit --report DIR`: the fit section of the lab report alone, on the samples as fitted
-// (reduced to the table's bands, so measured and fitted compare like with like).
-Result<void> write_fit_report_folder(const std::filesystem::path& dir, const SampleSet& set, const FitOptions& options,
-                                     const FitResult& result) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot create the report folder: " + ec.message());
-    SampleSet fitted = set;
-    if (options.bands != FitBands::Input) {
-        auto reduced = reduce_bands(set, options.bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
-        if (!reduced) return reduced.error();
-        fitted = std::move(*reduced);
-    }
+// (reduced to the table's bands, so measured and fitted compare like with like), beside
+// fit_report.json; `--report R.json` writes that JSON alone.
+Result<void> write_fit_report(const ReportTarget& target, const SampleSet& set, const FitOptions& options,
+                              const FitResult& result) {
     HtmlReport report("brdfkit fit: " + result.report.preset + " fit of " + options.provenance.value("input_file", ""));
-    report.set_subtitle(std::string("brdfkit ") + BRDFKIT_VERSION);
-    write_fit_section(report, fitted, result, nullptr);
-    BRDFKIT_TRY(write_file_atomic(dir / "fit_report.json", result.report.to_json().dump(2) + "\n"));
-    return report.write(dir);
+    if (!target.json_only) {
+        SampleSet fitted = set;
+        if (options.bands != FitBands::Input) {
+            auto reduced = reduce_bands(set, options.bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+            if (!reduced) return reduced.error();
+            fitted = std::move(*reduced);
+        }
+        report.set_subtitle(command_report_subtitle(options.provenance.value("command", "brdfkit fit")));
+        write_fit_section(report, fitted, result, nullptr);
+    }
+    return write_report(target, report, "fit_report.json", result.report.to_json());
 }
 
 int run_fit(const FitCliOptions& o) {
@@ -75,6 +74,13 @@ int run_fit(const FitCliOptions& o) {
     }
     auto set = read_measured(in);
     if (!set) return fail(set.error());
+    // The report folder is made (and checked) before the fit, not after it.
+    std::optional<ReportTarget> report_target;
+    if (!o.report.empty()) {
+        auto t = open_report_target(o.report);
+        if (!t) return fail(t.error());
+        report_target = std::move(*t);
+    }
 
     auto options = fit_options_for_preset(o.preset);
     if (!options) return fail(options.error());
@@ -111,15 +117,8 @@ int run_fit(const FitCliOptions& o) {
     if (auto w = write_brdf_table(result->table, o.out); !w) return fail(w.error());
     const FitReport& r = result->report;
     const nlohmann::json j = r.to_json();
-    if (!o.report.empty()) {
-        // R.json: the report as JSON (as before); any other name is a folder that gets the HTML
-        // report of this stage alone (index.html, report_sections.h) beside fit_report.json.
-        if (lower_extension(o.report) == "json") {
-            if (auto w = write_file_atomic(o.report, j.dump(2) + "\n"); !w) return fail(w.error());
-        } else if (auto w = write_fit_report_folder(o.report, *set, *options, *result); !w) {
-            return fail(w.error());
-        }
-    }
+    if (report_target)
+        if (auto w = write_fit_report(*report_target, *set, *options, *result); !w) return fail(w.error());
     if (o.json) {
         std::printf("%s\n", j.dump(2).c_str());
         return kExitOk;

@@ -1,11 +1,14 @@
 // brdfkit hdri analyze FILE [--nits-scale K] [--view-fov 60x45 --view-res 2000x1500] [--json]
-//                           [--overlay OUT.png] [extraction options]
+//                           [--overlay OUT.png] [--report DIR|R.json] [extraction options]
 // brdfkit hdri extract FILE --out-hdri CLIPPED.exr --out-lights LIGHTS.json [--sun-ratio SPEC]
-//                           [--json] [extraction options]
+//                           [--json] [--report DIR|R.json] [extraction options]
 // Analyses an equirect HDRI for sunlight simulation (render/hdri_analysis.h), or extracts its
 // sun and bright sources as directional lights with the sun corrected against the daylight model
-// (render/sun_extraction.h, sun_correction.h). docs/daylight.md explains the numbers.
+// (render/sun_extraction.h, sun_correction.h). docs/daylight.md explains the numbers. --report
+// writes the HDRI section of the lab report for the map (report_sections.h), its overlay PNG
+// beside DIR/index.html, and the numbers as DIR/hdri_report.json.
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/render/hdri_analysis.h>
@@ -25,6 +28,7 @@ struct HdriCliOptions {
     int day_of_year = 172;
     ExtractionOptions extraction;
     bool json = false;
+    std::string report;  // --report DIR|R.json (both subcommands)
     // analyze
     std::string view_fov, view_res, overlay;
     int overlay_width = 2048;
@@ -74,6 +78,36 @@ void add_common(CLI::App* app, HdriCliOptions& o) {
                     "Energy floor: a source carries at least this fraction of the map's Σ L dω (default 2e-4)")
         ->check(CLI::Range(0.0, 0.999999));
     app->add_flag("--json", o.json, "Print the result as JSON");
+    app->add_option("--report", o.report,
+                    "Also write the HDRI report: a folder DIR (DIR/index.html with the overlay beside it, "
+                    "DIR/hdri_report.json) or R.json");
+}
+
+// `--report`, made (and checked) before the work.
+Result<std::optional<ReportTarget>> open_report(const HdriCliOptions& o) {
+    if (o.report.empty()) return std::optional<ReportTarget>();
+    auto t = open_report_target(o.report);
+    if (!t) return t.error();
+    return std::optional<ReportTarget>(std::move(*t));
+}
+
+// The HDRI section of this one map: the overlay (written beside index.html), the analysis
+// tables and plots, and for extract the correction's numbers.
+Result<void> write_hdri_report(const ReportTarget& target, const HdriCliOptions& o, const std::string& command,
+                               const HdrImage& image, const HdriAnalysis& analysis,
+                               const std::optional<SunCorrectionReport>& correction, const nlohmann::json& numbers) {
+    const std::string name = std::filesystem::path(o.file).filename().string();
+    HtmlReport report("brdfkit hdri " + command + ": " + name);
+    if (!target.json_only) {
+        report.set_subtitle(command_report_subtitle("hdri " + command + " " + name));
+        const std::string overlay = "hdri_overlay.png";
+        BRDFKIT_TRY(write_analysis_overlay(image, analysis, target.file(overlay), o.overlay_width));
+        std::string note = "Luminance scale " + format_number(o.nits_scale, 4) + " cd/m² per stored unit of Y; extraction " +
+                           o.extraction.to_string() + "; day of year " + std::to_string(o.day_of_year) + ".";
+        if (correction) note += " Sun correction: " + correction->ratio_spec + ".";
+        write_hdri_section(report, {HdriReportEntry{name, analysis, overlay, correction, note}});
+    }
+    return write_report(target, report, "hdri_report.json", numbers);
 }
 
 HdriAnalysisOptions analysis_options(const HdriCliOptions& o) {
@@ -85,6 +119,8 @@ HdriAnalysisOptions analysis_options(const HdriCliOptions& o) {
 }
 
 int run_analyze(const HdriCliOptions& o) {
+    auto report_target = open_report(o);
+    if (!report_target) return fail(report_target.error());
     auto img = read_hdr_image(o.file);
     if (!img) return fail(img.error());
     HdriAnalysisOptions ao = analysis_options(o);
@@ -102,15 +138,18 @@ int run_analyze(const HdriCliOptions& o) {
     if (!a) return fail(o.file + ": " + a.error().message);
     if (!o.overlay.empty())
         if (auto w = write_analysis_overlay(*img, *a, o.overlay, o.overlay_width); !w) return fail(w.error());
+    nlohmann::json j = nlohmann::json::parse(a->to_json());
+    j["file"] = std::filesystem::path(o.file).filename().string();
+    if (*report_target)
+        if (auto w = write_hdri_report(**report_target, o, "analyze", *img, *a, std::nullopt, j); !w) return fail(w.error());
+    if (!o.overlay.empty()) j["overlay"] = o.overlay;
     if (o.json) {
-        nlohmann::json j = nlohmann::json::parse(a->to_json());
-        j["file"] = std::filesystem::path(o.file).filename().string();
-        if (!o.overlay.empty()) j["overlay"] = o.overlay;
         std::printf("%s\n", j.dump(2).c_str());
     } else {
         std::printf("%s: %s", std::filesystem::path(o.file).filename().string().c_str(), a->to_text().c_str());
         if (!o.overlay.empty()) std::printf("wrote %s\n", o.overlay.c_str());
     }
+    if (*report_target) std::fprintf(o.json ? stderr : stdout, "wrote %s\n", (*report_target)->main_file().c_str());
     return kExitOk;
 }
 
@@ -120,6 +159,8 @@ int run_extract(const HdriCliOptions& o) {
         std::fprintf(stderr, "brdfkit: error: --sun-ratio: %s\n", spec.error().message.c_str());
         return kExitUsage;
     }
+    auto report_target = open_report(o);
+    if (!report_target) return fail(report_target.error());
     auto img = read_hdr_image(o.file);
     if (!img) return fail(img.error());
     HdriAnalysisOptions ao = analysis_options(o);
@@ -144,14 +185,19 @@ int run_extract(const HdriCliOptions& o) {
                          {"sun_correction", nlohmann::json::parse(r->to_json())}};
     if (a->sky) extra["sky"] = {{"best_type", a->sky->best_type}, {"class", to_string(a->sky->sky_class)}};
     if (auto w = write_lights_json(x.sources, o.out_lights, extra.dump()); !w) return fail(w.error());
+    nlohmann::json j = extra;
+    j["lights"] = nlohmann::json::array();
+    for (const BrightSource& s : x.sources) j["lights"].push_back(nlohmann::json::parse(light_json(s)));
+    j["sources_below_floor"] = x.candidates_below_floor;
+    j["seconds"] = a->seconds;
+    if (*report_target) {
+        nlohmann::json numbers = j;
+        numbers["analysis"] = nlohmann::json::parse(a->to_json());
+        if (auto w = write_hdri_report(**report_target, o, "extract", *img, *a, *r, numbers); !w) return fail(w.error());
+    }
     if (o.json) {
-        nlohmann::json j = extra;
-        j["lights"] = nlohmann::json::array();
-        for (const BrightSource& s : x.sources) j["lights"].push_back(nlohmann::json::parse(light_json(s)));
         j["out_hdri"] = o.out_hdri;
         j["out_lights"] = o.out_lights;
-        j["sources_below_floor"] = x.candidates_below_floor;
-        j["seconds"] = a->seconds;
         std::printf("%s\n", j.dump(2).c_str());
     } else {
         std::printf("%s: %zu source%s extracted (%d candidate regions below the energy floor)\n",
@@ -162,6 +208,7 @@ int run_extract(const HdriCliOptions& o) {
         std::printf("%s\n", r->to_string().c_str());
         std::printf("wrote %s and %s\n", o.out_hdri.c_str(), o.out_lights.c_str());
     }
+    if (*report_target) std::fprintf(o.json ? stderr : stdout, "wrote %s\n", (*report_target)->main_file().c_str());
     return kExitOk;
 }
 

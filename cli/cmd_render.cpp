@@ -1,8 +1,11 @@
 // brdfkit render SCENE.json --out IMG.exr [--spp N | --time SECONDS] [--png IMG.png]
-// [--threads N] — path-traces a scene file (data_formats/scene.h) with the Embree tracer of
-// render/, writes a linear float EXR with the render's metadata and optionally a tone-mapped
-// sRGB PNG (docs/rendering.md), with a progress bar and ETA on stderr.
+// [--threads N] [--report DIR|R.json] — path-traces a scene file (data_formats/scene.h) with the
+// Embree tracer of render/, writes a linear float EXR with the render's metadata and optionally
+// a tone-mapped sRGB PNG (docs/rendering.md), with a progress bar and ETA on stderr. --report
+// writes the render section of the lab report (the PNG, the statistics, the shadow catcher's
+// numbers; report_sections.h) with DIR/render_report.json.
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/integrator.h>
@@ -18,7 +21,7 @@ namespace brdfkit::cli {
 namespace {
 
 struct RenderCliOptions {
-    std::string scene, out, png, shadow_out;
+    std::string scene, out, png, shadow_out, report;
     int spp = 0;
     double time_s = 0;
     int threads = -1;
@@ -31,38 +34,66 @@ struct RenderCliOptions {
     bool json = false;
 };
 
-double luminance(const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
-
-// The catcher's numbers: the horizontal irradiance of the sky (the environment's upper
-// hemisphere) and of the directional lights (the sun), the sky-only fraction E_sky/(E_sky + E_sun)
-// — the shadow factor of an umbra that hides no sky — and the median shadow factor of the umbra
-// pixels (catcher pixels whose factor is below the midpoint between that fraction and 1).
-nlohmann::json catcher_summary(const RenderScene& scene, const RenderResult& r) {
-    const double e_sky = luminance(scene.environment().horizontal_irradiance());
-    double e_sun = 0;
-    for (const DirectionalLight& l : scene.lights())
-        if (l.direction().z > 0) e_sun += luminance(l.irradiance()) * l.direction().z;
-    const double fraction = e_sky + e_sun > 0 ? e_sky / (e_sky + e_sun) : 1;
-    std::vector<double> umbra;
-    int64_t on_catcher = 0;
-    for (size_t i = 0; i < r.catcher_coverage.size(); ++i) {
-        if (r.catcher_coverage[i] < 0.99f) continue;  // pixels wholly on the catcher
-        ++on_catcher;
-        const float* p = &r.shadow_factor.pixels[3 * i];
-        const double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
-        if (y < 0.5 * (1 + fraction)) umbra.push_back(y);
+// `--report`: the render section for this one image — the PNG (the --png tone mapping), the
+// shadow factor as a picture when the scene has a catcher, the statistics and the catcher's
+// numbers (`numbers` is the --json object, also written as render_report.json).
+Result<void> write_render_report(const ReportTarget& target, const RenderCliOptions& o, const RenderMetadata& meta,
+                                 const ToneMapOptions& tm, const RenderResult& result, const nlohmann::json& numbers) {
+    HtmlReport report("brdfkit render: " + meta.scene_file);
+    if (!target.json_only) {
+        report.set_subtitle(command_report_subtitle("render " + meta.scene_file));
+        std::vector<RenderReportImage> images;
+        BRDFKIT_TRY(write_tonemapped_png(result.image, tm, target.file("render.png")));
+        images.push_back({"render.png", meta.scene_file + ", " + std::to_string(meta.spp) + " samples per pixel; " +
+                                            (tm.curve == ToneCurve::Clamp ? "clamped" : "ACES") + " tone curve at " +
+                                            format_number(tm.exposure_ev, 3) + " EV, sRGB."});
+        const bool catcher = numbers.contains("catcher");
+        if (catcher) {
+            ToneMapOptions sm;
+            sm.curve = ToneCurve::Clamp;  // S itself in [0, 1], as --shadow-out X.png writes it
+            BRDFKIT_TRY(write_tonemapped_png(result.shadow_factor, sm, target.file("shadow_factor.png")));
+            images.push_back({"shadow_factor.png", "The shadow catcher's shadow factor S (1 = unshadowed, white where the "
+                                                   "camera does not see the catcher), sRGB-encoded."});
+        }
+        const RenderStats& s = result.stats;
+        ReportTable t{"Render statistics", {"quantity", "value", "unit"}, {}};
+        t.rows.push_back({"size", std::to_string(result.image.width) + " × " + std::to_string(result.image.height), "px"});
+        t.rows.push_back({"samples per pixel", s.spp, ""});
+        t.rows.push_back({"time", ReportCell(s.seconds, 4), "s"});
+        t.rows.push_back({"camera samples", ReportCell(double(s.camera_samples) / 1e6, 4), "million"});
+        t.rows.push_back({"rays", ReportCell(double(s.rays) / 1e6, 4), "million"});
+        t.rows.push_back({"rays per second", ReportCell(s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, 4),
+                          "million/s"});
+        t.rows.push_back({"threads", s.threads, ""});
+        t.rows.push_back({"seed", std::to_string(meta.seed), ""});
+        t.rows.push_back({"max depth (surface interactions)", meta.max_depth, ""});
+        t.rows.push_back({"light transport", meta.strategy, ""});
+        t.rows.push_back({"scene hash", meta.scene_hash, ""});
+        if (catcher) {
+            const nlohmann::json& c = numbers["catcher"];
+            t.rows.push_back({"catcher: E_sky (horizontal, luminance)", c["sky_horizontal_irradiance"].get<double>(),
+                              "W/m² (Y)"});
+            t.rows.push_back({"catcher: E_sun (horizontal, luminance)", c["sun_horizontal_irradiance"].get<double>(),
+                              "W/m² (Y)"});
+            t.rows.push_back({"catcher: sky-only fraction E_sky / (E_sky + E_sun)", c["sky_only_fraction"].get<double>(), "–"});
+            t.rows.push_back({"catcher: pixels wholly on it / in the umbra",
+                              std::to_string(c["catcher_pixels"].get<long long>()) + " / " +
+                                  std::to_string(c["umbra_pixels"].get<long long>()),
+                              "px"});
+            t.rows.push_back({"catcher: umbra median shadow factor", c["umbra_median_shadow_factor"].get<double>(), "–"});
+        }
+        std::vector<std::string> notes = {
+            "Scene " + meta.scene_file + " rendered to " + std::filesystem::path(o.out).filename().string() +
+            " (linear float EXR). The picture here is tone-mapped; the EXR holds the radiance."};
+        if (catcher)
+            notes.push_back("Catcher irradiances are Rec.709 Y of the lighting's horizontal irradiance, in W/m² when "
+                            "the environment stores W/(sr·m²) (× 179 lm/W gives lux).");
+        write_render_section(report, notes, images, t);
+        if (catcher)
+            report.paragraph("An umbra that hides the whole sun but no sky has a shadow factor equal to the sky-only "
+                             "fraction; the umbra's median is close to it when the catcher sees most of the sky.");
     }
-    double median = 0;
-    if (!umbra.empty()) {
-        std::nth_element(umbra.begin(), umbra.begin() + std::ptrdiff_t(umbra.size() / 2), umbra.end());
-        median = umbra[umbra.size() / 2];
-    }
-    return {{"sky_horizontal_irradiance", e_sky},
-            {"sun_horizontal_irradiance", e_sun},
-            {"sky_only_fraction", fraction},
-            {"catcher_pixels", on_catcher},
-            {"umbra_pixels", umbra.size()},
-            {"umbra_median_shadow_factor", median}};
+    return write_report(target, report, "render_report.json", numbers);
 }
 
 int run_render(const RenderCliOptions& o) {
@@ -92,6 +123,13 @@ int run_render(const RenderCliOptions& o) {
                                           : LightStrategy::Mis;
     if (!o.shadow_out.empty() && !scene->shadow_catcher())
         return fail(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
+    // The report folder is made (and checked) before the render, not after it.
+    std::optional<ReportTarget> report_target;
+    if (!o.report.empty()) {
+        auto t = open_report_target(o.report);
+        if (!t) return fail(t.error());
+        report_target = std::move(*t);
+    }
     auto result = render(*scene, ro, progress_bar());
     if (!result) return fail(result.error());
 
@@ -105,19 +143,18 @@ int run_render(const RenderCliOptions& o) {
     meta.max_depth = ro.max_depth;
     meta.strategy = to_string(ro.strategy);
     if (auto w = write_render_exr(result->image, meta, o.out); !w) return fail(w.error());
-    if (!o.png.empty()) {
-        ToneMapOptions tm;
-        tm.exposure_ev = o.exposure_given ? o.exposure_ev : desc->camera.exposure_ev;
-        tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
+    ToneMapOptions tm;
+    tm.exposure_ev = o.exposure_given ? o.exposure_ev : desc->camera.exposure_ev;
+    tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
+    if (!o.png.empty())
         if (auto w = write_tonemapped_png(result->image, tm, o.png); !w) return fail(w.error());
-    }
     if (!o.shadow_out.empty()) {
         // The catcher's shadow factor alone (1 where the camera does not see the catcher).
         if (std::filesystem::path(o.shadow_out).extension() == ".png") {
             // A picture of the factor: S itself, sRGB-encoded, clipped to [0, 1].
-            ToneMapOptions tm;
-            tm.curve = ToneCurve::Clamp;
-            if (auto w = write_tonemapped_png(result->shadow_factor, tm, o.shadow_out); !w) return fail(w.error());
+            ToneMapOptions sm;
+            sm.curve = ToneCurve::Clamp;
+            if (auto w = write_tonemapped_png(result->shadow_factor, sm, o.shadow_out); !w) return fail(w.error());
         } else {
             RenderMetadata shadow_meta = meta;
             shadow_meta.strategy += ", shadow factor";
@@ -126,22 +163,24 @@ int run_render(const RenderCliOptions& o) {
     }
     const RenderStats& s = result->stats;
     nlohmann::json catcher_json;
-    if (scene->shadow_catcher()) catcher_json = catcher_summary(*scene, *result);
+    if (scene->shadow_catcher()) catcher_json = catcher_numbers(*scene, *result);
+    nlohmann::json j{{"out", o.out},
+                     {"png", o.png},
+                     {"shadow_out", o.shadow_out},
+                     {"width", result->image.width},
+                     {"height", result->image.height},
+                     {"spp", s.spp},
+                     {"seconds", s.seconds},
+                     {"camera_samples", s.camera_samples},
+                     {"rays", s.rays},
+                     {"rays_per_second", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
+                     {"threads", s.threads},
+                     {"seed", ro.seed},
+                     {"scene_hash", desc->hash}};
+    if (!catcher_json.is_null()) j["catcher"] = catcher_json;
+    if (report_target)
+        if (auto w = write_render_report(*report_target, o, meta, tm, *result, j); !w) return fail(w.error());
     if (o.json) {
-        nlohmann::json j{{"out", o.out},
-                         {"png", o.png},
-                         {"shadow_out", o.shadow_out},
-                         {"width", result->image.width},
-                         {"height", result->image.height},
-                         {"spp", s.spp},
-                         {"seconds", s.seconds},
-                         {"camera_samples", s.camera_samples},
-                         {"rays", s.rays},
-                         {"rays_per_second", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
-                         {"threads", s.threads},
-                         {"seed", ro.seed},
-                         {"scene_hash", desc->hash}};
-        if (!catcher_json.is_null()) j["catcher"] = catcher_json;
         std::printf("%s\n", j.dump(2).c_str());
     } else {
         std::printf("rendered %dx%d, %d spp in %.2f s (%.2f M camera samples/s, %.2f M rays/s, %d threads)\n",
@@ -151,6 +190,7 @@ int run_render(const RenderCliOptions& o) {
         std::printf("wrote %s%s%s\n", o.out.c_str(), o.png.empty() ? "" : " and ", o.png.c_str());
         if (!o.shadow_out.empty()) std::printf("wrote %s (shadow factor)\n", o.shadow_out.c_str());
     }
+    if (report_target) std::fprintf(o.json ? stderr : stdout, "wrote %s\n", report_target->main_file().c_str());
     return kExitOk;
 }
 
@@ -178,6 +218,9 @@ void add_render_command(CLI::App& root, CommandList& commands) {
     app->add_option("--strategy", o->strategy, "Light transport: mis (default), brdf or light (for checks)")
         ->check(CLI::IsMember({"mis", "brdf", "light"}));
     app->add_flag("--json", o->json, "Print the render statistics as JSON");
+    app->add_option("--report", o->report,
+                    "Also write the render report: a folder DIR (DIR/index.html with the PNG, DIR/render_report.json) "
+                    "or R.json");
     commands.push_back({app, [o] { return run_render(*o); }});
 }
 

@@ -2,10 +2,17 @@
 #include "report_sections.h"
 
 #include <brdfkit/core/coords.h>
+#include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/fitting/fit_samples.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <ctime>
+#include <fstream>
 #include <map>
 #include <numbers>
 
@@ -52,7 +59,156 @@ std::string reason_kind(const std::string& reason) {
 
 std::string pct(double fraction) { return format_number(100 * fraction, 3) + " %"; }
 
+// The ratio and dynamic-range plots of write_hdri_section: one category per map, so a lone
+// map (hdri analyze --report) and the demo's two read the same way.
+void hdri_plots(HtmlReport& r, const std::vector<HdriReportEntry>& hdris) {
+    std::vector<std::string> names;
+    for (const HdriReportEntry& h : hdris) names.push_back(h.name);
+    const double nan = std::nan("");
+    // E_sun : E_sky found → target → after, side by side per map, joined by a grey line so
+    // the correction reads as a move from the first dot to the third.
+    std::vector<double> xf, yf, xt, yt, xa, ya;
+    std::vector<PlotSeries> moves;  // one grey segment per map with a sun (no NaN separators:
+                                    // the plot would count them as points left out)
+    for (size_t i = 0; i < hdris.size(); ++i) {
+        const HdriAnalysis& a = hdris[i].analysis;
+        const std::optional<SunCorrectionReport>& c = hdris[i].correction;
+        const double after = c ? c->found_ratio * c->factor : a.found_ratio;
+        const double x = double(i);
+        xf.push_back(x - 0.2), yf.push_back(a.has_sun ? a.found_ratio : nan);
+        xt.push_back(x), yt.push_back(a.model.correct ? a.model.ratio : nan);
+        xa.push_back(x + 0.2), ya.push_back(a.has_sun ? after : nan);
+        if (a.has_sun) moves.push_back({"", {x - 0.2, x + 0.2}, {a.found_ratio, after}, SeriesStyle::Line, "#bbbbbb"});
+    }
+    SvgPlot ratio("E_sun : E_sky per map", {"map", "", AxisScale::Linear, {}, {}, names},
+                  {"E_sun : E_sky (horizontal illuminances)", "", AxisScale::Log10});
+    ratio.set_size(240 + 240 * int(hdris.size()), 340).set_legend_outside();
+    for (PlotSeries& m : moves) ratio.add_series(std::move(m));
+    ratio.add_series({"found in the map", xf, yf, SeriesStyle::Dots, "#d55e00"});
+    ratio.add_series({"daylight model target", xt, yt, SeriesStyle::Dots, "#000000"});
+    ratio.add_series({"after correction", xa, ya, SeriesStyle::Dots, "#0072b2"});
+    r.plot(ratio, "E_sun : E_sky of each map as found, the daylight model's target for its sky class and sun "
+                  "elevation, and after the sun correction (which only ever raises the sun). A map without a sun, "
+                  "or a sky class no model applies to, has no dot for it (the plot counts what it left out).");
+
+    // Luminance span per map against the 1 cd/m² floor: the dynamic range is the span from
+    // max(L_min, 1) to L_max on this log axis; the "needed" dot is where L_max would have to be.
+    std::vector<PlotSeries> spans;
+    std::vector<double> xmin, ymin, xmed, ymed, xmax, ymax, xneed, yneed, xdr, ydr, xdn, ydn;
+    for (size_t i = 0; i < hdris.size(); ++i) {
+        const HdriAnalysis& a = hdris[i].analysis;
+        const double x = double(i), base = std::max(a.min_cd_m2, 1.0);
+        spans.push_back({"", {x, x}, {base, std::max(a.max_cd_m2, 1.0)}, SeriesStyle::Line, "#0072b2"});
+        xmin.push_back(x), ymin.push_back(a.min_cd_m2);
+        xmed.push_back(x), ymed.push_back(a.median_cd_m2);
+        xmax.push_back(x), ymax.push_back(a.max_cd_m2);
+        xneed.push_back(x + 0.12), yneed.push_back(a.required_dynamic_range > 0 ? base * a.required_dynamic_range : nan);
+        xdr.push_back(x - 0.12), ydr.push_back(a.dynamic_range);
+        xdn.push_back(x + 0.12), ydn.push_back(a.required_dynamic_range > 0 ? a.required_dynamic_range : nan);
+    }
+    const double xlo = -0.5, xhi = double(hdris.size()) - 0.5;
+    SvgPlot lum("Luminance range per map", {"map", "", AxisScale::Linear, {}, {}, names},
+                {"luminance", "cd/m²", AxisScale::Log10});
+    lum.set_size(260 + 240 * int(hdris.size()), 380).set_legend_outside();
+    lum.add_series({"1 cd/m² floor", {xlo, xhi}, {1.0, 1.0}, SeriesStyle::Line, "#999999"});
+    for (PlotSeries& sp : spans) lum.add_series(std::move(sp));
+    lum.add_series({"min", xmin, ymin, SeriesStyle::Dots, "#56b4e9"});
+    lum.add_series({"median", xmed, ymed, SeriesStyle::Dots, "#009e73"});
+    lum.add_series({"max", xmax, ymax, SeriesStyle::Dots, "#0072b2"});
+    lum.add_series({"max needed for the sky class", xneed, yneed, SeriesStyle::Dots, "#d55e00"});
+    r.plot(lum, "Minimum, median and maximum luminance of every finite pixel. Values below 1 cd/m² count as 1, so "
+                "the dynamic range is the blue span from the floor (or the minimum, if higher) to the maximum; the "
+                "orange dot is where the maximum would have to be to reach the range the sky class needs (10⁶ clear, "
+                "10⁵ partly cloudy; none for overcast or unclassified skies). A minimum of 0 has no dot on the log axis.");
+    SvgPlot dr("Dynamic range per map", {"map", "", AxisScale::Linear, {}, {}, names},
+               {"dynamic range max(L_max, 1) / max(L_min, 1)", "", AxisScale::Log10});
+    dr.set_size(240 + 240 * int(hdris.size()), 340).set_legend_outside();
+    dr.add_series({"found", xdr, ydr, SeriesStyle::Dots, "#0072b2"});
+    dr.add_series({"needed for the sky class", xdn, ydn, SeriesStyle::Dots, "#d55e00"});
+    r.plot(dr, "The dynamic range against the sky class's need (luminance floored at 1 cd/m²).");
+}
+
 }  // namespace
+
+std::string report_time_utc() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[64];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+    return buf;
+}
+
+std::string command_report_subtitle(const std::string& command) {
+    return std::string("brdfkit ") + BRDFKIT_VERSION + ": " + command + ", " + report_time_utc();
+}
+
+Result<void> prepare_report_folder(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot create the report folder: " + ec.message());
+    if (!std::filesystem::is_directory(dir, ec))
+        return unexpected(ErrorCode::Io, dir.string() + ": cannot create the report folder: a file of that name exists");
+    // Whether a file can be made in it (permissions, a read-only file system): a probe file,
+    // since access(2) answers yes to root whatever the permission bits say.
+    const std::filesystem::path probe = dir / (".brdfkit-report-probe-" + std::to_string(::getpid()));
+    {
+        errno = 0;
+        std::ofstream f(probe, std::ios::binary | std::ios::trunc);
+        const int err = errno;
+        if (!f)
+            return unexpected(ErrorCode::Io, dir.string() + ": the report folder is not writable: " +
+                                                 (err != 0 ? std::strerror(err) : "cannot create a file in it"));
+    }
+    std::filesystem::remove(probe, ec);
+    return {};
+}
+
+Result<ReportTarget> open_report_target(const std::string& target) {
+    if (target.empty()) return unexpected(ErrorCode::InvalidArgument, "--report needs a folder or a .json file name");
+    ReportTarget t;
+    t.path = target;
+    t.json_only = lower_extension(t.path) == "json";
+    if (!t.json_only) BRDFKIT_TRY(prepare_report_folder(t.path));
+    return t;
+}
+
+nlohmann::json catcher_numbers(const RenderScene& scene, const RenderResult& r) {
+    auto y = [](const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; };
+    const double e_sky = y(scene.environment().horizontal_irradiance());
+    double e_sun = 0;
+    for (const DirectionalLight& l : scene.lights())
+        if (l.direction().z > 0) e_sun += y(l.irradiance()) * l.direction().z;
+    const double fraction = e_sky + e_sun > 0 ? e_sky / (e_sky + e_sun) : 1;
+    std::vector<double> umbra;
+    int64_t on_catcher = 0;
+    for (size_t i = 0; i < r.catcher_coverage.size() && 3 * i + 2 < r.shadow_factor.pixels.size(); ++i) {
+        if (r.catcher_coverage[i] < 0.99f) continue;  // pixels wholly on the catcher
+        ++on_catcher;
+        const float* p = &r.shadow_factor.pixels[3 * i];
+        const double s = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        if (s < 0.5 * (1 + fraction)) umbra.push_back(s);
+    }
+    double median = 0;
+    if (!umbra.empty()) {
+        std::nth_element(umbra.begin(), umbra.begin() + std::ptrdiff_t(umbra.size() / 2), umbra.end());
+        median = umbra[umbra.size() / 2];
+    }
+    return {{"sky_horizontal_irradiance", e_sky},
+            {"sun_horizontal_irradiance", e_sun},
+            {"sky_only_fraction", fraction},
+            {"catcher_pixels", on_catcher},
+            {"umbra_pixels", umbra.size()},
+            {"umbra_median_shadow_factor", median}};
+}
+
+Result<void> write_report(const ReportTarget& target, const HtmlReport& report, const std::string& json_name,
+                          const nlohmann::json& numbers) {
+    const std::string text = numbers.dump(2) + "\n";
+    if (target.json_only) return write_file_atomic(target.path, text);
+    BRDFKIT_TRY(write_file_atomic(target.path / json_name, text));
+    return report.write(target.path);
+}
 
 Lab reflectance_lab(const Rgb& f) {
     const double pi = std::numbers::pi;
@@ -109,6 +265,34 @@ void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const Cap
         for (const auto& [fault, n] : summary->faults) t.rows.push_back({"recovered fault: " + fault, (long long)n});
     }
     r.table(t);
+}
+
+nlohmann::json capture_numbers(const MeasurementPlan& plan, const CaptureSummary* summary, const SampleSet& samples) {
+    int64_t saturated = 0;
+    for (const Sample& s : samples.samples) saturated += s.saturated ? 1 : 0;
+    nlohmann::json j{{"plan_kind", plan.kind},
+                     {"positions", plan.positions.size()},
+                     {"unreachable", plan.unreachable.size()},
+                     {"coverage", plan.coverage()},
+                     {"motor_time_s", plan.motor_time_s},
+                     {"motor_time_given_order_s", plan.motor_time_given_order_s},
+                     {"motor_time_lower_bound_s", plan.motor_time_lower_bound_s},
+                     {"samples", samples.samples.size()},
+                     {"saturated_samples", saturated}};
+    if (summary) {
+        j["planned"] = summary->planned;
+        j["measured"] = summary->measured;
+        j["already_done"] = summary->already_done;
+        j["complete"] = summary->complete;
+        j["duration_s"] = summary->duration_s;  // on the instruments' clock (simulated time on the sim bench)
+        j["motor_s"] = summary->motor_s;
+        j["epochs"] = summary->epochs;
+        j["retries"] = summary->retries;
+        j["saturation_glitches"] = summary->saturation_glitches;
+        j["dark_refreshes"] = summary->dark_refreshes;
+        j["faults"] = summary->faults;
+    }
+    return j;
 }
 
 void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult& fit, const AnalyticBrdf* truth) {
@@ -316,6 +500,7 @@ void write_hdri_section(HtmlReport& r, const std::vector<HdriReportEntry>& hdris
     }
     r.section("Maps compared", 3);
     r.table(cmp);
+    hdri_plots(r, hdris);
 }
 
 void write_render_section(HtmlReport& r, const std::vector<std::string>& notes, const std::vector<RenderReportImage>& images,

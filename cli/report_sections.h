@@ -1,8 +1,9 @@
 // report_sections.h — the sections of the HTML lab report (report/html_report.h), one writer per
 // pipeline stage, shared by `brdfkit demo` (all of them into one report) and the commands that
-// write their own part alone with `--report DIR` (`brdfkit fit`). Each writer adds its section
-// (h2) with subsections, plots (inline SVG, units on every axis) and tables; image files it
-// names must already be in the report folder.
+// write their own part alone with `--report DIR` (capture, fit, hdri analyze/extract, render).
+// Each writer adds its section (h2) with subsections, plots (inline SVG, units on every axis)
+// and tables; image files it names must already be in the report folder. The report-folder
+// helpers at the end are what every `--report` option goes through.
 #pragma once
 #include <brdfkit/acquisition/capture.h>
 #include <brdfkit/acquisition/plan.h>
@@ -11,9 +12,15 @@
 #include <brdfkit/data_formats/sample_set.h>
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/render/hdri_analysis.h>
+#include <brdfkit/render/integrator.h>
+#include <brdfkit/render/render_scene.h>
 #include <brdfkit/render/sun_correction.h>
 #include <brdfkit/report/html_report.h>
 
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +39,10 @@ Lab reflectance_lab(const Rgb& f);
  */
 void write_capture_section(HtmlReport& report, const MeasurementPlan& plan, const CaptureSummary* summary,
                            const SampleSet& samples, const std::string& instruments);
+
+// The capture section's numbers as JSON (plan, motor times, the summary's counts when given,
+// samples and saturated samples), for DIR/capture_report.json and the demo's report.json.
+nlohmann::json capture_numbers(const MeasurementPlan& plan, const CaptureSummary* summary, const SampleSet& samples);
 
 /**
  * Fit: the fit's numbers; measured vs fitted (and true, if `truth`) slices in the plane of
@@ -66,5 +77,58 @@ struct RenderReportImage {
 // Renders: the given images in order, each with its caption, and `notes` paragraphs first.
 void write_render_section(HtmlReport& report, const std::vector<std::string>& notes,
                           const std::vector<RenderReportImage>& images, const ReportTable& stats);
+
+/**
+ * The shadow catcher's numbers of a render (for `render --json`, its report and the demo): the
+ * horizontal irradiance (Rec.709 Y) of the sky — the environment's upper hemisphere — and of
+ * the directional lights (the sun); the sky-only fraction E_sky / (E_sky + E_sun), which is the
+ * shadow factor of an umbra that hides the whole sun and no sky; and the median shadow factor
+ * of the umbra pixels (pixels wholly on the catcher whose factor is below the midpoint between
+ * that fraction and 1). Keys: sky_horizontal_irradiance, sun_horizontal_irradiance,
+ * sky_only_fraction, catcher_pixels, umbra_pixels, umbra_median_shadow_factor.
+ */
+nlohmann::json catcher_numbers(const RenderScene& scene, const RenderResult& result);
+
+/**
+ * Where a command's `--report TARGET` goes. A TARGET whose extension is ".json" (any case) is
+ * a JSON file of the command's numbers alone (the form `brdfkit fit --report R.json` always
+ * had); anything else is a report folder: DIR/index.html with the command's section, its
+ * images beside it, and DIR/<json_name> with the same numbers for scripts.
+ */
+struct ReportTarget {
+    std::filesystem::path path;  // the folder, or the JSON file
+    bool json_only = false;
+    // A file in the folder (for the images a section shows); only for a folder target.
+    std::filesystem::path file(const std::string& name) const { return path / name; }
+    // What a user opens: DIR/index.html, or the JSON file.
+    std::filesystem::path main_file() const { return json_only ? path : path / "index.html"; }
+};
+
+/**
+ * Opens `--report TARGET` before the command does its work, so a folder that cannot be made
+ * or written fails at once rather than after a long capture or render: creates the folder
+ * (and its parents) and checks that a file can be created in it. A JSON target is not
+ * touched (its folder must exist when the JSON is written).
+ * Errors: InvalidArgument (empty TARGET), Io naming the folder and the OS reason.
+ */
+[[nodiscard]] Result<ReportTarget> open_report_target(const std::string& target);
+
+// The folder part of open_report_target (also the demo's output folder): created with its
+// parents and checked writable with a probe file. Errors: Io naming `dir` and the reason.
+[[nodiscard]] Result<void> prepare_report_folder(const std::filesystem::path& dir);
+
+/**
+ * Writes the command's report to an opened target: the JSON alone, or DIR/`json_name` and
+ * then DIR/index.html from `report` (atomically; the images it shows must be in DIR by then).
+ * Errors: those of write_file_atomic and HtmlReport::write, naming the file.
+ */
+[[nodiscard]] Result<void> write_report(const ReportTarget& target, const HtmlReport& report, const std::string& json_name,
+                                        const nlohmann::json& numbers);
+
+// The current time as "YYYY-MM-DD HH:MM UTC", for report subtitles.
+std::string report_time_utc();
+
+// The report's subtitle line for a single command: "brdfkit VERSION: COMMAND, DATE UTC".
+std::string command_report_subtitle(const std::string& command);
 
 }  // namespace brdfkit::cli

@@ -60,6 +60,19 @@ double nice_num(double x, bool round) {
     return nf * std::pow(10.0, e);
 }
 
+// `s` cut to at most `room` characters (UTF-8 code points, so a name is never cut inside
+// one), the last of them "…" when it was cut.
+std::string shorten_utf8(const std::string& s, size_t room) {
+    size_t points = 0, cut = std::string::npos;
+    for (size_t i = 0; i < s.size(); ++i) {
+        if ((static_cast<unsigned char>(s[i]) & 0xC0) == 0x80) continue;  // a continuation byte
+        if (points + 1 == room) cut = i;
+        ++points;
+    }
+    if (points <= room || cut == std::string::npos) return s;
+    return s.substr(0, cut) + "…";
+}
+
 // The drawable points of a series under the plot's axes, and what was skipped.
 struct Prepared {
     std::vector<std::vector<std::pair<double, double>>> runs;  // Line: unbroken runs; others: one run
@@ -133,7 +146,10 @@ AxisLayout layout_axis(const PlotAxis& a, double data_lo, double data_hi, int ta
 
 }  // namespace
 
-std::string PlotAxis::title() const { return label + " [" + (unit.empty() ? std::string("–") : unit) + "]"; }
+std::string PlotAxis::title() const {
+    if (!categories.empty() && unit.empty()) return label;
+    return label + " [" + (unit.empty() ? std::string("–") : unit) + "]";
+}
 
 std::string xml_escape(std::string_view s) {
     std::string out;
@@ -212,7 +228,13 @@ std::vector<double> nice_ticks(double lo, double hi, int target, AxisScale scale
 }
 
 SvgPlot::SvgPlot(std::string title, PlotAxis x, PlotAxis y)
-    : title_(std::move(title)), x_(std::move(x)), y_(std::move(y)) {}
+    : title_(std::move(title)), x_(std::move(x)), y_(std::move(y)) {
+    if (!x_.categories.empty()) {  // positions 0 … n − 1 on a linear axis of fixed range
+        x_.scale = AxisScale::Linear;
+        x_.min.reset();
+        x_.max.reset();
+    }
+}
 
 SvgPlot& SvgPlot::set_size(int width_px, int height_px) {
     width_ = std::clamp(width_px, 160, 4000);
@@ -222,6 +244,11 @@ SvgPlot& SvgPlot::set_size(int width_px, int height_px) {
 
 SvgPlot& SvgPlot::add_series(PlotSeries series) {
     series_.push_back(std::move(series));
+    return *this;
+}
+
+SvgPlot& SvgPlot::set_legend_outside(bool outside) {
+    legend_outside_ = outside;
     return *this;
 }
 
@@ -261,7 +288,23 @@ std::string SvgPlot::to_svg(bool standalone) const {
     // Bars grow from zero on a linear axis, so zero belongs to the range.
     if (bars && drawn > 0 && y_.scale == AxisScale::Linear) ylo = std::min(ylo, 0.0);
 
-    const double pw = width_ - kMarginLeft - kMarginRight, ph = height_ - kMarginTop - kMarginBottom;
+    // The legend's entries and box size (drawn last, over the data unless it is outside).
+    std::vector<std::pair<std::string, std::string>> legend;  // name, colour
+    {
+        size_t palette_index = 0;
+        for (const PlotSeries& s : series_) {
+            const std::string color = valid_color(s.color) ? s.color : kPalette[palette_index++ % kPalette.size()];
+            if (!s.name.empty()) legend.push_back({s.name, color});
+        }
+    }
+    size_t longest = 0;
+    for (const auto& [name, c] : legend) longest = std::max(longest, name.size());
+    const double lw = 30 + 6.5 * double(std::min<size_t>(longest, 60)), lh = 8 + 16.0 * double(legend.size());
+    // Outside, the legend takes its width from the plot area, but never more than half of it.
+    const double right = legend_outside_ && !legend.empty()
+                             ? std::min(lw + 12.0, 0.5 * (width_ - kMarginLeft - kMarginRight)) + kMarginRight
+                             : kMarginRight;
+    const double pw = width_ - kMarginLeft - right, ph = height_ - kMarginTop - kMarginBottom;
     std::string o;
     o += "<svg";
     if (standalone) o += " xmlns=\"http://www.w3.org/2000/svg\"";
@@ -292,7 +335,14 @@ std::string SvgPlot::to_svg(bool standalone) const {
              "\" text-anchor=\"middle\" font-size=\"16\" fill=\"#888\">no data</text>\n</svg>\n";
         return o;
     }
-    const AxisLayout xa = layout_axis(x_, xlo, xhi, 7), ya = layout_axis(y_, ylo, yhi, 6);
+    const bool categorical = !x_.categories.empty();
+    AxisLayout xa = categorical ? AxisLayout{} : layout_axis(x_, xlo, xhi, 7);
+    if (categorical) {
+        xa.lo = -0.5;
+        xa.hi = double(x_.categories.size()) - 0.5;
+        for (size_t i = 0; i < x_.categories.size(); ++i) xa.ticks.push_back(double(i));
+    }
+    const AxisLayout ya = layout_axis(y_, ylo, yhi, 6);
     const double txlo = axis_t(xa.lo, x_.scale), txhi = axis_t(xa.hi, x_.scale);
     const double tylo = axis_t(ya.lo, y_.scale), tyhi = axis_t(ya.hi, y_.scale);
     auto px = [&](double x) { return kMarginLeft + (axis_t(x, x_.scale) - txlo) / (txhi - txlo) * pw; };
@@ -304,12 +354,21 @@ std::string SvgPlot::to_svg(bool standalone) const {
     };
 
     o += "<g class=\"xticks\" text-anchor=\"middle\">\n";
-    for (double t : xa.ticks) {
+    // Room for a category's name: its share of the width at ~6.5 px per character of 12 px text.
+    const size_t name_room = categorical ? std::max<size_t>(4, size_t(pw / double(x_.categories.size()) / 6.5)) : 0;
+    for (size_t ti = 0; ti < xa.ticks.size(); ++ti) {
+        const double t = xa.ticks[ti];
         const std::string x = coord(px(t));
         o += "<line x1=\"" + x + "\" y1=\"" + coord(kMarginTop) + "\" x2=\"" + x + "\" y2=\"" + coord(kMarginTop + ph) +
              "\" stroke=\"#e4e4e4\"/><line x1=\"" + x + "\" y1=\"" + coord(kMarginTop + ph) + "\" x2=\"" + x + "\" y2=\"" +
              coord(kMarginTop + ph + 5) + "\" stroke=\"#444\"/><text x=\"" + x + "\" y=\"" + coord(kMarginTop + ph + 18) +
-             "\">" + xml_escape(format_number(t, 4)) + "</text>\n";
+             "\">";
+        if (categorical) {
+            const std::string& name = x_.categories[ti];
+            o += "<title>" + xml_escape(name) + "</title>" + xml_escape(shorten_utf8(name, name_room)) + "</text>\n";
+        } else {
+            o += xml_escape(format_number(t, 4)) + "</text>\n";
+        }
     }
     o += "</g>\n<g class=\"yticks\" text-anchor=\"end\">\n";
     for (double t : ya.ticks) {
@@ -321,12 +380,10 @@ std::string SvgPlot::to_svg(bool standalone) const {
     }
     o += "</g>\n";
 
-    std::vector<std::pair<std::string, std::string>> legend;  // name, colour
     size_t palette_index = 0;
     for (size_t si = 0; si < series_.size(); ++si) {
         const PlotSeries& s = series_[si];
         const std::string color = valid_color(s.color) ? s.color : kPalette[palette_index++ % kPalette.size()];
-        if (!s.name.empty()) legend.push_back({s.name, color});
         o += "<g class=\"series\" fill=\"" + color + "\" stroke=\"" + color + "\">\n";
         const auto& runs = prepared[si].runs;
         if (s.style == SeriesStyle::Bars) {
@@ -364,6 +421,11 @@ std::string SvgPlot::to_svg(bool standalone) const {
                 }
                 flush();
             }
+        } else if (s.style == SeriesStyle::Dots) {
+            for (auto [x, y] : runs[0])
+                if (inside(x, y))
+                    o += "<circle r=\"5.5\" cx=\"" + coord(px(x)) + "\" cy=\"" + coord(py(y)) +
+                         "\" stroke=\"#ffffff\" stroke-width=\"1.5\"/>\n";
         } else {
             for (auto [x, y] : runs[0])
                 if (inside(x, y))
@@ -372,10 +434,7 @@ std::string SvgPlot::to_svg(bool standalone) const {
         o += "</g>\n";
     }
     if (!legend.empty()) {
-        size_t longest = 0;
-        for (const auto& [name, c] : legend) longest = std::max(longest, name.size());
-        const double lw = 30 + 6.5 * double(std::min<size_t>(longest, 60)), lh = 8 + 16.0 * double(legend.size());
-        const double lx = kMarginLeft + pw - lw - 6, ly = kMarginTop + 6;
+        const double lx = legend_outside_ ? kMarginLeft + pw + 8 : kMarginLeft + pw - lw - 6, ly = kMarginTop + 6;
         o += "<g class=\"legend\"><rect x=\"" + coord(lx) + "\" y=\"" + coord(ly) + "\" width=\"" + coord(lw) + "\" height=\"" +
              coord(lh) + "\" fill=\"#ffffff\" fill-opacity=\"0.85\" stroke=\"#bbb\"/>\n";
         for (size_t i = 0; i < legend.size(); ++i) {

@@ -3,7 +3,7 @@
 // headless Chromium (not blank, nothing requested but file://; skipped without chromium), and
 // `brdfkit fit --report DIR` writing the fit's part alone from the demo's capture session.
 #include "cli_run.h"
-#include "report/browser_check.h"
+#include "report_checks.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -17,29 +17,6 @@ namespace {
 using test::quoted;
 using test::RunResult;
 
-// Every src="..." of the page, percent-decoding only what our writer encodes.
-std::vector<std::string> image_sources(const std::string& html) {
-    std::vector<std::string> out;
-    // No std::regex: GCC 12's <regex> trips -Wmaybe-uninitialized under the sanitizer build.
-    const std::string tag = "<img src=\"";
-    for (size_t p = html.find(tag); p != std::string::npos; p = html.find(tag, p + 1)) {
-        const size_t begin = p + tag.size(), end = html.find('"', begin);
-        if (end == std::string::npos) break;
-        const std::string s = html.substr(begin, end - begin);
-        std::string d;
-        for (size_t i = 0; i < s.size(); ++i) {
-            if (s[i] == '%' && i + 2 < s.size()) {
-                d += char(std::stoi(s.substr(i + 1, 2), nullptr, 16));
-                i += 2;
-            } else {
-                d += s[i];
-            }
-        }
-        out.push_back(d);
-    }
-    return out;
-}
-
 TEST(DemoCli, QuickRunWritesAReportChromiumCanOpen) {
     test::TempDir dir;
     const std::filesystem::path out = dir / "demo";
@@ -48,21 +25,14 @@ TEST(DemoCli, QuickRunWritesAReportChromiumCanOpen) {
     std::printf("%s", r.out.c_str());
     EXPECT_NE(r.out.find("report: " + std::filesystem::absolute(out / "index.html").string()), std::string::npos) << r.out;
 
-    const std::string html = test::read_bytes(out / "index.html");
+    // Offline and portable: no URL, no machine path, every image beside index.html.
+    const std::string html = test::read_offline_report(out);
     for (const char* id : {"capture", "fit", "hdri-analysis", "renders", "timings", "held-out-error", "residuals"})
         EXPECT_NE(html.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
-    EXPECT_EQ(html.find("http://"), std::string::npos);
-    EXPECT_EQ(html.find("https://"), std::string::npos);
-    // No machine paths: neither the folder holding the checkout and the shared data, nor the
-    // output folder, may appear (images are referenced relative to index.html).
-    const std::string data_root =
-        std::filesystem::weakly_canonical(std::filesystem::path(BRDFKIT_SHARED_DATA_DIR)).parent_path().parent_path().string();
-    EXPECT_EQ(html.find(data_root + "/"), std::string::npos) << "machine path " << data_root << " in the report";
-    EXPECT_EQ(html.find(out.string()), std::string::npos) << "output path in the report";
-    const std::vector<std::string> images = image_sources(html);
-    EXPECT_GE(images.size(), 7u) << "2 overlays, 4 renders, 1 difference";
-    for (const std::string& img : images) EXPECT_TRUE(std::filesystem::is_regular_file(out / img)) << img;
+    EXPECT_GE(test::image_sources(html).size(), 7u) << "2 overlays, 4 renders, 1 difference";
     EXPECT_GE(std::count(html.begin(), html.end(), '\n'), 100);
+    EXPECT_NE(html.find("E_sun : E_sky per map"), std::string::npos) << "the ratio plot";
+    EXPECT_NE(html.find("luminance [cd/m²]"), std::string::npos) << "the luminance-range plot, with its unit";
 
     const nlohmann::json j = nlohmann::json::parse(test::read_bytes(out / "report.json"));
     EXPECT_TRUE(j["errors"].empty()) << j["errors"].dump();
@@ -72,19 +42,34 @@ TEST(DemoCli, QuickRunWritesAReportChromiumCanOpen) {
                 j["timings_s"]["total"].get<double>(), heldout, prior, fit["noise_floor_log_rmse_all"].get<double>(),
                 fit["multi_angle_max_delta_e00"].get<double>());
     EXPECT_LT(heldout, prior) << "the table improves on its analytic prior";
-    // The generated clear sky carries an exact sun: the analysis must call it fit for sunlight.
+    // The generated clear sky's sun was clipped to 1:5 of the sky (the source paper's case): the
+    // analysis must find that, call the map fit only after a correction, and the correction must
+    // bring back the unclipped sky's ratio (the IES model's, which it was generated at).
     ASSERT_EQ(j["hdri"].size(), 2u);
-    EXPECT_TRUE(j["hdri"][1]["fit_for_sunlight"].get<bool>()) << j["hdri"][1].dump();
+    const nlohmann::json& sky = j["hdri"][1];
+    const double found = sky["found_ratio"].get<double>(), after = sky["after_ratio"].get<double>();
+    const double target = sky["target_ratio"].get<double>(), truth = sky["generated"]["true_ratio"].get<double>();
+    std::printf("clipped CIE sky: E_sun:E_sky found %.3f (asked 0.2), target %.3f, after %.3f, unclipped %.3f; factor %.2f; "
+                "saturation %.3g cd/m2\n",
+                found, target, after, truth, sky["factor"].get<double>(), sky["generated"]["saturation_cd_m2"].get<double>());
+    EXPECT_NEAR(found, 0.2, 0.01) << sky.dump();
+    EXPECT_FALSE(sky["fit_for_sunlight"].get<bool>()) << sky.dump();
+    EXPECT_TRUE(sky["fit_after_correction"].get<bool>()) << sky.dump();
+    EXPECT_TRUE(sky["correction_applied"].get<bool>());
+    EXPECT_NEAR(after / target, 1, 1e-6) << "the correction lands on the model's ratio";
+    EXPECT_NEAR(after / truth, 1, 0.05) << "which is the unclipped sky's (the classifier's sky class decides the model)";
+    // Lit by that sky, the corrected sun casts a deeper shadow than the extracted one.
+    const nlohmann::json& ex = j["renders"]["render_extracted.png"]["catcher"];
+    const nlohmann::json& co = j["renders"]["render_corrected.png"]["catcher"];
+    const double s_ex = ex["umbra_median_shadow_factor"].get<double>(), s_co = co["umbra_median_shadow_factor"].get<double>();
+    std::printf("catcher: sky-only fraction %.3f -> %.3f, umbra median shadow factor %.3f -> %.3f (extracted -> corrected)\n",
+                ex["sky_only_fraction"].get<double>(), co["sky_only_fraction"].get<double>(), s_ex, s_co);
+    EXPECT_GT(ex["sky_only_fraction"].get<double>(), 0.7);  // the clipped sun: ~1/1.2 of the light from the sky
+    EXPECT_LT(co["sky_only_fraction"].get<double>(), 0.3);  // corrected: ~1/4.9
+    EXPECT_LT(s_co, 0.6 * s_ex) << "the corrected render differs from the extracted one where it matters";
 
-    const auto chromium = test::find_chromium();
-    if (!chromium) GTEST_SKIP() << "chromium is not installed: the report was checked as text only";
-    const test::BrowserResult b = test::open_in_chromium(*chromium, out / "index.html", dir.path());
-    ASSERT_TRUE(b.ran) << b.problem;
-    std::printf("chromium %.1f s: ink %.2f %%, luma stddev %.1f, page requests %zu, browser's own %zu (ignored)\n", b.seconds,
-                100 * b.ink_fraction, b.luma_stddev, b.page_requests.size(), b.browser_requests);
-    EXPECT_GT(b.ink_fraction, 0.01);
-    EXPECT_GT(b.luma_stddev, 10);
-    EXPECT_TRUE(b.external_requests.empty()) << b.external_requests.front();
+    if (!test::find_chromium()) GTEST_SKIP() << "chromium is not installed: the report was checked as text only";
+    test::check_in_chromium(out, dir.path());
 }
 
 TEST(DemoCli, FitWritesItsReportSectionAlone) {

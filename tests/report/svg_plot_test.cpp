@@ -190,5 +190,74 @@ TEST(Histogram, CountsBinsAndReportsWhatItLeftOut) {
     EXPECT_EQ(hs.find("\"inf"), std::string::npos) << "no infinite coordinate";
 }
 
+TEST(SvgPlot, CategoricalAxisNamesEachPositionAndDotsHaveARim) {
+    const std::string long_name = "CIE clear sky (type 12, generated, sun clipped) — σ ϑ φ";
+    // min/max and the log scale are ignored on a categorical axis.
+    SvgPlot p("per map", {"map", "", AxisScale::Log10, 5.0, 9.0, {"alpha <1>", long_name, "c"}},
+              {"ratio", "", AxisScale::Log10});
+    p.set_size(320, 240);  // 218 px of plot area, ~73 px (11 characters) per category
+    p.add_series({"found", {0, 1, 2, 3}, {0.2, 2, 4, 8}, SeriesStyle::Dots, ""});
+    const std::string svg = p.to_svg();
+    EXPECT_EQ(svg.find(">map [–]<"), std::string::npos) << "a categorical axis without a unit is titled by its label alone";
+    EXPECT_NE(svg.find(">map<"), std::string::npos);
+    const std::vector<std::string> xt = tick_labels(svg, "xticks");
+    ASSERT_EQ(xt.size(), 3u);
+    EXPECT_EQ(xt[0], "<title>alpha &lt;1&gt;</title>alpha &lt;1&gt;") << "escaped, short enough to stay whole";
+    // The long name: cut to the room (whole UTF-8 characters) with "…", the full name as a tooltip.
+    EXPECT_EQ(xt[1].rfind("<title>" + xml_escape(long_name) + "</title>", 0), 0u) << xt[1];
+    const std::string shown = xt[1].substr(xt[1].find("</title>") + 8);
+    EXPECT_LT(shown.size(), long_name.size());
+    EXPECT_EQ(shown.substr(shown.size() - std::string("…").size()), "…");
+    EXPECT_EQ(long_name.rfind(shown.substr(0, shown.size() - std::string("…").size()), 0), 0u) << shown;
+    EXPECT_EQ(xt[2], "<title>c</title>c");
+    // x = 3 lies outside [−0.5, 2.5]: not drawn (it is no category). The others are big dots.
+    EXPECT_EQ(count_text(svg, "<circle r=\"5.5\""), 3u);
+    EXPECT_EQ(count_text(svg, "stroke=\"#ffffff\" stroke-width=\"1.5\""), 3u);
+    // Dot x positions: categories evenly spaced, the first half a step in from the left edge.
+    auto cx = [&](size_t k) {
+        size_t at = 0;
+        for (size_t i = 0; i <= k; ++i) at = svg.find("<circle r=\"5.5\" cx=\"", at + 1);
+        return std::stod(svg.substr(at + std::string("<circle r=\"5.5\" cx=\"").size()));
+    };
+    const double step = cx(1) - cx(0);
+    EXPECT_NEAR(cx(2) - cx(1), step, 0.02);
+    EXPECT_NEAR(cx(0) - 78, step / 2, 0.02) << "kMarginLeft 78";
+}
+
+TEST(SvgPlot, ShortensOnlyWhatDoesNotFit) {
+    SvgPlot p("t", {"thing", "", AxisScale::Linear, {}, {}, {"ab"}}, {"y", "m"});
+    p.add_series({"", {0}, {1}, SeriesStyle::Dots, ""});
+    EXPECT_EQ(tick_labels(p.to_svg(), "xticks"), std::vector<std::string>{"<title>ab</title>ab"});
+    // No data at all still says so, with the categorical title.
+    SvgPlot e("t", {"thing", "", AxisScale::Linear, {}, {}, {"a", "b"}}, {"y", "m", AxisScale::Log10});
+    e.add_series({"", {0, 1}, {0, -1}, SeriesStyle::Dots, ""});
+    const std::string svg = e.to_svg();
+    EXPECT_NE(svg.find("no data"), std::string::npos);
+    EXPECT_NE(svg.find(">thing<"), std::string::npos);
+}
+
+TEST(SvgPlot, LegendOutsideLeavesThePlotAreaToTheData) {
+    auto frame_right = [](const std::string& svg) {  // the plot area's frame: the rect with stroke #444
+        const size_t r = svg.rfind("<rect", svg.find("fill=\"none\" stroke=\"#444\""));
+        const double x = std::stod(svg.substr(svg.find("x=\"", r) + 3));
+        const double w = std::stod(svg.substr(svg.find("width=\"", r) + 7));
+        return x + w;
+    };
+    auto legend_x = [](const std::string& svg) {
+        const size_t g = svg.find("<g class=\"legend\"><rect x=\"");
+        return std::stod(svg.substr(g + std::string("<g class=\"legend\"><rect x=\"").size()));
+    };
+    SvgPlot p("t", {"x", "m"}, {"y", "s"});
+    p.set_size(600, 300);
+    p.add_series({"a series", {0, 1}, {0, 1}, SeriesStyle::Dots, ""});
+    const std::string inside = p.to_svg();
+    EXPECT_LT(legend_x(inside), frame_right(inside)) << "default: in the top-right corner of the plot area";
+    EXPECT_NEAR(frame_right(inside), 600 - 24, 0.01);
+    const std::string outside = p.set_legend_outside().to_svg();
+    EXPECT_GT(legend_x(outside), frame_right(outside)) << "beside the plot area";
+    EXPECT_LT(frame_right(outside), 600 - 24 - 60) << "the area narrowed by the legend's width";
+    EXPECT_NE(outside.find(">a series<"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace brdfkit

@@ -32,14 +32,22 @@ enum class AxisScale { Linear, Log10 };
  * dimensionless axis says so instead of omitting the unit by accident.
  * `min`/`max`, when set, fix the range (on a Log10 axis they must be > 0, else they are
  * ignored); otherwise the range is the data's, widened to nice tick values.
+ *
+ * `categories`, when not empty, makes the axis categorical (for dot plots comparing a few
+ * named things, e.g. one HDRI per category): category i sits at coordinate i, the range is
+ * [−0.5, n − 0.5] whatever the data, each tick is labelled with its name (shortened with "…"
+ * to the room it has, the full name kept as a tooltip), and `scale`, `min`, `max` are ignored.
+ * A series places its points at x = i (or i ± a fraction, to set several side by side).
+ * A categorical axis with an empty unit is titled "label" alone: names have no unit.
  */
 struct PlotAxis {
     std::string label;
     std::string unit;
     AxisScale scale = AxisScale::Linear;
     std::optional<double> min, max;
+    std::vector<std::string> categories;
 
-    // "label [unit]".
+    // "label [unit]" (see above for categorical axes).
     std::string title() const;
 };
 
@@ -47,6 +55,8 @@ enum class SeriesStyle {
     Line,     // a polyline through the points in the given order (broken at skipped points)
     Scatter,  // a marker per point
     Bars,     // histogram bars: x holds bin edges (n + 1), y the n counts
+    Dots,     // a large marker per point with a white rim, for dot plots of a few values
+              // (overlapping dots of different series stay distinguishable)
 };
 
 struct PlotSeries {
@@ -77,6 +87,10 @@ class SvgPlot {
     SvgPlot& add_series(PlotSeries series);
     // A line of small red text under the title (e.g. what was left out and why).
     SvgPlot& add_note(std::string text);
+    // The legend beside the plot area, right of it, instead of inside its top-right corner
+    // (where it can hide data, as in a dot plot whose values reach the top). The drawing keeps
+    // its size; the plot area narrows by the legend's width.
+    SvgPlot& set_legend_outside(bool outside = true);
 
     // The SVG document. `standalone` adds the XML namespace attribute a separate .svg file
     // needs; SVG inline in HTML5 does not need it, and leaving it out keeps the report free of
@@ -96,6 +110,7 @@ class SvgPlot {
     std::vector<PlotSeries> series_;
     std::vector<std::string> notes_;
     size_t extra_skipped_ = 0;  // values a builder (histogram_plot) dropped before the series
+    bool legend_outside_ = false;
 
     friend SvgPlot histogram_plot(std::string, const std::vector<double>&, int, PlotAxis, std::optional<double>,
                                   std::optional<double>, PlotAxis);
