@@ -7,6 +7,8 @@
 //             [--noise=low,realistic,high] [--timeout=600] [--threads=2]
 //             [--csv=docs/fit_bench.csv] [--plot=docs/images/fit_pareto.png]
 //   fit_bench --bands-study=../shared/data/brdf/cornell_mystique.brdf [--presets=fast,balanced]
+//   fit_bench --hue-study=../shared/data/brdf/cornell_mystique.brdf [--presets=fast] [--bands=xyz]
+//             [--hue-sigmas=40,50] [--path-in-training] [--plot=docs/images/fit_hue_mystique.png]
 //
 // Per configuration it prints wall time (s), peak RSS of the fitting process (MiB), held-out
 // log-RMSE pooled over bands, the noise floor (the truth against the same noisy held-out samples)
@@ -22,7 +24,9 @@
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/measured_import.h>
+#include <brdfkit/fitting/hue_travel.h>
 #include <brdfkit/fitting/synthetic_samples.h>
+#include <brdfkit/fitting/table_metrics.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -43,6 +47,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -69,6 +74,7 @@ struct Config {
     std::string input_file;
     FitBands bands = FitBands::Input;
     std::string bands_name;
+    std::map<std::string, double> overrides;  // --set
 };
 
 struct Outcome {
@@ -88,6 +94,27 @@ std::vector<std::string> split(const std::string& s, char sep) {
     for (std::string item; std::getline(in, item, sep);)
         if (!item.empty()) out.push_back(item);
     return out;
+}
+
+// Stage-2 settings to try (--set=KEY=VALUE, repeatable): smoothness, smoothness_vartheta,
+// prior_sigma_empty, prior_sigma_data, max_iterations, prior_per_cell_volume (0/1),
+// reciprocity_sigma, smoothness_reference_samples (0: no sparse-data scaling of λ). False (with a message) for an unknown key.
+bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrides) {
+    for (const auto& [k, v] : overrides) {
+        if (k == "smoothness") o.table.smoothness = v;
+        else if (k == "smoothness_vartheta") o.table.smoothness_axis[1] = v;
+        else if (k == "prior_sigma_empty") o.table.prior_sigma_empty = v;
+        else if (k == "prior_sigma_data") o.table.prior_sigma_data = v;
+        else if (k == "max_iterations") o.table.max_iterations = int(v);
+        else if (k == "prior_per_cell_volume") o.table.prior_per_cell_volume = v != 0;
+        else if (k == "reciprocity_sigma") o.table.reciprocity_sigma = v;
+        else if (k == "smoothness_reference_samples") o.table.smoothness_reference_samples = v;
+        else {
+            std::fprintf(stderr, "fit_bench: unknown --set key '%s'\n", k.c_str());
+            return false;
+        }
+    }
+    return true;
 }
 
 // Runs in the child: fit one configuration and write one line of numbers to `fd`.
@@ -117,6 +144,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
     if (c.input_file.empty()) options->ground_truth = truth->get();
     options->bands = c.bands;
     options->threads = threads;
+    if (!apply_overrides(*options, c.overrides)) std::_Exit(5);
     options->holdout_fraction = 0.1;
     const auto t0 = std::chrono::steady_clock::now();
     auto fit = fit_brdf(*samples, *options);
@@ -338,36 +366,289 @@ int bands_study_main(const std::string& file, const std::vector<std::string>& pr
     return 0;
 }
 
+// ---- the hue study: does a fit follow the colour travel of a goniochromatic paint? ----------
+//
+// The measured file's in-plane samples at the incidences `sigmas_deg` (the Cornell files measure
+// σ = 10°, 20°, ..., 80°, so the multi-angle incidence 45° itself is bracketed by 40° and 50°) are
+// the hue path (hue_travel.h). Unless `path_in_training`, they are taken out of the input before
+// the fit, so the table and the single-lobe baseline predict them (held out by construction; the
+// fit's own random 10 % hold-out comes on top). Printed per preset and σ: mean and max ΔE00 of
+// the table, the single-lobe baseline and the stage-1 prior against the measured path, their
+// h_ab ranges and mean |Δh_ab| (points with C*ab ≥ 2), and the fit's held-out relative errors.
+
+struct HuePanel {
+    double sigma_deg = 0;
+    std::vector<HuePathPoint> measured, table_dense, single_dense;
+    std::vector<HuePathPoint> table_at_measured;
+};
+
+// a*b* plot, one panel per incidence: measured points (black, labelled with γ), the table's
+// path (blue) and the single-lobe baseline's (orange) over the measured γ range.
+void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& title, const std::string& path) {
+    if (panels.empty()) return;
+    const int pw = 620, ph = 620, left = 80, bottom = 70, top = 70, right = 20;
+    const int width = int(panels.size()) * (pw + left + right), height = ph + top + bottom + 40;
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255), grey(215, 215, 215);
+    // One common, square scale for every panel (a* and b* in the same units): the extent of all
+    // points with some margin, rounded to 5 units.
+    // Points brighter than the white (L* > 100: the specular highlight, a reflectance factor
+    // above 1) are not drawn: CIELAB's a*, b* grow with lightness there and would set the scale.
+    auto drawn = [](const HuePathPoint& h) { return h.lab.l <= 100; };
+    double lo = -5, hi = 5;
+    for (const auto& p : panels)
+        for (const auto* v : {&p.measured, &p.table_dense, &p.single_dense})
+            for (const auto& h : *v) {
+                if (!drawn(h)) continue;
+                lo = std::min({lo, h.lab.a, h.lab.b});
+                hi = std::max({hi, h.lab.a, h.lab.b});
+            }
+    lo = 5 * std::floor((lo - 2) / 5), hi = 5 * std::ceil((hi + 2) / 5);
+    cv::putText(img, title, {left, 30}, font, 0.6, black, 1, cv::LINE_AA);
+    for (size_t k = 0; k < panels.size(); ++k) {
+        const HuePanel& p = panels[k];
+        const int x0 = int(k) * (pw + left + right) + left, y0 = top;
+        auto at = [&](const Lab& l) {
+            return cv::Point(x0 + int((l.a - lo) / (hi - lo) * pw), y0 + ph - int((l.b - lo) / (hi - lo) * ph));
+        };
+        const double step = hi - lo > 60 ? 10 : 5;
+        for (double v = lo; v <= hi + 1e-9; v += step) {
+            const cv::Point a = at({0, v, lo}), b = at({0, v, hi}), c = at({0, lo, v}), d = at({0, hi, v});
+            const bool zero = std::abs(v) < 1e-9;
+            cv::line(img, a, b, zero ? cv::Scalar(150, 150, 150) : grey, 1);
+            cv::line(img, c, d, zero ? cv::Scalar(150, 150, 150) : grey, 1);
+            cv::putText(img, cv::format("%g", v), {a.x - 12, y0 + ph + 20}, font, 0.45, black, 1, cv::LINE_AA);
+            cv::putText(img, cv::format("%g", v), {x0 - 40, c.y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+        }
+        cv::rectangle(img, {x0, y0}, {x0 + pw, y0 + ph}, black);
+        cv::putText(img, "a* (CIELAB, D65)", {x0 + pw / 2 - 70, y0 + ph + 48}, font, 0.55, black, 1, cv::LINE_AA);
+        cv::Mat label(26, 200, CV_8UC3, cv::Scalar(255, 255, 255));
+        cv::putText(label, "b* (CIELAB, D65)", {5, 18}, font, 0.55, black, 1, cv::LINE_AA);
+        cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
+        label.copyTo(img(cv::Rect(x0 - 72, y0 + ph / 2 - 100, label.cols, label.rows)));
+        cv::putText(img, cv::format("incidence sigma = %g deg, in-plane aspecular path", p.sigma_deg), {x0, y0 - 12}, font,
+                    0.55, black, 1, cv::LINE_AA);
+        auto polyline = [&](const std::vector<HuePathPoint>& v, cv::Scalar col, int thick) {
+            for (size_t i = 1; i < v.size(); ++i)
+                if (drawn(v[i - 1]) && drawn(v[i])) cv::line(img, at(v[i - 1].lab), at(v[i].lab), col, thick, cv::LINE_AA);
+        };
+        polyline(p.single_dense, orange, 2);
+        polyline(p.table_dense, blue, 2);
+        const HuePathPoint* prev = nullptr;
+        for (size_t i = 0; i < p.measured.size(); ++i) {
+            if (!drawn(p.measured[i])) continue;
+            const cv::Point m = at(p.measured[i].lab);
+            if (prev) cv::line(img, at(prev->lab), m, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+            prev = &p.measured[i];
+            if (i < p.table_at_measured.size() && drawn(p.table_at_measured[i])) {
+                cv::line(img, m, at(p.table_at_measured[i].lab), cv::Scalar(230, 160, 120), 1, cv::LINE_AA);
+                cv::circle(img, at(p.table_at_measured[i].lab), 3, blue, cv::FILLED, cv::LINE_AA);
+            }
+            cv::circle(img, m, 5, black, cv::FILLED, cv::LINE_AA);
+            cv::putText(img, cv::format("%.0f", p.measured[i].aspecular_deg), m + cv::Point(7, -5), font, 0.4,
+                        cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+        }
+        // Legend.
+        int y = y0 + 20;
+        cv::circle(img, {x0 + 20, y}, 5, black, cv::FILLED, cv::LINE_AA);
+        cv::putText(img, "measured (held out), label: aspecular angle (deg)", {x0 + 35, y + 5}, font, 0.45, black, 1,
+                    cv::LINE_AA);
+        y += 22;
+        cv::line(img, {x0 + 10, y}, {x0 + 30, y}, blue, 2, cv::LINE_AA);
+        cv::putText(img, "fitted table (dots: at the measured angles)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+        y += 22;
+        cv::line(img, {x0 + 10, y}, {x0 + 30, y}, orange, 2, cv::LINE_AA);
+        cv::putText(img, "best single analytic lobe (libbsdf-like)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+        y += 22;
+        cv::putText(img, "not drawn: L* > 100 (the specular highlight)", {x0 + 10, y + 5}, font, 0.45,
+                    cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    }
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path().empty()
+                                            ? std::filesystem::path(".")
+                                            : std::filesystem::path(path).parent_path());
+    if (!cv::imwrite(path, img)) std::fprintf(stderr, "fit_bench: could not write the plot %s\n", path.c_str());
+}
+
+int hue_study_main(const std::string& file, const std::vector<std::string>& presets, const std::string& bands_name,
+                   const std::vector<double>& sigmas_deg, bool path_in_training, int threads,
+                   const std::string& plot_path, const std::map<std::string, double>& overrides) {
+    set_log_level(LogLevel::Error);
+    auto raw = read_measured(file);
+    if (!raw) {
+        std::fprintf(stderr, "fit_bench: %s\n", raw.error().to_string().c_str());
+        return 1;
+    }
+    auto bands = parse_fit_bands(bands_name);
+    if (!bands) {
+        std::fprintf(stderr, "fit_bench: %s\n", bands.error().message.c_str());
+        return 2;
+    }
+    // Reduce here (the fit would do the same) so the measured colours go through the same bands.
+    SampleSet set = std::move(*raw);
+    if (*bands != FitBands::Input) {
+        auto r = reduce_bands(set, *bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+        if (!r) {
+            std::fprintf(stderr, "fit_bench: %s\n", r.error().message.c_str());
+            return 1;
+        }
+        set = std::move(*r);
+    }
+    std::vector<TableBand> tbands;
+    for (const Band& b : set.bands) tbands.push_back({b.name, b.center_nm});
+    auto color = BandColor::create(tbands);
+    if (!color) {
+        std::fprintf(stderr, "fit_bench: %s\n", color.error().message.c_str());
+        return 1;
+    }
+    std::vector<HuePanel> panels;
+    std::vector<bool> on_path(set.samples.size(), false);
+    for (double s : sigmas_deg) {
+        HuePanel p;
+        p.sigma_deg = s;
+        p.measured = measured_hue_path(set, *color, s);
+        for (const auto& h : p.measured) on_path[h.sample] = true;
+        std::printf("sigma %g deg: %zu in-plane samples, aspecular %.1f .. %.1f deg, measured h_ab range %.1f deg\n", s,
+                    p.measured.size(), p.measured.empty() ? 0.0 : p.measured.front().aspecular_deg,
+                    p.measured.empty() ? 0.0 : p.measured.back().aspecular_deg, hue_range_deg(p.measured));
+        // (h_ab range over the points with C*ab >= 5; the dark end turns through every hue from noise.)
+        for (const auto& h : p.measured)
+            std::printf("  %7.1f  L* %6.2f a* %7.2f b* %7.2f  C* %6.2f h %7.1f\n", h.aspecular_deg, h.lab.l, h.lab.a, h.lab.b,
+                        h.chroma(), h.hue_deg());
+        panels.push_back(std::move(p));
+    }
+    SampleSet input = set;
+    if (!path_in_training) {
+        input.samples.clear();
+        for (size_t i = 0; i < set.samples.size(); ++i)
+            if (!on_path[i]) input.samples.push_back(set.samples[i]);
+    }
+    std::printf("fit input: %zu of %zu samples (%s), bands %s, colour %s\n", input.samples.size(), set.samples.size(),
+                path_in_training ? "path samples included" : "path samples held out", bands_name.c_str(),
+                color->observer_note());
+    const int nb = int(set.bands.size());
+    for (const std::string& preset : presets) {
+        auto o = fit_options_for_preset(preset);
+        if (!o) {
+            std::fprintf(stderr, "fit_bench: %s\n", o.error().message.c_str());
+            return 2;
+        }
+        o->bands = FitBands::Input;  // already reduced above
+        o->threads = threads;
+        o->single_lobe_baseline = true;
+        if (!apply_overrides(*o, overrides)) return 2;
+        const auto t0 = std::chrono::steady_clock::now();
+        auto fit = fit_brdf(input, *o);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (!fit) {
+            std::fprintf(stderr, "fit_bench: %s\n", fit.error().to_string().c_str());
+            return 1;
+        }
+        const FitReport& r = fit->report;
+        std::printf("%s %s: %.1f s; held-out relative error (f > 3 eps, %lld values) table median %.1f %% p95 %.1f %%, "
+                    "single lobe %.1f %% / %.1f %%; held-out dE00 median table %.2f, single lobe %.2f\n",
+                    preset.c_str(), r.grid.c_str(), seconds, (long long)r.heldout_relative.values,
+                    100 * r.heldout_relative.median, 100 * r.heldout_relative.p95,
+                    100 * r.single_lobe.heldout_relative.median, 100 * r.single_lobe.heldout_relative.p95,
+                    r.heldout_delta_e00_median, r.single_lobe.heldout_delta_e00_median);
+        const BrdfTable& table = fit->table;
+        const AnalyticPrior& single = *fit->single_lobe;
+        const AnalyticPrior& prior = fit->prior;
+        std::vector<float> tv(static_cast<size_t>(nb));
+        const BandEvaluator table_eval = [&](const SpecularCoordsd& c, std::span<double> f) {
+            table.eval(c, std::span<float>(tv));
+            for (int b = 0; b < nb; ++b) f[size_t(b)] = tv[size_t(b)];
+        };
+        const BandEvaluator single_eval = [&](const SpecularCoordsd& c, std::span<double> f) { single.eval(c, f); };
+        const BandEvaluator prior_eval = [&](const SpecularCoordsd& c, std::span<double> f) { prior.eval(c, f); };
+        std::printf("  %-6s %-12s %6s %9s %11s %8s %10s %10s %12s\n", "sigma", "model", "points", "dE00mean", "dE00median",
+                    "dE00max", "h_range", "meas_range", "mean|dh|");
+        for (HuePanel& p : panels) {
+            if (p.measured.empty()) continue;
+            for (auto [name, eval] : {std::pair{"table", &table_eval}, {"single-lobe", &single_eval}, {"prior", &prior_eval}}) {
+                const auto path = model_hue_path(*eval, nb, *color, p.measured);
+                const HueTravelComparison c = compare_hue_paths(p.measured, path);
+                std::printf("  %-6g %-12s %6d %9.2f %11.2f %8.2f %10.1f %10.1f %12.1f\n", p.sigma_deg, name, c.points,
+                            c.mean_delta_e00, c.median_delta_e00, c.max_delta_e00, c.model_hue_range_deg,
+                            c.reference_hue_range_deg, c.mean_abs_hue_difference_deg);
+                if (std::string(name) == "table") p.table_at_measured = path;
+            }
+            std::vector<double> dense;
+            for (double g = p.measured.front().aspecular_deg; g <= p.measured.back().aspecular_deg; g += 0.5) dense.push_back(g);
+            p.table_dense = model_hue_path(table_eval, nb, *color, p.sigma_deg, dense);
+            p.single_dense = model_hue_path(single_eval, nb, *color, p.sigma_deg, dense);
+        }
+        std::fflush(stdout);
+        if (!plot_path.empty() && &preset == &presets.front()) {
+            const std::string title = "Hue travel, " + std::filesystem::path(file).filename().string() + ": fit `" + preset +
+                                      "` (" + bands_name + " bands; " + color->observer_note() + ")";
+            write_hue_plot(panels, title, plot_path);
+        }
+    }
+    return 0;
+}
+
 int bench_main(int argc, char** argv) {
     std::vector<std::string> presets = {"fast", "balanced", "accurate"};
     std::vector<int> counts = {1000, 5000, 20000, 100000};
     std::vector<std::string> noises = {"low", "realistic", "high"};
     double timeout_s = 600;
     int threads = 2;
-    std::string csv_path, plot_path, bands_study;
-    bool verbose = false;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const size_t eq = a.find('=');
-        const std::string key = a.substr(0, eq), v = eq == std::string::npos ? "" : a.substr(eq + 1);
-        if (key == "--presets") presets = split(v, ',');
-        else if (key == "--counts") {
-            counts.clear();
-            for (const auto& s : split(v, ',')) counts.push_back(std::stoi(s));
-        } else if (key == "--noise") noises = split(v, ',');
-        else if (key == "--timeout") timeout_s = std::stod(v);
-        else if (key == "--threads") threads = std::stoi(v);
-        else if (key == "--csv") csv_path = v;
-        else if (key == "--plot") plot_path = v;
-        else if (key == "--bands-study") bands_study = v;
-        else if (key == "--verbose") verbose = true;
-        else {
-            std::fprintf(stderr,
-                         "usage: fit_bench [--presets=fast,balanced,accurate] [--counts=1000,5000,20000,100000]\n"
-                         "                 [--noise=low,realistic,high] [--timeout=S] [--threads=N] [--csv=F] [--plot=F.png]\n"
-                         "       fit_bench --bands-study=MEASURED_FILE [--presets=...] [--timeout=S]\n");
-            return 2;
+    std::string csv_path, plot_path, bands_study, hue_study, bands_name = "xyz";
+    std::vector<double> hue_sigmas = {40, 50};
+    std::map<std::string, double> overrides;
+    bool verbose = false, path_in_training = false, presets_given = false;
+    // Numbers in the options go through std::sto*, which throw on text that is not a number.
+    try {
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i];
+            const size_t eq = a.find('=');
+            const std::string key = a.substr(0, eq), v = eq == std::string::npos ? "" : a.substr(eq + 1);
+            if (key == "--presets") {
+                presets = split(v, ',');
+                presets_given = true;
+            }
+            else if (key == "--counts") {
+                counts.clear();
+                for (const auto& s : split(v, ',')) counts.push_back(std::stoi(s));
+            } else if (key == "--noise") noises = split(v, ',');
+            else if (key == "--timeout") timeout_s = std::stod(v);
+            else if (key == "--threads") threads = std::stoi(v);
+            else if (key == "--csv") csv_path = v;
+            else if (key == "--plot") plot_path = v;
+            else if (key == "--bands-study") bands_study = v;
+            else if (key == "--hue-study") hue_study = v;
+            else if (key == "--bands") bands_name = v;
+            else if (key == "--hue-sigmas") {
+                hue_sigmas.clear();
+                for (const auto& x : split(v, ',')) hue_sigmas.push_back(std::stod(x));
+            } else if (key == "--path-in-training") path_in_training = true;
+            else if (key == "--set") {
+                const size_t e = v.find('=');
+                if (e == std::string::npos) {
+                    std::fprintf(stderr, "fit_bench: --set=KEY=VALUE\n");
+                    return 2;
+                }
+                overrides[v.substr(0, e)] = std::stod(v.substr(e + 1));
+            }
+            else if (key == "--verbose") verbose = true;
+            else {
+                std::fprintf(stderr,
+                             "usage: fit_bench [--presets=fast,balanced,accurate] [--counts=1000,5000,20000,100000]\n"
+                             "                 [--noise=low,realistic,high] [--timeout=S] [--threads=N] [--csv=F] [--plot=F.png]\n"
+                             "       fit_bench --bands-study=MEASURED_FILE [--presets=...] [--timeout=S]\n"
+                             "       fit_bench --hue-study=MEASURED_FILE [--presets=fast] [--bands=rgb|xyz|input]\n"
+                             "                 [--hue-sigmas=40,50] [--path-in-training] [--plot=F.png] [--set=KEY=VALUE]\n");
+                return 2;
+            }
         }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "fit_bench: bad option value (%s)\n", e.what());
+        return 2;
+    }
+    if (!hue_study.empty()) {
+        if (!presets_given) presets = {"fast"};
+        return hue_study_main(hue_study, presets, bands_name, hue_sigmas, path_in_training, threads, plot_path, overrides);
     }
     if (!bands_study.empty()) return bands_study_main(bands_study, presets, threads, timeout_s, verbose);
     std::vector<Config> configs;
@@ -379,7 +660,11 @@ int bench_main(int argc, char** argv) {
             return 2;
         }
         for (const auto& p : presets)
-            for (int n : counts) configs.push_back({p, n, *level});
+            for (int n : counts) {
+                Config c{p, n, *level};
+                c.overrides = overrides;
+                configs.push_back(c);
+            }
     }
     std::printf("%-9s %7s %-9s %9s %9s %10s %10s %7s %7s %6s %s\n", "preset", "samples", "noise", "time_s", "peak_MiB",
                 "heldout", "floor", "ratio", "dE00max", "albedo", "converged");

@@ -119,6 +119,14 @@ double pooled_rmse(const std::vector<double>& sum_sq, const std::vector<size_t>&
 
 nlohmann::json lab_json(const Lab& l) { return {l.l, l.a, l.b}; }
 
+RelativeError relative_error_of(std::vector<double> e) {
+    RelativeError r;
+    r.values = int64_t(e.size());
+    r.median = quantile(e, 0.5);
+    r.p95 = quantile(std::move(e), 0.95);
+    return r;
+}
+
 }  // namespace
 
 Result<FitBands> parse_fit_bands(std::string_view name) {
@@ -175,6 +183,22 @@ double peak_memory_mb() {
     return double(ru.ru_maxrss) / 1024.0;  // Linux: KiB
 }
 
+nlohmann::json RelativeError::to_json() const {
+    return {{"median", median}, {"p95", p95}, {"values", values}, {"threshold", "reference f > 3 x log offset"}};
+}
+
+nlohmann::json SingleLobeReport::to_json() const {
+    if (!fitted) return nullptr;
+    return {{"model", model},
+            {"heldout_log_rmse", heldout_log_rmse_all},
+            {"heldout_log_rmse_above_floor", heldout_log_rmse_above_floor},
+            {"heldout_relative_error", heldout_relative.to_json()},
+            {"truth_relative_error", truth_relative.values ? truth_relative.to_json() : nlohmann::json(nullptr)},
+            {"multi_angle_max_dE00", multi_angle_max_delta_e00},
+            {"heldout_dE00", {{"median", heldout_delta_e00_median}, {"p95", heldout_delta_e00_p95}}},
+            {"seconds", seconds}};
+}
+
 nlohmann::json FitReport::to_json() const {
     nlohmann::json ma = nlohmann::json::array();
     for (const MultiAngleColor& m : multi_angle)
@@ -198,6 +222,10 @@ nlohmann::json FitReport::to_json() const {
                          {"geometries", ma},
                          {"max_dE00", multi_angle_max_delta_e00}}},
         {"heldout_dE00", {{"median", heldout_delta_e00_median}, {"p95", heldout_delta_e00_p95}}},
+        {"heldout_relative_error", heldout_relative.to_json()},
+        {"truth_relative_error", truth_relative.values ? truth_relative.to_json() : nlohmann::json(nullptr)},
+        {"noise_relative_error", noise_relative.values ? noise_relative.to_json() : nlohmann::json(nullptr)},
+        {"single_lobe_baseline", single_lobe.to_json()},
         {"reciprocity_relative_error", {{"median", reciprocity.median}, {"p95", reciprocity.p95}, {"max", reciprocity.max}}},
         {"max_directional_albedo", {{"albedo", max_albedo.albedo}, {"sigma_deg", max_albedo.sigma_deg},
                                     {"band", max_albedo.band < int(bands.size()) ? bands[size_t(max_albedo.band)] : ""}}},
@@ -340,58 +368,102 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     };
     rep.heldout_log_rmse_all = rmse_over(ho, table_at(ho), &rep.heldout_log_rmse, &rep.heldout_log_rmse_cosine_weighted);
     rep.training_log_rmse_all = rmse_over(tr, table_at(tr), nullptr, nullptr);
-    {
-        // The same metric over the held-out values clearly above the band's noise floor
-        // (f > 3 ε_b): below it log(max(f, 0) + ε) is mostly noise, whatever the table does.
+    // Metrics over the held-out values clearly above the band's noise floor (f > 3 ε_b): below
+    // it log(max(f, 0) + ε) is mostly noise whatever the model does, and a relative error of a
+    // value near zero means nothing. `predict(i)` fills pv for held-out sample i. Shared by the
+    // table and the single-lobe baseline, so both are judged on the same values.
+    struct AboveFloor {
+        double log_rmse = 0, fraction = 0;
+        RelativeError heldout, truth;
+    };
+    const bool rgb = nb == 3 && rep.bands[0] == "r" && rep.bands[1] == "g" && rep.bands[2] == "b";
+    const bool truth_known = o.ground_truth != nullptr && rgb;
+    auto above_floor = [&](auto&& predict) {
+        AboveFloor a;
         double sum = 0;
-        size_t n = 0, all = 0;
+        size_t all = 0;
+        std::vector<double> rel, rel_truth;
         for (size_t i = 0; i < ho.size(); ++i) {
-            table.eval(ho.coords[i], std::span<float>(tv));
+            predict(i);
             const Sample& smp = set->samples[ho.source_index[i]];
+            double tf[3] = {0, 0, 0};
+            if (truth_known) {
+                const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
+                tf[0] = f.r, tf[1] = f.g, tf[2] = f.b;
+            }
             for (int b = 0; b < nb; ++b) {
                 ++all;
-                if (!(smp.f[size_t(b)] > 3 * eps[size_t(b)])) continue;
-                const double r = log_compress(tv[size_t(b)], eps[size_t(b)]) - ho.y_at(i, b);
+                const double e = eps[size_t(b)], m = pv[size_t(b)];
+                if (truth_known && tf[b] > 3 * e) rel_truth.push_back(std::abs(m - tf[b]) / tf[b]);
+                const double f = smp.f[size_t(b)];
+                if (!(f > 3 * e)) continue;
+                const double r = log_compress(m, e) - ho.y_at(i, b);
                 sum += r * r;
-                ++n;
+                rel.push_back(std::abs(m - f) / f);
             }
         }
-        rep.heldout_log_rmse_above_floor = n ? std::sqrt(sum / double(n)) : 0;
-        rep.heldout_above_floor_fraction = all ? double(n) / double(all) : 0;
+        a.log_rmse = rel.empty() ? 0 : std::sqrt(sum / double(rel.size()));
+        a.fraction = all ? double(rel.size()) / double(all) : 0;
+        a.heldout = relative_error_of(std::move(rel));
+        a.truth = relative_error_of(std::move(rel_truth));
+        return a;
+    };
+    {
+        const AboveFloor a = above_floor(table_at(ho));
+        rep.heldout_log_rmse_above_floor = a.log_rmse;
+        rep.heldout_above_floor_fraction = a.fraction;
+        rep.heldout_relative = a.heldout;
+        rep.truth_relative = a.truth;
     }
     rep.prior_heldout_log_rmse_all = rmse_over(ho, [&](size_t i) { prior->eval(ho.wi[i], ho.wo[i], std::span<double>(pv)); },
                                                nullptr, nullptr);
-    const bool rgb = nb == 3 && rep.bands[0] == "r" && rep.bands[1] == "g" && rep.bands[2] == "b";
-    if (o.ground_truth && rgb) {
+    if (truth_known) {
         rep.noise_floor_log_rmse_all = rmse_over(ho, [&](size_t i) {
             const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
             pv = {f.r, f.g, f.b};
         }, &rep.noise_floor_log_rmse, nullptr);
+        rep.noise_relative = above_floor([&](size_t i) {
+            const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
+            pv = {f.r, f.g, f.b};
+        }).heldout;
     } else if (o.ground_truth) {
         rep.warnings.push_back("a ground truth was given but the bands are not r,g,b: no noise floor or multi-angle dE00");
     }
     auto color = BandColor::create(table.bands());
-    if (color) {
-        rep.observer_note = color->observer_note();
-        if (o.ground_truth && rgb)
-            for (const MultiAngleGeometry& g : multi_angle_geometries()) {
-                const DirectionPair<double> d = from_specular(g.coords);
-                const Rgb f = o.ground_truth->eval(d.wi, d.wo);
-                const double fr[3] = {f.r, f.g, f.b};
-                table.eval(g.coords, std::span<float>(tv));
-                MultiAngleColor m{g.name, color->lab(std::span<const float>(tv)), color->lab(std::span<const double>(fr, 3)), 0};
-                m.delta_e00 = ciede2000(m.table, m.reference);
-                rep.multi_angle_max_delta_e00 = std::max(rep.multi_angle_max_delta_e00, m.delta_e00);
-                rep.multi_angle.push_back(m);
-            }
+    // ΔE00 at the multi-angle geometries against the truth (`at(coords)` fills pv) and against
+    // the held-out samples (`predict(i)` fills pv).
+    auto multi_angle = [&](auto&& at, std::vector<MultiAngleColor>* out) {
+        double worst = 0;
+        for (const MultiAngleGeometry& g : multi_angle_geometries()) {
+            const DirectionPair<double> d = from_specular(g.coords);
+            const Rgb f = o.ground_truth->eval(d.wi, d.wo);
+            const double fr[3] = {f.r, f.g, f.b};
+            at(g.coords);
+            MultiAngleColor m{g.name, color->lab(std::span<const double>(pv)), color->lab(std::span<const double>(fr, 3)), 0};
+            m.delta_e00 = ciede2000(m.table, m.reference);
+            worst = std::max(worst, m.delta_e00);
+            if (out) out->push_back(m);
+        }
+        return worst;
+    };
+    auto heldout_delta_e = [&](auto&& predict, double* median, double* p95) {
         std::vector<double> de;
         for (size_t i = 0; i < ho.size(); ++i) {
-            table.eval(ho.coords[i], std::span<float>(tv));
+            predict(i);
             const Sample& s = set->samples[ho.source_index[i]];
-            de.push_back(ciede2000(color->lab(std::span<const float>(tv)), color->lab(std::span<const double>(s.f))));
+            de.push_back(ciede2000(color->lab(std::span<const double>(pv)), color->lab(std::span<const double>(s.f))));
         }
-        rep.heldout_delta_e00_median = quantile(de, 0.5);
-        rep.heldout_delta_e00_p95 = quantile(de, 0.95);
+        *median = quantile(de, 0.5);
+        *p95 = quantile(std::move(de), 0.95);
+    };
+    auto table_at_coords = [&](const SpecularCoordsd& c) {
+        table.eval(c, std::span<float>(tv));
+        for (int b = 0; b < nb; ++b) pv[size_t(b)] = tv[size_t(b)];
+    };
+    if (color) {
+        rep.observer_note = color->observer_note();
+        if (truth_known) rep.multi_angle_max_delta_e00 = multi_angle(table_at_coords, &rep.multi_angle);
+        heldout_delta_e(table_at(ho), &rep.heldout_delta_e00_median, &rep.heldout_delta_e00_p95);
     }
     if (ho.size() > 0 && rep.heldout_log_rmse_all > rep.prior_heldout_log_rmse_all)
         rep.warnings.push_back("the table's held-out error (" + std::to_string(rep.heldout_log_rmse_all) +
@@ -409,6 +481,49 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
                   rep.noise_floor_log_rmse.empty() ? "" : str(" (noise floor ", rep.noise_floor_log_rmse_all, ")"),
                   ", ", rep.seconds_total, " s"));
 
+    // The single-lobe baseline, after the fit's own timing so that stays comparable: the best
+    // Lambert + one GGX lobe stage 1 can find on the same training samples — what a fitter of
+    // single analytic lobes (libbsdf) produces — judged on the same held-out values.
+    std::optional<AnalyticPrior> single;
+    if (o.single_lobe_baseline) {
+        const auto tb = Clock::now();
+        AnalyticFitOptions bo = o.analytic;
+        bo.min_lobes = bo.max_lobes = 1;
+        bo.seed = o.seed;
+        bo.threads = o.threads;
+        bo.max_samples = std::max<size_t>(bo.max_samples, 5000);
+        bo.max_iterations = std::max(bo.max_iterations, 100);
+        AnalyticFitReport br;
+        for (FresnelModel fm : {FresnelModel::Dielectric, FresnelModel::Schlick}) {
+            bo.fresnel = fm;
+            AnalyticFitReport r;
+            auto p = fit_analytic_prior(tr, bo, &r);
+            if (!p) return p.error();
+            if (!single || r.final_cost < br.final_cost) {
+                single = std::move(*p);
+                br = r;
+            }
+        }
+        SingleLobeReport& sl = rep.single_lobe;
+        sl.fitted = true;
+        sl.model = single->to_json();
+        auto single_at = [&](size_t i) { single->eval(ho.wi[i], ho.wo[i], std::span<double>(pv)); };
+        sl.heldout_log_rmse_all = rmse_over(ho, single_at, nullptr, nullptr);
+        const AboveFloor a = above_floor(single_at);
+        sl.heldout_log_rmse_above_floor = a.log_rmse;
+        sl.heldout_relative = a.heldout;
+        sl.truth_relative = a.truth;
+        if (color) {
+            if (truth_known)
+                sl.multi_angle_max_delta_e00 =
+                    multi_angle([&](const SpecularCoordsd& c) { single->eval(c, std::span<double>(pv)); }, nullptr);
+            heldout_delta_e(single_at, &sl.heldout_delta_e00_median, &sl.heldout_delta_e00_p95);
+        }
+        sl.seconds = seconds_since(tb);
+        kLog.info(str("single-lobe baseline: held-out relative error median ", sl.heldout_relative.median, " p95 ",
+                      sl.heldout_relative.p95, " (table ", rep.heldout_relative.median, " / ", rep.heldout_relative.p95, ")"));
+    }
+
     nlohmann::json meta = o.provenance.is_object() ? o.provenance : nlohmann::json::object();
     meta["software"] = "brdfkit fit";
     meta["input_metadata"] = set->metadata;
@@ -416,7 +531,7 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     meta["values"] = "log f per node fitted by Ceres (stage 2 of DESIGN 7), trilinear in f";
     auto out = BrdfTable::create(to.grid, tbands, std::move(*values), std::move(meta));
     if (!out) return out.error();
-    return FitResult{std::move(*out), std::move(*prior), std::move(rep)};
+    return FitResult{std::move(*out), std::move(*prior), std::move(rep), std::move(hold), std::move(single)};
 }
 
 }  // namespace brdfkit

@@ -90,6 +90,12 @@ struct Structure {
     std::vector<SpecularCoordsd> unknown_coords;
 };
 
+// λ after the sparse-data scaling of TableFitOptions::smoothness_reference_samples.
+double effective_smoothness(const TableFitOptions& o, size_t samples) {
+    if (!(o.smoothness_reference_samples > 0)) return o.smoothness;
+    return o.smoothness * std::min(1.0, double(samples) / o.smoothness_reference_samples);
+}
+
 Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     const TableGrid& g = o.grid;
     Structure st;
@@ -143,7 +149,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     std::unordered_set<uint64_t> seen;
     auto key = [](int a, int b, int c) { return (uint64_t(a) << 42) | (uint64_t(b) << 21) | uint64_t(c); };
     for (int axis = 0; axis < 3; ++axis) {
-        const double lambda = o.smoothness * o.smoothness_axis[axis];
+        const double lambda = effective_smoothness(o, s.size()) * o.smoothness_axis[axis];
         if (!(lambda > 0)) continue;
         const double w = std::sqrt(lambda * cell) / (du[axis] * du[axis]);
         for (int is = 0; is < n[0]; ++is)
@@ -254,9 +260,16 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
         add_other(std::make_unique<internal::DifferenceCost>(p.weight, pl(p.b) - pl(p.a)), {&x[size_t(p.a)], &x[size_t(p.b)]});
     const double inv_data = 1 / (o.prior_sigma_data * o.prior_sigma_data);
     const double inv_empty = 1 / (o.prior_sigma_empty * o.prior_sigma_empty);
+    double prior_scale = 1;
+    if (o.prior_per_cell_volume) {
+        const TableGrid& g = o.grid;
+        const double cell = 1.0 / (double(g.sigma.count - 1) * (g.vartheta.count - 1) * (g.phi.count - 1));
+        const double cell_ref = 1.0 / (22.0 * 63.0 * 15.0);
+        prior_scale = std::sqrt(cell / cell_ref);
+    }
     for (size_t k = 0; k < nu; ++k) {
         const double inv_s2 = inv_data + (inv_empty - inv_data) / (1 + 4 * st.density[k]);
-        add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2), prior_log[k]), {&x[k]});
+        add_other(std::make_unique<internal::PriorCost>(prior_scale * std::sqrt(inv_s2), prior_log[k]), {&x[k]});
     }
     if (o.reciprocity_sigma > 0)
         for (const Merged& m : st.reciprocity) {
@@ -363,6 +376,7 @@ nlohmann::json TableFitReport::to_json() const {
     nlohmann::json b = nlohmann::json::array();
     for (const TableBandReport& r : bands) b.push_back(r.to_json());
     return {{"nodes", nodes}, {"unknowns_per_band", unknowns_per_band}, {"reciprocity_terms", reciprocity_terms},
+            {"smoothness", smoothness},
             {"seconds", seconds}, {"bands", b}};
 }
 
@@ -379,6 +393,7 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
     if (o.initial && o.initial->band_count() != s.bands) return bad("the initial table has another band count");
     if (!(o.smoothness >= 0) || !(o.prior_sigma_data > 0) || !(o.prior_sigma_empty > 0) || !(o.reciprocity_sigma >= 0))
         return bad("smoothness must be >= 0, prior sigmas > 0, reciprocity_sigma >= 0");
+    if (!(o.smoothness_reference_samples >= 0)) return bad("smoothness_reference_samples must be >= 0");
     if (o.max_iterations < 1) return bad("max_iterations must be >= 1");
 
     const Structure st = build_structure(s, o);
@@ -423,6 +438,7 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
         report->nodes = g.node_count();
         report->unknowns_per_band = int64_t(st.unknowns.rep_node.size());
         report->reciprocity_terms = int64_t(st.reciprocity.size());
+        report->smoothness = effective_smoothness(o, s.size());
         report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     return values;

@@ -114,6 +114,74 @@ TEST(Fit, FastPresetEndToEndBeatsThePriorAndCarriesItsReport) {
     EXPECT_EQ(back->metadata()["fit_report"]["preset"], "fast");
 }
 
+// The peer comparison of issue 5: "the closest public peer (libbsdf) fits single analytic lobes
+// only; on a layered paint its best fit is off by 47 % median (77 % at p95) ... a tabulated fit
+// must be an order of magnitude better". The baseline is our own stage 1 restricted to one lobe
+// (FitOptions::single_lobe_baseline), on the same training samples, judged on the same held-out
+// values: relative error of f where the reference is above 3 ε.
+void print_peer(const char* what, const FitReport& r) {
+    const SingleLobeReport& b = r.single_lobe;
+    std::printf("%s [%s %s]: relative error vs held-out samples (%lld values) table median %.2f %% p95 %.2f %%, "
+                "single lobe %.1f %% / %.1f %% (x%.1f / x%.1f; the noise alone %.2f %% / %.2f %%); vs truth table %.2f %% / "
+                "%.2f %%, single lobe %.1f %% / %.1f %% (x%.1f / x%.1f); max dE00 table %.2f, single lobe %.2f; baseline "
+                "fit %.1f s\n",
+                what, r.preset.c_str(), r.grid.c_str(), (long long)r.heldout_relative.values, 100 * r.heldout_relative.median,
+                100 * r.heldout_relative.p95, 100 * b.heldout_relative.median, 100 * b.heldout_relative.p95,
+                b.heldout_relative.median / r.heldout_relative.median, b.heldout_relative.p95 / r.heldout_relative.p95,
+                100 * r.noise_relative.median, 100 * r.noise_relative.p95, 100 * r.truth_relative.median,
+                100 * r.truth_relative.p95, 100 * b.truth_relative.median, 100 * b.truth_relative.p95,
+                b.truth_relative.median / r.truth_relative.median, b.truth_relative.p95 / r.truth_relative.p95,
+                r.multi_angle_max_delta_e00, b.multi_angle_max_delta_e00, b.seconds);
+    std::printf("  single lobe: %s\n", b.model.dump().c_str());
+}
+
+FitRun run_peer_comparison(SyntheticSampleOptions so, const std::string& preset) {
+    auto truth = make_analytic_brdf("pearl-colorshift");
+    auto set = synthesize_samples(**truth, so);
+    EXPECT_TRUE(set) << set.error().message;
+    auto o = fit_options_for_preset(preset);
+    o->ground_truth = truth->get();
+    o->single_lobe_baseline = true;
+    auto r = fit_brdf(*set, *o);
+    EXPECT_TRUE(r) << r.error().message;
+    return {std::move(*r), std::move(*set)};
+}
+
+TEST(Fit, TableIsAnOrderOfMagnitudeBetterThanTheBestSingleLobe) {
+    // Cheap version: 5000 random samples (realistic 2 % noise), fast preset.
+    SyntheticSampleOptions so;
+    so.count = 5000;
+    so.max_sigma_deg = 70;
+    so.max_theta_o_deg = 80;
+    FitRun run = run_peer_comparison(so, "fast");
+    const FitReport& r = run.fit.report;
+    print_peer("pearl-colorshift 5k random", r);
+    ASSERT_TRUE(r.single_lobe.fitted);
+    ASSERT_TRUE(run.fit.single_lobe.has_value());
+    EXPECT_EQ(run.fit.single_lobe->lobes.size(), 1u);
+    EXPECT_EQ(run.fit.heldout_indices.size(), size_t(r.held_out));
+    EXPECT_GT(r.heldout_relative.values, 1000);
+    // Against the truth at the held-out geometries (the models' own error): an order of magnitude,
+    // median and p95. Against the noisy held-out samples the table's median is bounded below by
+    // the noise itself (2 % relative: a median |noise| of ~1.4 %, printed as "the noise alone"),
+    // so there the median gap can only be the baseline's error over the noise's; the p95 is not
+    // noise-limited and must show the order of magnitude too.
+    // This cheap version (4500 training samples, fast grid) measured 9.8× at the median (0.97 %
+    // vs 9.5 %) and 92× at p95, so the median is asserted at 8×; FitSlow.LayeredPaintTableVsSingleLobePeer
+    // asserts the full 10× on the 16.5k-sample plan.
+    EXPECT_GE(r.single_lobe.truth_relative.median, 8 * r.truth_relative.median);
+    EXPECT_GE(r.single_lobe.truth_relative.p95, 10 * r.truth_relative.p95);
+    EXPECT_GE(r.single_lobe.heldout_relative.p95, 10 * r.heldout_relative.p95);
+    EXPECT_LE(r.heldout_relative.median, 2 * r.noise_relative.median);
+    EXPECT_GE(r.single_lobe.heldout_relative.median, 3 * r.heldout_relative.median);
+    // The colour: the single lobe has one colour per term, so the colour travel is lost.
+    EXPECT_GT(r.single_lobe.multi_angle_max_delta_e00, 10 * r.multi_angle_max_delta_e00);
+    // The report carries the baseline.
+    const nlohmann::json j = r.to_json();
+    EXPECT_NEAR(j["single_lobe_baseline"]["heldout_relative_error"]["median"].get<double>(),
+                r.single_lobe.heldout_relative.median, 1e-12);
+}
+
 TEST(Fit, AllSamplesInThePlaneOfIncidenceWarn) {
     auto truth = make_analytic_brdf("solid-red");
     SyntheticSampleOptions so;
@@ -299,6 +367,27 @@ TEST(FitSlow, LayeredPaintAccurate100kSamples) {
     check_layered_paint("accurate", uniform_plan(40, 70, 56), 1.25, 120);
 }
 
+TEST(FitSlow, LayeredPaintTableVsSingleLobePeer) {
+    if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
+        GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
+    // The plan of FitSlow.LayeredPaintSimulatedCapture (16.5k samples), balanced.
+    FitRun run = run_peer_comparison(uniform_plan(20, 40, 32), "balanced");
+    const FitReport& r = run.fit.report;
+    print_peer("pearl-colorshift uniform plan", r);
+    ASSERT_TRUE(r.single_lobe.fitted);
+    // Issue 5: an order of magnitude better than a single lobe, median and p95, on the same
+    // held-out geometries against the truth, and at p95 against the noisy samples too (their
+    // median is noise-limited: see Fit.TableIsAnOrderOfMagnitudeBetterThanTheBestSingleLobe); in
+    // absolute terms an order of magnitude better than the peer's published 47 % / 77 %.
+    EXPECT_GE(r.single_lobe.truth_relative.median, 10 * r.truth_relative.median);
+    EXPECT_GE(r.single_lobe.truth_relative.p95, 10 * r.truth_relative.p95);
+    EXPECT_GE(r.single_lobe.heldout_relative.p95, 10 * r.heldout_relative.p95);
+    EXPECT_LE(r.heldout_relative.median, 2 * r.noise_relative.median);
+    EXPECT_LE(r.truth_relative.median, 0.047);
+    EXPECT_LE(r.truth_relative.p95, 0.077);
+    EXPECT_GT(r.single_lobe.multi_angle_max_delta_e00, 10 * r.multi_angle_max_delta_e00);
+}
+
 TEST(FitSlow, OutliersWithAndWithoutRobustLoss) {
     if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
         GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
@@ -382,11 +471,16 @@ void fit_cornell(const char* file, double above_floor_bound) {
     }
 }
 
-// Measured 0.171 / 0.181 / 0.209 (fast / balanced / accurate); 90 % of the values above 3 ε.
+// Measured 0.130 / 0.147 / 0.179 (fast / balanced / accurate; 0.171 / 0.181 / 0.209 before the
+// sparse-data smoothness scaling); 90 % of the values above 3 ε.
 TEST(FitSlow, CornellGarnetRed) { fit_cornell("cornell_garnet_red.brdf", 0.25); }
-// A dark lacquer: 19 % of the values above 3 ε; measured 0.64 / 0.79 / 1.05 — far from the
-// simulated-capture accuracy (docs/accuracy.md, open), so only a regression bound.
-TEST(FitSlow, CornellMystique) { fit_cornell("cornell_mystique.brdf", 1.2); }
+// A dark lacquer: 19 % of the values above 3 ε; measured 0.73 / 1.02 / 1.26 — far from the
+// simulated-capture accuracy (docs/accuracy.md), so only a regression bound. It was 0.64 / 0.79 /
+// 1.05 before the sparse-data smoothness scaling (table_fit.h), which traded this metric for
+// colour (held-out ΔE00 median 4.5 / 5.2 / 3.9 → 3.3 / 3.9 / 3.4, p95 22 → 9.8 for fast), the
+// log-RMSE over all values (0.69 → 0.55 fast) and the hue travel (hue_travel_test.cpp): the less
+// smoothed table dips between the sparse samples, which a log metric on bright values punishes.
+TEST(FitSlow, CornellMystique) { fit_cornell("cornell_mystique.brdf", 1.5); }
 
 }  // namespace
 }  // namespace brdfkit

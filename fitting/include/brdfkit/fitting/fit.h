@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,6 +57,9 @@ struct FitOptions {
     // stage 2 (enforce_energy_bound in table_metrics.h explains why); 0 disables it.
     double max_albedo = 1.0;
     const AnalyticBrdf* ground_truth = nullptr;  // simulations: the true BRDF (RGB bands only)
+    // Also fit the single-lobe baseline (FitReport::single_lobe) on the same training samples and
+    // validate it on the same held-out ones: the comparison issue 5 sets as the bar.
+    bool single_lobe_baseline = false;
     ProgressCallback progress;                   // per solver iteration
     int threads = 2;
     nlohmann::json provenance = nlohmann::json::object();  // copied into the table header
@@ -71,6 +75,30 @@ struct MultiAngleColor {
     std::string geometry;  // "45as15"
     Lab table, reference;
     double delta_e00 = 0;
+};
+
+// Relative error |f_model − f_ref| / f_ref of the held-out values with f_ref > 3 ε_b (below that
+// the reference is mostly noise and a relative error means nothing), pooled over bands.
+struct RelativeError {
+    double median = 0, p95 = 0;
+    int64_t values = 0;  // how many (sample, band) values entered
+    nlohmann::json to_json() const;
+};
+
+// The libbsdf-like peer baseline: the best fit of Lambert + exactly one GGX lobe with Fresnel
+// (stage 1's machinery restricted to k = 1: multi-start in α, both Fresnel models tried, the one
+// with the lower training cost kept, up to 5000 training samples and 100 iterations per start),
+// validated on the fit's held-out samples with the table's metrics.
+struct SingleLobeReport {
+    bool fitted = false;
+    double heldout_log_rmse_all = 0, heldout_log_rmse_above_floor = 0;
+    RelativeError heldout_relative;  // against the held-out samples
+    RelativeError truth_relative;    // against the ground truth at the held-out geometries
+    double multi_angle_max_delta_e00 = 0;  // against the ground truth
+    double heldout_delta_e00_median = 0, heldout_delta_e00_p95 = 0;
+    double seconds = 0;
+    nlohmann::json model;  // AnalyticPrior::to_json
+    nlohmann::json to_json() const;
 };
 
 struct FitReport {
@@ -91,6 +119,11 @@ struct FitReport {
     std::vector<MultiAngleColor> multi_angle;       // against the ground truth; empty without one
     double multi_angle_max_delta_e00 = 0;
     double heldout_delta_e00_median = 0, heldout_delta_e00_p95 = 0;  // table vs held-out samples
+    RelativeError heldout_relative;                 // table vs held-out samples (f > 3 ε)
+    RelativeError truth_relative;                   // table vs ground truth at held-out geometries
+    RelativeError noise_relative;                   // ground truth vs held-out samples: the noise's
+                                                    // own share (what no model can go below)
+    SingleLobeReport single_lobe;                   // when FitOptions::single_lobe_baseline
     ReciprocityError reciprocity;
     AlbedoMax max_albedo;
     double seconds_stage1 = 0, seconds_stage2 = 0, seconds_validation = 0, seconds_total = 0;
@@ -109,6 +142,9 @@ struct FitResult {
     BrdfTable table;
     AnalyticPrior prior;
     FitReport report;
+    std::vector<size_t> heldout_indices;     // positions in the fitted sample set (after band
+                                             // reduction, which keeps the order), ascending
+    std::optional<AnalyticPrior> single_lobe;  // when FitOptions::single_lobe_baseline
 };
 
 // Errors: InvalidArgument (empty set, fewer than 20 usable samples, bad options, a sample with

@@ -51,12 +51,26 @@ struct TableFitOptions {
     // than σ and φ, which carry the information between the samples of a measurement plan.
     double smoothness = 3.0;                      // λ
     double smoothness_axis[3] = {3.0, 0.2, 3.0};  // multipliers of λ for σ, ϑ, φ
+    // Sparse data: below this many training samples λ is scaled by N/smoothness_reference_samples
+    // (0 disables), so the smoothness weighs the same per sample as at the ~10⁴ samples λ was
+    // tuned on. Why: the data term grows with N and the smoothness does not, so a fixed λ smooths
+    // a sparse set much harder. Measured (docs/fitting.md, "Sparse data"): pearl-colorshift,
+    // 1000 random samples, held-out ratio 2.79 → 1.64 (fast), 3.01 → 2.32 (balanced); 5000:
+    // 1.43 → 1.30, 1.41 → 1.31; the 1439-sample Cornell Mystique: held-out relative error
+    // median 20 % → 12 % (fast), the hue path ΔE00 14.4 → 9.7 at σ = 40°.
+    double smoothness_reference_samples = 10000;
     // Pull toward the prior: s where a node's neighbourhood carries no data, rising to
     // prior_sigma_data (≈ no pull) where it does. A pull of 3 log units at data nodes (the old
     // default) still dragged low-signal grazing regions toward a prior that is off there by
     // e-folds: 92 of 147 units of held-out squared error came from ϑ > 88° (docs/fitting.md).
     double prior_sigma_empty = 1.0;
     double prior_sigma_data = 30.0;
+    // Scale every node's prior weight by sqrt(ΔV/ΔV_ref), ΔV the grid's cell volume in the warped
+    // unit cube and ΔV_ref that of the balanced fit grid (23×64×16), so the pull is the same
+    // continuous regulariser on every grid, as the smoothness is. Without it the prior's total
+    // weight grows with the node count while the data's does not: on sparse data (1439 Cornell
+    // samples) a finer grid is pulled harder toward a prior that lacks the colour travel.
+    bool prior_per_cell_volume = false;
     double reciprocity_sigma = 0.5;               // log units; 0 disables the reciprocity term
     RobustLoss loss = RobustLoss::Cauchy;
     // In σ_y units. Wider than stage 1's 2: a trilinear table misses the data near the mirror
@@ -94,6 +108,7 @@ struct TableFitReport {
     std::vector<TableBandReport> bands;
     int64_t nodes = 0, unknowns_per_band = 0;
     int64_t reciprocity_terms = 0;
+    double smoothness = 0;  // the λ used (after the sparse-data scaling)
     double seconds = 0;
     nlohmann::json to_json() const;
 };
