@@ -4,13 +4,18 @@
 // merit (how much of the time is ray casting). Two scenes: a sphere on a ground plane under
 // the syferfontein HDRI, and a ≥ 1M-triangle one (a 1024-segment sphere and a car body).
 // All single-threaded, so the ratio does not depend on the machine's load balance.
+// On a shared machine use `render_bench --ratio=ROUNDS`: the two timed alternately in thread
+// CPU time, the median ratio of the rounds (ratio_study below).
 //
 // A second mode measures RMSE against time for a scene file (the Cycles comparison scene):
 //   render_bench --rmse-study=scenes/cycles_comparison.json [--reference-spp=1024] [--threads=2]
-// renders a reference at --reference-spp, then renders at 1, 2, 4, ... spp, and prints time,
-// relative RMSE (RMS over all pixels and channels of the difference, divided by the mean of
-// the reference) and the time to reach 2 % (fitted err = c / sqrt(spp), the reference's own
-// noise c² / reference_spp removed in quadrature).
+//                [--max-spp=N (default reference/4)] [--independent]
+// renders a reference at --reference-spp (two independent halves, which measure its own
+// noise), then renders at 1, 2, 4, ..., max spp, and prints wall and CPU time, relative RMSE
+// (RMS over all pixels and channels of the difference, divided by the mean of the reference;
+// rmse_study.h), the same with the reference's own noise removed in quadrature, and the time
+// to reach 2 % interpolated between the points that bracket it. --independent renders with
+// independent PCG32 numbers instead of the stratified PathSampler (RenderOptions::stratified).
 // Results: docs/performance.md.
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
@@ -20,10 +25,15 @@
 
 #include <benchmark/benchmark.h>
 
+#include "rmse_study.h"
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <memory>
 #include <string>
@@ -99,18 +109,97 @@ void BM_BareEmbree(benchmark::State& state) {
 }
 BENCHMARK(BM_BareEmbree)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-double relative_rmse(const HdrImage& a, const HdrImage& ref) {
-    double s = 0, m = 0;
-    for (size_t i = 0; i < ref.pixels.size(); ++i) {
-        const double d = double(a.pixels[i]) - ref.pixels[i];
-        s += d * d;
-        m += ref.pixels[i];
-    }
-    const double n = double(ref.pixels.size());
-    return std::sqrt(s / n) / (m / n);
+// CPU seconds of this process (all threads): unlike wall time, hardly affected by the other
+// work on a shared machine.
+double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-int rmse_study(const std::string& file, int reference_spp, int threads) {
+std::string load_average() {
+    std::string s;
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+        char buf[128] = {};
+        if (std::fgets(buf, sizeof buf, f)) s = buf;
+        std::fclose(f);
+    }
+    while (!s.empty() && s.back() == '\n') s.pop_back();
+    return s.empty() ? "?" : s;
+}
+
+double thread_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// The figure of merit on a shared machine: the tracer and bare Embree timed alternately on
+// the calling thread (threads = 1 runs the tiles there), `rounds` times, in thread CPU
+// seconds; the median of the per-round ratios (bare rays/s ÷ tracer rays/s) is robust to the
+// other processes' load, which slows both alike within a round.
+int ratio_study(int rounds) {
+    std::printf("load average at start: %s\n", load_average().c_str());
+    for (int big = 0; big < 2; ++big) {
+        const RenderScene& s = scene(big != 0);
+        RenderOptions o;
+        o.spp = 2;
+        o.threads = 1;
+        const std::vector<RecordedRay> rays = record_rays(s, o, int64_t(s.camera().width()) * s.camera().height() * 2);
+        std::vector<double> ratios, tracer_rate, bare_rate;
+        for (int k = 0; k < rounds; ++k) {
+            double t0 = thread_cpu_seconds();
+            auto r = render(s, o);
+            const double t_tracer = thread_cpu_seconds() - t0;
+            const int64_t n_tracer = r->stats.rays;
+            t0 = thread_cpu_seconds();
+            int hits = 0;
+            for (int rep = 0; rep < 3; ++rep)
+                for (const RecordedRay& q : rays)
+                    hits += q.shadow ? int(s.embree().occluded(q.origin, q.direction, q.t_near, q.t_far))
+                                     : int(s.embree().intersect(q.origin, q.direction, q.t_near, q.t_far).hit);
+            const double t_bare = (thread_cpu_seconds() - t0) / 3;
+            benchmark::DoNotOptimize(hits);
+            tracer_rate.push_back(double(n_tracer) / t_tracer);
+            bare_rate.push_back(double(rays.size()) / t_bare);
+            ratios.push_back(tracer_rate.back() / bare_rate.back());
+        }
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            return v[v.size() / 2];
+        };
+        std::printf("%-26s %zu rays: tracer %.3f M rays/s, bare Embree %.3f M rays/s (CPU-time medians); ratio median %.3f "
+                    "(min %.3f, max %.3f, %d rounds)\n",
+                    big ? "sphere 1M + car + ground" : "sphere + ground", rays.size(), median(tracer_rate) / 1e6,
+                    median(bare_rate) / 1e6, median(ratios), *std::min_element(ratios.begin(), ratios.end()),
+                    *std::max_element(ratios.begin(), ratios.end()), rounds);
+    }
+    std::printf("load average at end: %s\n", load_average().c_str());
+    return 0;
+}
+
+struct TimedRender {
+    RenderResult result;
+    double cpu_s = 0;
+};
+
+TimedRender timed_render(const RenderScene& s, const RenderOptions& o) {
+    const double c0 = cpu_seconds();
+    auto r = render(s, o);
+    const double c1 = cpu_seconds();
+    if (!r) {
+        std::fprintf(stderr, "render failed: %s\n", r.error().to_string().c_str());
+        std::exit(1);
+    }
+    return {std::move(*r), c1 - c0};
+}
+
+// The reference is the mean of two independent halves (seeds 1000 and 2000), so its own noise
+// is measured rather than assumed: E|A − B|² = 2 e_half², and the mean's error is e_half/√2.
+// Each study render's own error is then sqrt(err² − e_ref²), whatever the convergence rate
+// (stratified samples converge faster than 1/sqrt(spp), so a c/sqrt(spp) fit would be wrong).
+// The time to 2 % is interpolated (log-log) between the study points that bracket it.
+int rmse_study(const std::string& file, int reference_spp, int max_spp, int threads, bool stratified) {
     auto desc = read_scene(file);
     if (!desc) {
         std::fprintf(stderr, "%s\n", desc.error().to_string().c_str());
@@ -121,33 +210,48 @@ int rmse_study(const std::string& file, int reference_spp, int threads) {
         std::fprintf(stderr, "%s\n", s.error().to_string().c_str());
         return 1;
     }
+    std::printf("%s: %s samples, load average at start: %s\n", file.c_str(),
+                stratified ? "stratified (PathSampler Sobol')" : "independent (PCG32)", load_average().c_str());
     RenderOptions o;
     o.max_depth = desc->render.max_depth;
     o.rr_depth = desc->render.rr_depth;
     o.threads = threads;
+    o.stratified = stratified;
+    o.spp = reference_spp / 2;
     o.seed = 1000;
-    o.spp = reference_spp;
-    auto ref = render(*s, o);
-    std::printf("reference: %d spp in %.1f s (%s)\n", reference_spp, ref->stats.seconds, ref->stats.to_string().c_str());
-    std::printf("%6s %9s %12s %14s\n", "spp", "time_s", "rel_rmse", "Msamples/s");
-    double sum_c2 = 0, sum_t = 0;
-    int n = 0;
-    for (int spp = 1; spp <= std::max(1, reference_spp / 16); spp *= 2) {
+    const TimedRender a = timed_render(*s, o);
+    o.seed = 2000;
+    const TimedRender b = timed_render(*s, o);
+    HdrImage ref = a.result.image;
+    for (size_t i = 0; i < ref.pixels.size(); ++i) ref.pixels[i] = 0.5f * (a.result.image.pixels[i] + b.result.image.pixels[i]);
+    const double e_ref = bench::relative_rmse(a.result.image, b.result.image) / 2;
+    std::printf("reference: 2 x %d spp, %.1f s wall, %.1f s CPU; its own rel. RMSE %.5f (%s)\n", reference_spp / 2,
+                a.result.stats.seconds + b.result.stats.seconds, a.cpu_s + b.cpu_s, e_ref, a.result.stats.to_string().c_str());
+    std::printf("%6s %9s %9s %12s %12s %14s\n", "spp", "wall_s", "cpu_s", "rel_rmse", "own_rmse", "Msamples/s");
+    std::vector<bench::RmsePoint> wall, cpu;
+    for (int spp = 1; spp <= max_spp; spp *= 2) {
         o.seed = uint64_t(spp);
         o.spp = spp;
-        auto r = render(*s, o);
-        const double e = relative_rmse(r->image, ref->image);
-        std::printf("%6d %9.3f %12.5f %14.3f\n", spp, r->stats.seconds, e,
-                    double(r->stats.camera_samples) / r->stats.seconds / 1e6);
-        // err² = c²/spp + c²/ref_spp: c² from each point; time per spp from each point.
-        sum_c2 += e * e / (1.0 / spp + 1.0 / reference_spp);
-        sum_t += r->stats.seconds / spp;
-        ++n;
+        const TimedRender r = timed_render(*s, o);
+        const double e = bench::relative_rmse(r.result.image, ref);
+        const double own = std::sqrt(std::max(e * e - e_ref * e_ref, 0.0));
+        std::printf("%6d %9.3f %9.3f %12.5f %12.5f %14.3f\n", spp, r.result.stats.seconds, r.cpu_s, e, own,
+                    double(r.result.stats.camera_samples) / r.result.stats.seconds / 1e6);
+        wall.push_back({spp, r.result.stats.seconds, e});
+        cpu.push_back({spp, r.cpu_s, e});
     }
-    const double c = std::sqrt(sum_c2 / n), t_spp = sum_t / n;
-    const double spp_2 = (c / 0.02) * (c / 0.02);
-    std::printf("fit: rel_rmse = %.4f / sqrt(spp); 2 %% at %.1f spp = %.2f s (%.3f s per spp, %d threads)\n", c, spp_2,
-                spp_2 * t_spp, t_spp, ref->stats.threads);
+    // interpolate_seconds_at removes fit.c² / reference_spp from each point: set c so that this
+    // is the measured e_ref².
+    bench::RmseFit share;
+    share.c = e_ref * std::sqrt(double(reference_spp));
+    const auto t_wall = bench::interpolate_seconds_at(wall, share, reference_spp, 0.02);
+    const auto t_cpu = bench::interpolate_seconds_at(cpu, share, reference_spp, 0.02);
+    const int n = a.result.stats.threads;
+    if (t_wall && t_cpu)
+        std::printf("2 %% rel. RMSE: %.2f s wall (%d threads, load average now %s); %.2f s CPU = %.2f s on %d cores\n", *t_wall, n,
+                    load_average().c_str(), *t_cpu, *t_cpu / n, n);
+    else
+        std::printf("2 %% rel. RMSE not bracketed by the study (raise --max-spp)\n");
     return 0;
 }
 
@@ -156,15 +260,23 @@ int rmse_study(const std::string& file, int reference_spp, int threads) {
 
 int main(int argc, char** argv) {
     std::string study;
-    int reference_spp = 1024, threads = 0;
+    int reference_spp = 1024, threads = 0, max_spp = 0, ratio_rounds = 0;
+    bool stratified = true;
     std::vector<char*> rest;
     for (int i = 0; i < argc; ++i) {
         if (std::strncmp(argv[i], "--rmse-study=", 13) == 0) study = argv[i] + 13;
         else if (std::strncmp(argv[i], "--reference-spp=", 16) == 0) reference_spp = std::atoi(argv[i] + 16);
         else if (std::strncmp(argv[i], "--threads=", 10) == 0) threads = std::atoi(argv[i] + 10);
+        else if (std::strncmp(argv[i], "--max-spp=", 10) == 0) max_spp = std::atoi(argv[i] + 10);
+        else if (std::strcmp(argv[i], "--independent") == 0) stratified = false;
+        else if (std::strncmp(argv[i], "--ratio=", 8) == 0) ratio_rounds = std::atoi(argv[i] + 8);
         else rest.push_back(argv[i]);
     }
-    if (!study.empty()) return brdfkit::rmse_study(study, std::max(16, reference_spp), threads);
+    if (ratio_rounds > 0) return brdfkit::ratio_study(ratio_rounds);
+    if (!study.empty()) {
+        reference_spp = std::max(16, reference_spp);
+        return brdfkit::rmse_study(study, reference_spp, max_spp > 0 ? max_spp : reference_spp / 4, threads, stratified);
+    }
     int n = int(rest.size());
     benchmark::Initialize(&n, rest.data());
     benchmark::RunSpecifiedBenchmarks();

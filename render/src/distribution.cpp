@@ -50,25 +50,7 @@ Distribution1D::Distribution1D(std::span<const double> weights) {
 
 Distribution1D::Pick Distribution1D::sample(double u) const {
     BRDFKIT_CHECK(!empty());
-    const double x = u * double(pmf_.size());
-    const size_t i = std::min(size_t(x), pmf_.size() - 1);
-    const double frac = std::clamp(x - double(i), 0.0, std::nextafter(1.0, 0.0));
-    const double t = threshold_[i];
-    int k;
-    double r;
-    if (frac < t) {
-        k = int(i);
-        r = frac / t;
-    } else {
-        k = alias_[i];
-        r = (frac - t) / (1 - t);
-    }
-    if (pmf_[size_t(k)] <= 0) {
-        // Only reachable through rounding at a threshold of exactly 1 − ε: fall back to the
-        // item itself or its alias, whichever has mass.
-        k = pmf_[i] > 0 ? int(i) : alias_[i];
-    }
-    return {k, pmf_[size_t(k)], std::clamp(r, 0.0, std::nextafter(1.0, 0.0))};
+    return alias_sample(*this, pmf_.size(), u);
 }
 
 }  // namespace brdfkit

@@ -7,9 +7,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <numbers>
 
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
 namespace brdfkit {
+
+void* allocate_large_table(size_t bytes) {
+    constexpr size_t kHuge = size_t(2) << 20, kLine = 64;
+    // aligned_alloc needs a size that is a multiple of the alignment.
+    const size_t align = bytes >= kHuge ? kHuge : kLine;
+    const size_t size = std::max<size_t>((bytes + align - 1) / align * align, align);
+    void* p = std::aligned_alloc(align, size);
+    if (!p) throw std::bad_alloc();
+#ifdef __linux__
+    // Advice only: without transparent huge pages (or when refused) it is 4 kB pages as before.
+    if (align == kHuge) (void)madvise(p, size, MADV_HUGEPAGE);
+#endif
+    return p;
+}
+
+void free_large_table(void* p) noexcept { std::free(p); }
 
 namespace {
 constexpr double kPi = std::numbers::pi;
@@ -26,8 +48,12 @@ Rgb Environment::horizontal_irradiance() const {
         if (t0 >= kPi / 2) break;
         const double s0 = std::sin(t0), s1 = std::sin(t1);
         const double w = (2 * kPi / width_) * 0.5 * (s1 * s1 - s0 * s0);
-        for (int x = 0; x < width_; ++x)
-            for (int c = 0; c < 3; ++c) e[c] += w * rgb_[3 * (size_t(y) * size_t(width_) + size_t(x)) + size_t(c)];
+        for (int x = 0; x < width_; ++x) {
+            const Texel& t = texels_[size_t(y) * size_t(width_) + size_t(x)];
+            e[0] += w * t.r;
+            e[1] += w * t.g;
+            e[2] += w * t.b;
+        }
     }
     return {e[0], e[1], e[2]};
 }
@@ -51,9 +77,11 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
     e.rotation_ = rotation_rad;
     e.cos_rot_ = std::cos(rotation_rad);
     e.sin_rot_ = std::sin(rotation_rad);
-    e.rgb_.resize(image.pixel_count() * 3);
+    std::vector<float> rgb(image.pixel_count() * 3);  // scaled
     e.row_solid_angle_.resize(size_t(image.height));
     for (int y = 0; y < image.height; ++y) e.row_solid_angle_[size_t(y)] = equirect_pixel_solid_angle(y, image.width, image.height);
+    e.row_cos_.resize(size_t(image.height) + 1);
+    for (int y = 0; y <= image.height; ++y) e.row_cos_[size_t(y)] = std::cos(kPi * y / image.height);
     std::vector<double> w(image.pixel_count()), wc(image.pixel_count());
     double sum_omega_y = 0, sum[3] = {0, 0, 0};
     for (int y = 0; y < image.height; ++y)
@@ -65,10 +93,10 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
                     return unexpected(ErrorCode::InvalidArgument,
                                       str("environment pixel (", x, ", ", y, ") channel ", c, " is ", v,
                                           "; radiance must be finite and >= 0"));
-                e.rgb_[3 * p + size_t(c)] = float(double(v) * scale);
+                rgb[3 * p + size_t(c)] = float(double(v) * scale);
                 sum[c] += double(v) * scale * e.row_solid_angle_[size_t(y)];
             }
-            const double Y = luminance(e.rgb_[3 * p], e.rgb_[3 * p + 1], e.rgb_[3 * p + 2]);
+            const double Y = luminance(rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]);
             w[p] = Y * e.row_solid_angle_[size_t(y)];
             sum_omega_y += w[p];
         }
@@ -78,13 +106,38 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
     for (int y = 0; y < image.height; ++y)
         for (int x = 0; x < image.width; ++x) {
             const size_t p = size_t(y) * size_t(image.width) + size_t(x);
-            const double Y = luminance(e.rgb_[3 * p], e.rgb_[3 * p + 1], e.rgb_[3 * p + 2]);
+            const double Y = luminance(rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]);
             wc[p] = std::max(Y - mean_y, 0.0) * e.row_solid_angle_[size_t(y)];
             any = any || wc[p] > 0;
         }
-    e.plain_ = Distribution1D(w);
+    e.texels_.resize(image.pixel_count());
+    for (size_t p = 0; p < e.texels_.size(); ++p) {
+        e.texels_[p].r = rgb[3 * p];
+        e.texels_[p].g = rgb[3 * p + 1];
+        e.texels_[p].b = rgb[3 * p + 2];
+    }
+    // Each mode's alias table over its pixels of positive weight (the others can never be
+    // picked); the pmf is the same as over all pixels (the sum of the same non-zero weights).
+    auto build = [&](const std::vector<double>& weights, int mode, BucketVector& out) {
+        std::vector<double> nz;
+        std::vector<uint32_t> pixel;
+        for (size_t p = 0; p < weights.size(); ++p)
+            if (weights[p] > 0) {
+                nz.push_back(weights[p]);
+                pixel.push_back(uint32_t(p));
+            }
+        const Distribution1D d(nz);
+        out.resize(nz.size());
+        for (size_t k = 0; k < nz.size(); ++k) {
+            out[k].threshold = d.threshold(int(k));
+            out[k].pixel = pixel[k];
+            out[k].alias = uint32_t(d.alias(int(k)));
+            e.texels_[pixel[k]].pdf[mode] = d.probability(int(k)) / e.row_solid_angle_[pixel[k] / size_t(image.width)];
+        }
+    };
+    build(w, 0, e.plain_buckets_);
     // A constant map has nothing above its mean: compensation would leave no distribution.
-    e.compensated_ = any ? Distribution1D(wc) : e.plain_;
+    build(any ? wc : w, 1, e.compensated_buckets_);
     if (sum_omega_y <= 0) e.kind_ = Kind::None;  // all black: nothing to sample or see
     return e;
 }
@@ -109,10 +162,9 @@ Rgb Environment::eval_pdf(const Vec3d& dir, EnvSampling mode, double& pdf) const
         case Kind::None: pdf = 0; return {};
         case Kind::Uniform: pdf = 1 / (4 * kPi); return uniform_;
         case Kind::Image: {
-            const int p = pixel_of(dir);
-            pdf = dist(mode).probability(p) / row_solid_angle_[size_t(p / width_)];
-            const size_t k = 3 * size_t(p);
-            return {rgb_[k], rgb_[k + 1], rgb_[k + 2]};
+            const Texel& t = texels_[size_t(pixel_of(dir))];
+            pdf = t.pdf[mode_index(mode)];
+            return {t.r, t.g, t.b};
         }
     }
     pdf = 0;
@@ -124,8 +176,8 @@ Rgb Environment::eval(const Vec3d& dir) const {
         case Kind::None: return {};
         case Kind::Uniform: return uniform_;
         case Kind::Image: {
-            const size_t p = size_t(pixel_of(dir));
-            return {rgb_[3 * p], rgb_[3 * p + 1], rgb_[3 * p + 2]};
+            const Texel& t = texels_[size_t(pixel_of(dir))];
+            return {t.r, t.g, t.b};
         }
     }
     return {};
@@ -137,10 +189,13 @@ std::optional<LightSample> Environment::sample(double u1, double u2, EnvSampling
         const double z = 1 - 2 * u1, r = std::sqrt(std::max(0.0, 1 - z * z)), phi = 2 * kPi * u2;
         return LightSample{{r * std::cos(phi), r * std::sin(phi), z}, uniform_, 1 / (4 * kPi), false};
     }
-    const Distribution1D::Pick pick = dist(mode).sample(u1);
-    const int y = pick.index / width_, x = pick.index % width_;
+    const BucketVector& b = buckets(mode);
+    const Distribution1D::Pick pick =
+        alias_sample(BucketTable{b.data(), texels_.data(), row_solid_angle_.data(), width_, mode_index(mode)}, b.size(), u1);
+    const int pixel = int(b[size_t(pick.index)].pixel);
+    const int y = pixel / width_, x = pixel % width_;
     // Uniform in solid angle within the pixel: cos θ uniform between the row's edges, u uniform.
-    const double c0 = std::cos(kPi * y / height_), c1 = std::cos(kPi * (y + 1) / height_);
+    const double c0 = row_cos_[size_t(y)], c1 = row_cos_[size_t(y) + 1];
     const double cos_t = std::clamp(c0 + pick.remapped * (c1 - c0), -1.0, 1.0);
     const double sin_t = std::sqrt(std::max(0.0, 1 - cos_t * cos_t));
     const double u = (x + u2) / width_;
@@ -149,9 +204,9 @@ std::optional<LightSample> Environment::sample(double u1, double u2, EnvSampling
     s.direction = {sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t};
     // The picked pixel's radiance and density: the direction lies inside it by construction
     // (a neighbour only through rounding within ~1e-16 of an edge).
-    s.pdf = pick.probability / row_solid_angle_[size_t(y)];
-    const size_t k = 3 * size_t(pick.index);
-    s.radiance = {rgb_[k], rgb_[k + 1], rgb_[k + 2]};
+    const Texel& t = texels_[size_t(pixel)];
+    s.pdf = t.pdf[mode_index(mode)];
+    s.radiance = {t.r, t.g, t.b};
     if (!(s.pdf > 0)) return std::nullopt;
     return s;
 }
@@ -161,8 +216,7 @@ double Environment::pdf(const Vec3d& dir, EnvSampling mode) const {
         case Kind::None: return 0;
         case Kind::Uniform: return 1 / (4 * kPi);
         case Kind::Image: {
-            const int p = pixel_of(dir);
-            return dist(mode).probability(p) / row_solid_angle_[size_t(p / width_)];
+            return texels_[size_t(pixel_of(dir))].pdf[mode_index(mode)];
         }
     }
     return 0;

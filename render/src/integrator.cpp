@@ -97,15 +97,17 @@ struct Tracer {
     // (not compensated): this estimator needs a pdf that covers every lit direction. Disc
     // lights' unoccluded share uses the cosine at their centre (an approximation below 1e-5 for
     // the sun's 0.265°).
-    Vec3d shadow_factor(const Vec3d& x, Pcg32& rng) {
+    Vec3d shadow_factor(const Vec3d& x, PathSampler& rng) {
         const double extent = std::max({std::abs(x.x), std::abs(x.y), std::abs(x.z), 1e-3});
         const Vec3d origin{x.x, x.y, x.z + kOffsetUlps * double(FLT_EPSILON) * extent};
         Vec3d blocked{0, 0, 0};
-        const double ue1 = rng.uniform(), ue2 = rng.uniform();
+        double ue1, ue2;
+        rng.next_2d(ue1, ue2);
         if (auto ls = scene.environment().sample(ue1, ue2, EnvSampling::Plain); ls && ls->direction.z > 0 && ls->pdf > 0)
             if (occluded(origin, ls->direction)) blocked += v3(ls->radiance) * (ls->direction.z / ls->pdf);
         for (const DirectionalLight& light : scene.lights()) {
-            const double ul1 = rng.uniform(), ul2 = rng.uniform();
+            double ul1, ul2;
+            rng.next_2d(ul1, ul2);
             const LightSample ls = light.sample(ul1, ul2);
             if (ls.direction.z <= 0 || !occluded(origin, ls.direction)) continue;
             blocked += v3(ls.radiance) * (ls.delta ? ls.direction.z : ls.direction.z / ls.pdf);
@@ -119,7 +121,7 @@ struct Tracer {
     // there (the environment below the horizon: the HDRI's own ground), darkened by the
     // catcher's shadow factor at that point — so a glossy object reflects its own shadow.
     // 1 when the ray does not cross the catcher before `t_max`.
-    Vec3d catcher_transmittance(const Vec3d& o, const Vec3d& d, double t_max, Pcg32& rng) {
+    Vec3d catcher_transmittance(const Vec3d& o, const Vec3d& d, double t_max, PathSampler& rng) {
         const auto& catcher = scene.shadow_catcher();
         double t = 0;
         if (!catcher || !catcher->intersect(o, d, t_max, t)) return {1, 1, 1};
@@ -128,10 +130,21 @@ struct Tracer {
 
     // `catcher_factor` (camera rays): set to the sample's shadow factor when the camera ray sees
     // the catcher; left alone otherwise.
-    Vec3d trace(Vec3d o, Vec3d d, Pcg32& rng, Vec3d* catcher_factor = nullptr) {
+    Vec3d trace(Vec3d o, Vec3d d, PathSampler& rng, Vec3d* catcher_factor = nullptr) {
         Vec3d L{0, 0, 0}, beta{1, 1, 1};
         double brdf_pdf = -1;  // the camera ray
+        const Environment& env = scene.environment();
+        const bool nee = opt.strategy != LightStrategy::BrdfOnly;
         for (int vertex = 1;; ++vertex) {
+            // Before the ray cast, draw this vertex's light-sample numbers and start fetching
+            // the alias bucket they pick, so the cache miss overlaps the traversal (it was the
+            // largest cost outside Embree). The pixel an escaping ray will see is not prefetched:
+            // that costs a miss on every ray, most of which hit something.
+            double ue1 = 0, ue2 = 0;
+            if (nee && vertex <= opt.max_depth) {
+                rng.next_2d(ue1, ue2);
+                env.prefetch_sample(ue1, env_mode);
+            }
             const RayHit hit = intersect(o, d);
             if (const auto& catcher = scene.shadow_catcher()) {
                 double tc = 0;
@@ -191,7 +204,7 @@ struct Tracer {
             const Vec3d origin = p + ng * (kOffsetUlps * double(FLT_EPSILON) * extent);
 
             // Next-event estimation.
-            if (opt.strategy != LightStrategy::BrdfOnly) {
+            if (nee) {
                 auto add_light = [&](const LightSample& ls) {
                     if (dot(ls.direction, ng) <= 0) return;
                     const Vec3d wi_l = frame.to_local(ls.direction);
@@ -209,16 +222,21 @@ struct Tracer {
                     const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, mat.pdf(wo_l, wi_l)) : 1.0;
                     L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * (wi_l.z * w / ls.pdf);
                 };
-                const double ue1 = rng.uniform(), ue2 = rng.uniform();
-                if (auto ls = scene.environment().sample(ue1, ue2, env_mode)) add_light(*ls);
+                if (auto ls = env.sample(ue1, ue2, env_mode)) add_light(*ls);
                 for (const DirectionalLight& light : scene.lights()) {
-                    const double ul1 = rng.uniform(), ul2 = rng.uniform();
+                    double ul1, ul2;
+                    rng.next_2d(ul1, ul2);
                     add_light(light.sample(ul1, ul2));
                 }
             }
 
             // Continue the path by sampling the BRDF.
-            const auto bs = mat.sample(wo_l, rng);
+            BsdfUniforms bu;
+            bu.select = rng.next_1d();
+            rng.next_2d(bu.u1, bu.u2);
+            bu.v1 = rng.uniform();
+            bu.v2 = rng.uniform();
+            const auto bs = mat.sample(wo_l, bu);
             if (!bs) break;
             const Vec3d wi = frame.from_local(bs->wi);
             if (dot(wi, ng) <= 0) break;  // below the geometric surface: would pass through it
@@ -229,11 +247,22 @@ struct Tracer {
             d = wi;
             if (vertex >= opt.rr_depth) {
                 const double q = std::min(0.95, max3(beta));
-                if (rng.uniform() >= q) break;
+                if (rng.next_1d() >= q) break;
                 beta = beta / q;
             }
         }
         return finite3(L) ? L : Vec3d{0, 0, 0};
+    }
+
+    // Camera sample `s` of pixel (x, y): the pixel jitter is the sample's first (stratified)
+    // slot, the path takes the rest. All numbers come from (seed, pixel, s) alone.
+    Vec3d trace_camera_sample(int x, int y, int s, Vec3d* catcher_factor = nullptr) {
+        const PinholeCamera& cam = scene.camera();
+        const uint64_t pix = uint64_t(y) * uint64_t(cam.width()) + uint64_t(x);
+        PathSampler rng(opt.seed, pix, uint64_t(s), opt.stratified);
+        double jx, jy;
+        rng.next_2d(jx, jy);
+        return trace(cam.position(), cam.direction(x + jx, y + jy), rng, catcher_factor);
     }
 };
 
@@ -315,10 +344,8 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
                             double acc_y2 = 0;
                             int hits = 0;
                             for (int s = s0; s < s1; ++s) {
-                                Pcg32 rng = Pcg32::for_sample(options.seed, pix, uint64_t(s));
-                                const double jx = rng.uniform(), jy = rng.uniform();
                                 Vec3d shadow{-1, -1, -1};
-                                const Vec3d L = tracer.trace(cam.position(), cam.direction(x + jx, y + jy), rng, &shadow);
+                                const Vec3d L = tracer.trace_camera_sample(x, y, s, &shadow);
                                 acc += L;
                                 acc_y2 += lum(L) * lum(L);
                                 if (shadow.x != -1) {
@@ -412,9 +439,7 @@ std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptio
     const int64_t n = int64_t(cam.width()) * cam.height();
     for (int64_t k = 0; k < max_samples; ++k) {
         const int64_t pix = k % n, s = k / n;
-        Pcg32 rng = Pcg32::for_sample(options.seed, uint64_t(pix), uint64_t(s));
-        const double jx = rng.uniform(), jy = rng.uniform();
-        tracer.trace(cam.position(), cam.direction(double(pix % cam.width()) + jx, double(pix / cam.width()) + jy), rng);
+        tracer.trace_camera_sample(int(pix % cam.width()), int(pix / cam.width()), int(s));
     }
     return out;
 }

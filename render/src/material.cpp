@@ -54,9 +54,10 @@ class AnalyticMaterial final : public Material {
         return brdf_->eval(wi, wo);
     }
 
-    std::optional<BsdfSample> sample(const Vec3d& wo, Pcg32& rng) const override {
+    using Material::sample;
+    std::optional<BsdfSample> sample(const Vec3d& wo, const BsdfUniforms& uniforms) const override {
         const std::array<Lobe, 3> lobes = lobes_for(wo);
-        const double u = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+        const double u = uniforms.select, u1 = uniforms.u1, u2 = uniforms.u2;
         // The lobe whose CDF interval holds u; the last lobe with weight catches rounding.
         const Lobe* chosen = nullptr;
         double acc = 0;
@@ -127,9 +128,11 @@ class TableMaterial final : public Material {
         return {v[0], v[1], v[2]};
     }
 
-    std::optional<BsdfSample> sample(const Vec3d& wo, Pcg32& rng) const override {
-        const double u = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
-        const Vec3d wi = u < kCosineShare ? sample_cosine(u2, u3) : sampler_.sample(wo, u0, u1, u2, u3);
+    using Material::sample;
+    std::optional<BsdfSample> sample(const Vec3d& wo, const BsdfUniforms& u) const override {
+        // The stratified pair places the cosine direction, or picks the table cell and the
+        // position in ϑ within it; the slice and φ within the cell take the extra pair.
+        const Vec3d wi = u.select < kCosineShare ? sample_cosine(u.u1, u.u2) : sampler_.sample(wo, u.v1, u.u1, u.u2, u.v2);
         if (wi.z <= 0) return std::nullopt;
         const double p = pdf(wo, wi);
         if (!(p > 0) || !std::isfinite(p)) return std::nullopt;

@@ -275,6 +275,49 @@ TEST(Integrator, NeeAndBrdfSamplingAgreeOnADisc) {
         }
 }
 
+TEST(Integrator, StratifiedSamplesConvergeToTheSameImageWithLessNoise) {
+    // PathSampler's Sobol' slots (RenderOptions::stratified, the default) against independent
+    // PCG32 numbers on a Lambert sphere and ground under the smooth sky with a disc light:
+    // the two agree within noise (no bias), and at equal spp the stratified render's RMS error
+    // against a 2048-spp independent reference is clearly lower.
+    auto env = Environment::from_image(smooth_sky(128, 64), 0.0, 1.0);
+    ASSERT_TRUE(env);
+    const PinholeCamera cam({0, -4, 1.6}, {0, 0, 0.5}, {0, 0, 1}, 0.55, 32, 32);
+    std::vector<std::pair<TriangleMesh, std::shared_ptr<const Material>>> objects;
+    objects.emplace_back(translated(make_sphere(0.6, 96), {0, 0, 0.6}), make_lambert_material({0.8, 0.8, 0.8}));
+    objects.emplace_back(make_plane(20, 20), make_lambert_material({0.5, 0.5, 0.5}));
+    RenderScene s = make_scene(std::move(objects), std::move(*env), cam,
+                               {DirectionalLight(direction_from_elevation_azimuth(0.6, -2.0), {5, 5, 5}, 2 * kPi / 180)});
+    RenderOptions o;
+    o.keep_variance = true;
+    o.stratified = false;
+    o.spp = 2048;
+    o.seed = 100;
+    const RenderResult ref = render_ok(s, o);
+    o.spp = 256;
+    o.stratified = true;
+    o.seed = 101;
+    const RenderResult strat = render_ok(s, o);
+    expect_same_within_noise(strat, ref, "stratified vs independent");
+    auto rms = [&](const RenderResult& r) {
+        double e = 0;
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x) e += std::pow(lum(r.image, x, y) - lum(ref.image, x, y), 2);
+        return std::sqrt(e / (32 * 32));
+    };
+    for (int spp : {16, 64}) {
+        o.spp = spp;
+        double e[2];
+        for (bool stratified : {false, true}) {
+            o.stratified = stratified;
+            o.seed = 200 + uint64_t(spp) + (stratified ? 1 : 0);
+            e[stratified] = rms(render_ok(s, o));
+        }
+        std::printf("[ stratified vs independent, %3d spp ] RMSE %.5f vs %.5f (ratio %.3f)\n", spp, e[1], e[0], e[1] / e[0]);
+        EXPECT_LT(e[1], 0.85 * e[0]) << spp << " spp";
+    }
+}
+
 TEST(Integrator, SameImageForASeedAtAnyThreadCountAndTileSize) {
     auto env = Environment::from_image(smooth_sky(64, 32), 0.0, 1.0);
     ASSERT_TRUE(env);

@@ -24,6 +24,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -478,6 +479,192 @@ TEST(EnvironmentSampling, DirectionalDiscIsUniformOverItsSolidAngle) {
     }
     EXPECT_NEAR(e / n, 1000, 1e-6 * 1000);
     EXPECT_EQ(sun.pdf(direction_from_elevation_azimuth(0.4, 1.1)), 0);
+}
+
+// --- PathSampler (rng.h): stratification across samples, independence within a sample -------
+
+TEST(PathSampler, EverySlotIsA02NetOverThePowerOfTwoPrefixes) {
+    // For m = 8 and 10, the first 2^m samples of a pixel put exactly one point of a 2D slot in
+    // every cell of each 2^a × 2^(m−a) grid (a (0, m, 2)-net), in every slot — also when the
+    // slot follows a 1D slot — and a 1D slot puts exactly one point in each of 2^m intervals.
+    for (int m : {8, 10}) {
+        const int n = 1 << m;
+        for (uint64_t pixel : {0ull, 12345ull}) {
+            std::vector<std::array<double, 5>> pts(static_cast<size_t>(n));
+            for (int s = 0; s < n; ++s) {
+                PathSampler ps(7, pixel, uint64_t(s));
+                auto& p = pts[size_t(s)];
+                ps.next_2d(p[0], p[1]);
+                p[2] = ps.next_1d();
+                ps.next_2d(p[3], p[4]);
+            }
+            for (int a = 0; a <= m; ++a) {
+                const int nx = 1 << a, ny = 1 << (m - a);
+                for (int pair : {0, 3}) {
+                    std::vector<int> count(size_t(n), 0);
+                    for (const auto& p : pts) ++count[size_t(int(p[size_t(pair)] * nx) * ny + int(p[size_t(pair) + 1] * ny))];
+                    EXPECT_EQ(*std::min_element(count.begin(), count.end()), 1) << "m " << m << " a " << a << " slot " << pair;
+                    EXPECT_EQ(*std::max_element(count.begin(), count.end()), 1) << "m " << m << " a " << a << " slot " << pair;
+                }
+            }
+            std::vector<int> count(size_t(n), 0);
+            for (const auto& p : pts) ++count[size_t(p[2] * n)];
+            EXPECT_EQ(*std::max_element(count.begin(), count.end()), 1) << "1D slot, m " << m;
+        }
+    }
+}
+
+TEST(PathSampler, OneSampleIsIidUniformAcrossPixelsAndSlots) {
+    // For a fixed sample index, over many pixels: each of the first 20 slots (past
+    // kSobolSlots, too) is uniform (chi-square over 64 bins), slots are uncorrelated with each
+    // other and with the second coordinate of their pair, and the low bits below Sobol's 32
+    // are filled (the values resolve probabilities far below 2^-32).
+    const int pixels = 65536, bins = 64, slots = 20;
+    for (uint64_t sample : {0ull, 5ull, 1000ull}) {
+        std::vector<std::vector<double>> v(slots, std::vector<double>(size_t(pixels)));
+        int fine = 0;
+        for (int p = 0; p < pixels; ++p) {
+            PathSampler ps(3, uint64_t(p), sample);
+            for (int k = 0; k < slots; k += 2) ps.next_2d(v[size_t(k)][size_t(p)], v[size_t(k) + 1][size_t(p)]);
+            const double x = v[0][size_t(p)] * 0x1.0p32;
+            fine += x != std::floor(x);
+        }
+        EXPECT_GT(fine, pixels * 0.99) << "low bits must be random";
+        for (int k = 0; k < slots; ++k) {
+            std::vector<double> obs(size_t(bins), 0.0), exp(size_t(bins), double(pixels) / bins);
+            for (double x : v[size_t(k)]) {
+                ASSERT_GE(x, 0.0);
+                ASSERT_LT(x, 1.0);
+                obs[size_t(x * bins)] += 1;
+            }
+            const ChiSquare r = chi_square(obs, exp, pixels);
+            EXPECT_GT(r.p_value, kSignificance) << "slot dimension " << k << " sample " << sample;
+        }
+        // |correlation| of independent uniforms is ~N(0, 1/N): 5 / sqrt(N) is a 5-sigma bound.
+        for (int k = 0; k + 1 < slots; ++k) {
+            double sxy = 0;
+            for (int p = 0; p < pixels; ++p) sxy += (v[size_t(k)][size_t(p)] - 0.5) * (v[size_t(k) + 1][size_t(p)] - 0.5);
+            const double corr = sxy / pixels * 12;
+            EXPECT_LT(std::abs(corr), 5 / std::sqrt(double(pixels))) << "dimensions " << k << ", " << k + 1;
+        }
+    }
+}
+
+TEST(PathSampler, ADiscontinuousIntegrandIsNoNoisierThanWithIndependentSamples) {
+    // An alias table's pick is a discontinuous function of u1 at the scale of its buckets:
+    // f(u1, u2) = a pseudo-random value per bucket of 1/8192 (and u2 within it). Scrambled nets
+    // must not be worse than independent samples here (Owen 1997: at most a small constant;
+    // in practice about 1). Without the coordinates' own scrambles — the index shuffle alone —
+    // all samples of a pixel share the offset within their strata and this ratio was ~6.
+    auto f = [](double u1, double u2) {
+        const uint64_t bucket = uint64_t(u1 * 8192);
+        const double v = double(mix64(bucket) >> 11) * 0x1.0p-53;
+        return v < 0.2 ? 10 * u2 : v;
+    };
+    const int pixels = 4000, spp = 64;
+    double var[2] = {0, 0};
+    for (bool stratified : {false, true})
+        for (int slot_before : {0, 1}) {
+            double sum = 0, sum2 = 0;
+            for (int p = 0; p < pixels; ++p) {
+                double m = 0;
+                for (int s = 0; s < spp; ++s) {
+                    PathSampler ps(5, uint64_t(p), uint64_t(s), stratified);
+                    double a, b;
+                    if (slot_before) ps.next_2d(a, b);
+                    ps.next_2d(a, b);
+                    m += f(a, b);
+                }
+                m /= spp;
+                sum += m;
+                sum2 += m * m;
+            }
+            const double mean = sum / pixels;
+            var[stratified] = sum2 / pixels - mean * mean;
+            if (stratified) {
+                std::printf("[ path sampler, bucketed integrand, slot %d ] variance ratio stratified / independent %.3f\n",
+                            slot_before, var[1] / var[0]);
+                EXPECT_LT(var[1] / var[0], 1.25) << "slot " << slot_before;
+            }
+        }
+    // The 1D slot: within the 64 strata of 64 samples the offsets differ (uniform: sd 0.29).
+    for (uint64_t pixel : {1ull, 99ull}) {
+        double s1 = 0, s2 = 0;
+        for (int s = 0; s < 64; ++s) {
+            PathSampler ps(5, pixel, uint64_t(s));
+            const double x = ps.next_1d() * 64, frac = x - std::floor(x);
+            s1 += frac;
+            s2 += frac * frac;
+        }
+        EXPECT_GT(std::sqrt(s2 / 64 - (s1 / 64) * (s1 / 64)), 0.2) << "pixel " << pixel;
+    }
+}
+
+TEST(PathSampler, SobolDimensionOneTablesMatchTheBitLoop) {
+    Pcg32 rng(17, 3);
+    for (int i = 0; i < 100000; ++i) {
+        const uint32_t x = rng.next_u32();
+        ASSERT_EQ(sobol_dimension1_fast(x), sobol_dimension1(x)) << x;
+    }
+    // The first points of dimension 1: 0, 1/2, 3/4, 1/4 (Joe & Kuo's second dimension).
+    EXPECT_EQ(sobol_dimension1(1), 0x80000000u);
+    EXPECT_EQ(sobol_dimension1(2), 0xc0000000u);
+    EXPECT_EQ(sobol_dimension1(3), 0x40000000u);
+}
+
+TEST(PathSampler, UnstratifiedIsThePcgStreamAndEverythingDependsOnlyOnItsInputs) {
+    PathSampler a(9, 77, 3, false);
+    Pcg32 r = Pcg32::for_sample(9, 77, 3);
+    for (int i = 0; i < 10; ++i) EXPECT_EQ(a.next_1d(), r.uniform());
+    double x, y;
+    a.next_2d(x, y);
+    EXPECT_EQ(x, r.uniform());
+    EXPECT_EQ(y, r.uniform());
+    PathSampler b(9, 77, 3), c(9, 77, 3), d(9, 78, 3), e(10, 77, 3);
+    const double vb = b.next_1d(), vc = c.next_1d();
+    EXPECT_EQ(vb, vc);
+    EXPECT_NE(vb, d.next_1d());
+    EXPECT_NE(vb, e.next_1d());
+}
+
+TEST(PathSampler, StratifiedEstimatesAreUnbiasedAndLessNoisy) {
+    // The irradiance-like integral I = ∫∫ f(u1, u2) of a smooth function with a kink (the
+    // cosine-weighted visibility of a half-plane occluder): per "pixel" 64 samples; over 4000
+    // pixels the stratified means average to I (unbiased) and their spread is far below the
+    // independent one (the reason the tracer uses them).
+    auto f = [](double u1, double u2) {
+        const double r = std::sqrt(u1), phi = 2 * kPi * u2;
+        return r * std::cos(phi) > 0.3 ? 0.0 : 1.0 + r * std::sin(phi);
+    };
+    // Exact: the disc area outside the chord x > 0.3 (the sin term integrates to 0 by symmetry),
+    // over π: the cosine-sampled measure.
+    const double c = 0.3, exact = 1 - (std::acos(c) - c * std::sqrt(1 - c * c)) / kPi;
+    const int pixels = 4000, spp = 64;
+    double sd_of[2] = {0, 0};
+    for (bool stratified : {true, false}) {
+        double sum = 0, sum2 = 0;
+        for (int p = 0; p < pixels; ++p) {
+            double m = 0;
+            for (int s = 0; s < spp; ++s) {
+                PathSampler ps(1, uint64_t(p), uint64_t(s), stratified);
+                (void)ps.next_1d();  // a slot before, as the tracer's camera jitter
+                double u1, u2;
+                ps.next_2d(u1, u2);
+                m += f(u1, u2);
+            }
+            m /= spp;
+            sum += m;
+            sum2 += m * m;
+        }
+        const double mean = sum / pixels, sd = std::sqrt(std::max(0.0, sum2 / pixels - mean * mean));
+        std::printf("[ path sampler %-12s ] mean %.5f (exact %.5f), per-pixel sd %.5f\n",
+                    stratified ? "stratified" : "independent", mean, exact, sd);
+        EXPECT_NEAR(mean, exact, 4.5 * sd / std::sqrt(double(pixels)));
+        sd_of[stratified] = sd;
+    }
+    // A kinked 2D integrand converges as ~spp^-0.75 with scrambled nets: at 64 spp the
+    // standard deviation is about a third of the independent one.
+    EXPECT_LT(sd_of[1], 0.5 * sd_of[0]) << "stratification must cut the noise";
 }
 
 }  // namespace

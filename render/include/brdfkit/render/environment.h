@@ -18,12 +18,33 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/render/distribution.h>
 
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 
 namespace brdfkit {
 
 enum class EnvSampling { Plain, Compensated };
+
+// Storage for large tables read at random addresses (the environment's per-pixel records):
+// 2 MB-aligned and, on Linux, advised for transparent huge pages (MADV_HUGEPAGE), so a random
+// lookup misses the cache but not also the TLB — with 4 kB pages every lookup into a 16 MB table
+// was a page walk, which not even a prefetch hides. Throws std::bad_alloc like operator new.
+void* allocate_large_table(size_t bytes);
+void free_large_table(void* p) noexcept;
+template <class T>
+struct LargeTableAllocator {
+    using value_type = T;
+    LargeTableAllocator() = default;
+    template <class U>
+    LargeTableAllocator(const LargeTableAllocator<U>&) noexcept {}
+    T* allocate(size_t n) { return static_cast<T*>(allocate_large_table(n * sizeof(T))); }
+    void deallocate(T* p, size_t) noexcept { free_large_table(p); }
+    template <class U>
+    bool operator==(const LargeTableAllocator<U>&) const noexcept { return true; }
+};
 
 struct LightSample {
     Vec3d direction;   // unit, toward the light
@@ -52,6 +73,13 @@ class Environment {
     double pdf(const Vec3d& dir, EnvSampling mode) const;
     // eval() and pdf() with one lookup (what a BRDF-sampled ray that escapes needs).
     Rgb eval_pdf(const Vec3d& dir, EnvSampling mode, double& pdf) const;
+    // A prefetch hint, for a caller that can overlap the memory latency of a sample with other
+    // work (the path tracer casts its ray meanwhile): fetches the alias bucket that
+    // sample(u1, ·, mode) reads first, at a random place in a table of up to 16 bytes a pixel.
+    void prefetch_sample(double u1, EnvSampling mode) const {
+        const BucketVector& b = buckets(mode);
+        prefetch(b.data() + size_t(u1 * double(b.size())));  // at most one past the end: cannot fault
+    }
     // Mean radiance over the sphere (for tests and logs).
     Rgb mean_radiance() const;
     // Irradiance on an upward-facing surface (normal +z) from the upper hemisphere, W/m² for
@@ -61,18 +89,63 @@ class Environment {
     std::string to_string() const;
 
   private:
+    // One pixel of the map in one aligned 32-byte record: its radiance and the solid-angle
+    // density of each sampling mode (P / Ω_row), so a lookup — eval_pdf(), what every escaped
+    // BRDF-sampled ray needs — reads one cache line. (As separate arrays, 6 MB of radiance and
+    // 4 MB of pmf per mode for a 1k map, it read two.)
+    struct alignas(32) Texel {
+        float r = 0, g = 0, b = 0;
+        float unused = 0;
+        double pdf[2] = {0, 0};  // [EnvSampling::Plain], [EnvSampling::Compensated]
+    };
+    static_assert(sizeof(Texel) == 32);
+    // The alias table of one mode over the pixels it can pick (weight > 0) only — under MIS
+    // compensation that is the part of the map brighter than its mean (for syferfontein a few
+    // per cent of the pixels), so the table a light sample reads at a random place is a small
+    // fraction of the map and mostly stays in cache; 16 bytes a bucket.
+    struct Bucket {
+        double threshold = 1;  // keep this bucket's pixel when the fraction of u·n is below this
+        uint32_t pixel = 0;    // the bucket's own pixel
+        uint32_t alias = 0;    // the bucket whose pixel is taken otherwise
+    };
+    struct BucketTable {  // the view alias_sample() (distribution.h) reads
+        const Bucket* b;
+        const Texel* t;
+        const double* omega;  // per pixel row
+        int width, mode;
+        double threshold(int i) const { return b[i].threshold; }
+        int alias(int i) const { return int(b[i].alias); }
+        double probability(int i) const {
+            const uint32_t p = b[i].pixel;
+            return t[p].pdf[mode] * omega[p / uint32_t(width)];
+        }
+    };
+
     enum class Kind { None, Uniform, Image };
     Kind kind_ = Kind::None;
     Rgb uniform_;
     int width_ = 0, height_ = 0;
-    std::vector<float> rgb_;  // scaled, width·height·3
     double rotation_ = 0, cos_rot_ = 1, sin_rot_ = 0;
     std::vector<double> row_solid_angle_;
-    Distribution1D plain_, compensated_;
+    std::vector<double> row_cos_;              // cos θ at the row edges, height + 1
+    using TexelVector = std::vector<Texel, LargeTableAllocator<Texel>>;
+    using BucketVector = std::vector<Bucket, LargeTableAllocator<Bucket>>;
+    TexelVector texels_;                         // width·height
+    BucketVector plain_buckets_, compensated_buckets_;
     Rgb mean_;
 
     int pixel_of(const Vec3d& dir) const;
-    const Distribution1D& dist(EnvSampling mode) const { return mode == EnvSampling::Plain ? plain_ : compensated_; }
+    // A hint that cannot be optimised away: GCC 12 deletes __builtin_prefetch in some
+    // conditional blocks (it counts as having no effect), so x86-64 issues the instruction.
+    static void prefetch(const void* p) {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+        asm volatile("prefetcht0 (%0)" : : "r"(p));
+#else
+        __builtin_prefetch(p, 0, 3);
+#endif
+    }
+    const BucketVector& buckets(EnvSampling mode) const { return mode == EnvSampling::Plain ? plain_buckets_ : compensated_buckets_; }
+    static int mode_index(EnvSampling mode) { return mode == EnvSampling::Plain ? 0 : 1; }
 };
 
 // A distant light: a delta direction (angular_radius 0) or a uniform disc. `irradiance` is

@@ -14,9 +14,10 @@
 // Rays leaving objects that reach the catcher see the environment × that factor (see
 // Tracer::catcher_transmittance).
 //
-// Determinism: sample s of pixel p draws from Pcg32::for_sample(seed, p, s); the image for a
-// seed and sample count is identical at any thread count, tile size or pass split (also with
-// a time budget, which only decides how many samples there are).
+// Determinism: sample s of pixel p draws from PathSampler(seed, p, s) (rng.h: Owen-scrambled
+// Sobol' slots for the first dimensions, PCG32 after them); the image for a seed and sample
+// count is identical at any thread count, tile size or pass split (also with a time budget,
+// which only decides how many samples there are).
 #pragma once
 #include <brdfkit/core/progress.h>
 #include <brdfkit/core/result.h>
@@ -43,6 +44,7 @@ struct RenderOptions {
     LightStrategy strategy = LightStrategy::Mis;
     bool env_compensation = true; // MIS compensation of the environment sampler (Mis only)
     bool keep_variance = false;   // also return the per-pixel variance of the mean luminance
+    bool stratified = true;       // PathSampler's Sobol' slots; false: independent PCG32 numbers only
     int tile_size = 16;
 };
 

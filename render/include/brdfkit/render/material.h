@@ -33,6 +33,15 @@ struct BsdfSample {
     double pdf = 0;  // solid-angle density of the sampler at ωi, > 0
 };
 
+// The uniforms in [0, 1) one BRDF sample consumes: `select` picks a lobe (or strategy), (u1, u2)
+// place the direction — the pair the path tracer stratifies (PathSampler) — and (v1, v2) are
+// extra dimensions some samplers need (the tabulated sampler's slice and in-cell position).
+struct BsdfUniforms {
+    double select = 0;
+    double u1 = 0, u2 = 0;
+    double v1 = 0, v2 = 0;
+};
+
 class Material {
   public:
     virtual ~Material() = default;
@@ -40,7 +49,17 @@ class Material {
     virtual Rgb eval(const Vec3d& wi, const Vec3d& wo) const = 0;
     // A direction ωi for the given ωo (z > 0); nullopt when the sampled direction is at or below
     // the horizon (the sampler's mass there is lost, which keeps the estimator unbiased).
-    virtual std::optional<BsdfSample> sample(const Vec3d& wo, Pcg32& rng) const = 0;
+    virtual std::optional<BsdfSample> sample(const Vec3d& wo, const BsdfUniforms& u) const = 0;
+    // The same with the five uniforms drawn from `rng` (select, u1, u2, v1, v2 in that order).
+    std::optional<BsdfSample> sample(const Vec3d& wo, Pcg32& rng) const {
+        BsdfUniforms u;
+        u.select = rng.uniform();
+        u.u1 = rng.uniform();
+        u.u2 = rng.uniform();
+        u.v1 = rng.uniform();
+        u.v2 = rng.uniform();
+        return sample(wo, u);
+    }
     // Density of sample() at ωi given ωo (over the whole sphere; it integrates to 1).
     virtual double pdf(const Vec3d& wo, const Vec3d& wi) const = 0;
     virtual std::string to_string() const = 0;
