@@ -11,6 +11,9 @@ endif()
 
 option(BRDFKIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery)" OFF)
 option(BRDFKIT_WERROR "Treat warnings in brdfkit's own code as errors" ON)
+# libFuzzer targets (fuzz/, docs/fuzzing.md; clang only): builds core, data_formats and
+# acquisition instrumented for libFuzzer + ASan + UBSan and the fuzzers, nothing else.
+option(BRDFKIT_FUZZ "Build the libFuzzer targets in fuzz/ (clang; skips tests, bench, cli, render, fitting)" OFF)
 
 # The shared reference data (HDRIs, measured BRDFs, CIE tables) lives beside the checkout.
 set(BRDFKIT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -18,6 +21,17 @@ set(BRDFKIT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
 
 if(BRDFKIT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
+if(BRDFKIT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BRDFKIT_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # The libraries get coverage instrumentation without libFuzzer's main; the fuzz executables
+  # add -fsanitize=fuzzer at link time (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
@@ -30,9 +44,13 @@ include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(data_formats)
 add_subdirectory(acquisition)
-add_subdirectory(fitting)
-add_subdirectory(render)
-add_subdirectory(report)
-add_subdirectory(cli)
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(BRDFKIT_FUZZ)
+  add_subdirectory(fuzz)
+else()
+  add_subdirectory(fitting)
+  add_subdirectory(render)
+  add_subdirectory(report)
+  add_subdirectory(cli)
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()

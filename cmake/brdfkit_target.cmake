@@ -2,7 +2,8 @@
 # through their imported targets, so -Werror never fires on code we do not own.
 # No -ffast-math anywhere: radiometric code relies on IEEE NaN/Inf semantics and exact rounding.
 function(brdfkit_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
+  # -Wshadow=local is GCC-only; clang (the fuzz build, fuzz/) has no local-only variant.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>
                          -Wnon-virtual-dtor -Wno-missing-field-initializers)
   if(BRDFKIT_WERROR)
     target_compile_options(${target} PRIVATE -Werror)

@@ -290,6 +290,7 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
     auto malformed = [&](const std::string& what) {
         return unexpected(ErrorCode::Malformed, file + ": " + what);
     };
+    if (bytes.empty()) return malformed("empty file, not a brdfkit table");
     if (bytes.size() < 16) {
         if (std::memcmp(bytes.data(), kMagic, std::min<size_t>(8, bytes.size())) != 0)
             return malformed("not a brdfkit table (bad magic)");
@@ -298,6 +299,10 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
     }
     if (!looks_like_brdf_table(bytes)) return malformed("not a brdfkit table (bad magic)");
     const uint32_t version = get<uint32_t>(bytes, 8);
+    if (version != kVersion && __builtin_bswap32(version) == kVersion)
+        return unexpected(ErrorCode::Unsupported,
+                          file + ": table format version field reads " + std::to_string(version) +
+                              ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
     if (version != kVersion)
         return unexpected(ErrorCode::Unsupported, file + ": table format version " +
                                                       std::to_string(version) + ", this build reads version " +
@@ -312,7 +317,9 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
                          " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
     nlohmann::json header = nlohmann::json::parse(bytes.substr(16, header_len), nullptr, false);
     if (header.is_discarded() || !header.is_object()) return malformed("header is not a JSON object");
-    if (header.value("format", "") != "brdfkit-table") return malformed("header 'format' is not 'brdfkit-table'");
+    // Not header.value("format", ""): nlohmann throws type_error when "format" holds a non-string.
+    if (!header.contains("format") || header["format"] != "brdfkit-table")
+        return malformed("header 'format' is not 'brdfkit-table'");
     if (header.contains("units") && header["units"] != "1/sr")
         return unexpected(ErrorCode::Unsupported, file + ": units " + header["units"].dump() + ", expected \"1/sr\"");
 

@@ -157,6 +157,15 @@ std::string attribute_line(const std::string& name, const Imf::Attribute& a) {
 int64_t box_width(const Imath::Box2i& b) { return int64_t(b.max.x) - b.min.x + 1; }
 int64_t box_height(const Imath::Box2i& b) { return int64_t(b.max.y) - b.min.y + 1; }
 
+// The image buffer grows only as pixel data decodes (never from the header alone): before a
+// decoded block is copied in, rows up to the block's last one are allocated (zero-filled: display
+// rows above the data window come with the first block). decode_exr allocates the rows below the
+// data window after all data have decoded. `rows` counts from the display window's top.
+void grow_rows(HdrImage& image, int64_t rows) {
+    const size_t need = size_t(rows) * size_t(image.width) * size_t(image.channels);
+    if (image.pixels.size() < need) image.pixels.resize(need, 0.0f);
+}
+
 // Reads rows [y0, y1] of the data window intersected with the display window into `image`, in
 // blocks of rows so that a data window wider than the display window never costs more than
 // one block of temporary memory.
@@ -181,6 +190,7 @@ void read_channels(Imf::InputFile& in, const Imath::Box2i& dw, const Imath::Box2
         }
         in.setFrameBuffer(fb);
         in.readPixels(by, ey);
+        grow_rows(image, int64_t(ey) - disp.min.y + 1);
         for (int y = by; y <= ey; ++y) {
             const float* row = block.data() + size_t(y - by) * size_t(dw_w) * size_t(nch);
             for (int x = x0; x <= x1; ++x) {
@@ -216,6 +226,7 @@ void read_luminance_chroma(Imf::IStream& stream, const Imath::Box2i& dw, const I
                                   intptr_t(sizeof(Imf::Rgba));
         in.setFrameBuffer(reinterpret_cast<Imf::Rgba*>(base), 1, size_t(dw_w));
         in.readPixels(by, ey);
+        grow_rows(image, int64_t(ey) - disp.min.y + 1);
         for (int y = by; y <= ey; ++y)
             for (int x = x0; x <= x1; ++x) {
                 const Imf::Rgba& p = block[size_t(y - by) * size_t(dw_w) + size_t(x - dw.min.x)];
@@ -228,13 +239,130 @@ void read_luminance_chroma(Imf::IStream& stream, const Imath::Box2i& dw, const I
     }
 }
 
+// The value size of the attribute types OpenEXR reads with a fixed length; -1 for the others.
+int fixed_attribute_size(const std::string& type) {
+    struct Fixed {
+        const char* type;
+        int size;
+    };
+    static constexpr Fixed kFixed[] = {
+        {"box2i", 16},   {"box2f", 16},        {"v2i", 8},      {"v2f", 8},          {"v2d", 16},
+        {"v3i", 12},     {"v3f", 12},          {"v3d", 24},     {"int", 4},          {"float", 4},
+        {"double", 8},   {"compression", 1},   {"lineOrder", 1}, {"envmap", 1},      {"deepImageState", 1},
+        {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8}, {"rational", 8},    {"m33f", 36},
+        {"m33d", 72},    {"m44f", 64},         {"m44d", 128},   {"tiledesc", 9},
+    };
+    for (const Fixed& f : kFixed)
+        if (type == f.type) return f.size;
+    return -1;
+}
+
+// Walks the header(s) before OpenEXR sees them: every attribute's declared size must fit in the
+// bytes that follow it, and a tiled part must leave room for its level-0 tile offset table
+// (8 bytes per tile). OpenEXR 3.1 allocates an attribute's value from its size field before
+// reading it (fuzz finding: a 1.5 KB file asked for 1.8 GB, 12 s of zero-filling) and sizes tile
+// offset tables from the windows; after this walk both are bounded by the file's size.
+// Returns an empty string when the header is plausible, else what is wrong.
+std::string check_exr_header_fits(std::string_view bytes) {
+    if (bytes.size() < 8) return "truncated: " + std::to_string(bytes.size()) + " bytes, no version field";
+    uint32_t version;
+    std::memcpy(&version, bytes.data() + 4, 4);
+    const bool multipart = (version & 0x1000) != 0;
+    const size_t max_name = (version & 0x400) ? 256 : 32;  // long-names flag
+    size_t pos = 8;
+    auto read_cstr = [&](std::string& out) {
+        const size_t end = bytes.find('\0', pos);
+        if (end == std::string_view::npos || end - pos >= max_name) return false;
+        out.assign(bytes.substr(pos, end - pos));
+        pos = end + 1;
+        return true;
+    };
+    for (int part = 0;; ++part) {
+        if (pos >= bytes.size()) return "truncated: the file ends inside header " + std::to_string(part);
+        if (bytes[pos] == '\0') {  // end of this header (single part) or of the header list
+            ++pos;
+            if (!multipart || part > 0) break;
+            return "multi-part file with an empty first header";
+        }
+        int64_t data_w = 0, data_h = 0, tile_w = 0, tile_h = 0;
+        while (pos < bytes.size() && bytes[pos] != '\0') {
+            std::string name, type;
+            if (!read_cstr(name) || !read_cstr(type)) return "header " + std::to_string(part) + ": unterminated attribute name or type";
+            if (bytes.size() - pos < 4) return "truncated inside attribute '" + name + "'";
+            int32_t size;
+            std::memcpy(&size, bytes.data() + pos, 4);
+            pos += 4;
+            if (size < 0 || size_t(size) > bytes.size() - pos)
+                return "attribute '" + name + "' (" + type + ") claims " + std::to_string(size) + " bytes, the file holds " +
+                       std::to_string(bytes.size() - pos) + " more";
+            const char* v = bytes.data() + pos;
+            // OpenEXR reads fixed-size types by their own size, a channel list up to its empty
+            // name and a preview by its width and height, not by the size field: any mismatch
+            // would desynchronise this walk from the library's, so it is refused.
+            if (const int fixed = fixed_attribute_size(type); fixed >= 0 && size != fixed)
+                return "attribute '" + name + "' of type " + type + " has size " + std::to_string(size) +
+                       ", expected " + std::to_string(fixed);
+            if (type == "chlist") {
+                size_t at = 0;
+                for (;;) {
+                    const size_t end = std::string_view(v, size_t(size)).find('\0', at);
+                    if (end == std::string_view::npos || end - at >= max_name)
+                        return "channel list of attribute '" + name + "' overruns its size";
+                    if (end == at) {
+                        if (end + 1 != size_t(size)) return "channel list of attribute '" + name + "' ends before its size";
+                        break;
+                    }
+                    at = end + 1 + 16;  // pixel type, pLinear + reserved, x and y sampling
+                    if (at > size_t(size)) return "channel list of attribute '" + name + "' overruns its size";
+                }
+            } else if (type == "preview") {
+                uint32_t wh[2] = {0, 0};
+                if (size >= 8) std::memcpy(wh, v, 8);
+                if (size < 8 || uint64_t(wh[0]) * wh[1] * 4 + 8 != uint64_t(size))
+                    return "preview image of " + std::to_string(wh[0]) + "x" + std::to_string(wh[1]) +
+                           " pixels does not match its attribute size " + std::to_string(size);
+            }
+            if (name == "dataWindow" && type == "box2i" && size == 16) {
+                int32_t b[4];
+                std::memcpy(b, v, 16);
+                data_w = int64_t(b[2]) - b[0] + 1;
+                data_h = int64_t(b[3]) - b[1] + 1;
+            } else if (name == "tiles" && type == "tiledesc" && size >= 8) {
+                uint32_t t[2];
+                std::memcpy(t, v, 8);
+                tile_w = t[0];
+                tile_h = t[1];
+            }
+            pos += size_t(size);
+        }
+        if (pos >= bytes.size()) return "truncated: the file ends inside header " + std::to_string(part);
+        ++pos;  // the header's terminating NUL
+        if (tile_w > 0 && tile_h > 0 && data_w > 0 && data_h > 0) {
+            const int64_t tiles = ((data_w + tile_w - 1) / tile_w) * ((data_h + tile_h - 1) / tile_h);
+            if (tiles > int64_t(bytes.size() / 8))
+                return "the tiled data window " + std::to_string(data_w) + "x" + std::to_string(data_h) + " in " +
+                       std::to_string(tile_w) + "x" + std::to_string(tile_h) + " tiles needs " + std::to_string(tiles) +
+                       " tile offsets (8 bytes each); the file holds " + std::to_string(bytes.size()) + " bytes";
+        }
+        if (!multipart) break;
+    }
+    return {};
+}
+
 Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& file) {
     const std::string name = quoted(file);
     if (bytes.size() < 4 || !(uint8_t(bytes[0]) == 0x76 && uint8_t(bytes[1]) == 0x2f &&
-                              uint8_t(bytes[2]) == 0x31 && uint8_t(bytes[3]) == 0x01))
+                              uint8_t(bytes[2]) == 0x31 && uint8_t(bytes[3]) == 0x01)) {
+        const bool swapped = bytes.size() >= 4 && uint8_t(bytes[0]) == 0x01 && uint8_t(bytes[1]) == 0x31 &&
+                             uint8_t(bytes[2]) == 0x2f && uint8_t(bytes[3]) == 0x76;
         return unexpected(ErrorCode::Malformed,
                           name + (bytes.empty() ? ": empty file, not an OpenEXR image"
+                                  : swapped     ? ": bad magic number (the OpenEXR magic byte-swapped: a big-endian "
+                                                  "writer; OpenEXR files are little-endian)"
                                                 : ": not an OpenEXR image (bad magic number)"));
+    }
+    if (const std::string problem = check_exr_header_fits(bytes); !problem.empty())
+        return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR header: " + problem);
     set_library_limits();
     MemoryIStream stream(file.string(), bytes);
     Imf::InputFile in(stream);
@@ -306,13 +434,25 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
     image.width = int(w);
     image.height = int(h);
     image.channels = alpha ? 4 : 3;
-    image.pixels.assign(size_t(w) * size_t(h) * size_t(image.channels), 0.0f);
+    // Display-window pixels outside the data window are zeros the file does not pay for; a
+    // header may ask for at most kMaxExrPaddingBytes of them (hdr_image.h).
+    {
+        const int64_t ix = std::max<int64_t>(0, int64_t(std::min(dw.max.x, disp.max.x)) - std::max(dw.min.x, disp.min.x) + 1);
+        const int64_t iy = std::max<int64_t>(0, int64_t(std::min(dw.max.y, disp.max.y)) - std::max(dw.min.y, disp.min.y) + 1);
+        const int64_t padding = (w * h - ix * iy) * image.channels * int64_t(sizeof(float));
+        if (padding > kMaxExrPaddingBytes)
+            return unexpected(ErrorCode::LimitExceeded,
+                              str(name, ": display window ", w, "x", h, " around data window ", box_width(dw), "x",
+                                  box_height(dw), " would need ", padding >> 20, " MiB of zero padding, above the ",
+                                  kMaxExrPaddingBytes >> 20, " MiB limit"));
+    }
     if (grey && (has[5] || has_by)) {
         MemoryIStream chroma_stream(file.string(), bytes);
         read_luminance_chroma(chroma_stream, dw, disp, image);
     } else {
         read_channels(in, dw, disp, names, grey, image);
     }
+    grow_rows(image, h);  // the display rows below the data window
     return image;
 }
 
@@ -321,8 +461,13 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
 Result<HdrImage> read_exr(const std::filesystem::path& file) {
     auto bytes = read_file_bytes(file);
     if (!bytes) return bytes.error();
+    return parse_exr(std::move(*bytes), file.string());
+}
+
+Result<HdrImage> parse_exr(std::string bytes, std::string_view name) {
+    const std::filesystem::path file(name);
     try {
-        return decode_exr(*bytes, file);
+        return decode_exr(bytes, file);
     } catch (const std::bad_alloc&) {
         return unexpected(ErrorCode::LimitExceeded, quoted(file) + ": out of memory while reading");
     } catch (const std::exception& e) {

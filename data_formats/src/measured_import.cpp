@@ -6,6 +6,8 @@
 #include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include "message_text.h"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -31,10 +33,7 @@ std::string upper(std::string_view s) {
     return u;
 }
 
-std::string shown(std::string_view s) {
-    constexpr size_t kMax = 60;
-    return "'" + std::string(s.substr(0, kMax)) + (s.size() > kMax ? "...'" : "'");
-}
+std::string shown(std::string_view s) { return internal::quote_excerpt(s); }
 
 bool to_int(std::string_view t, long long& v) {
     if (t.empty()) return false;
@@ -105,12 +104,9 @@ nlohmann::json base_metadata(const std::filesystem::path& file, const char* form
                           {"units", "1/sr"}};
 }
 
-Result<std::string> load(const std::filesystem::path& file) {
-    auto bytes = read_file_bytes(file);
-    if (!bytes) return bytes.error();
-    if (trim(*bytes).empty())
-        return unexpected(ErrorCode::Malformed, file.string() + ": the file is empty");
-    return bytes;
+Result<void> check_not_empty(std::string_view text, std::string_view name) {
+    if (trim(text).empty()) return unexpected(ErrorCode::Malformed, std::string(name) + ": the file is empty");
+    return {};
 }
 
 }  // namespace
@@ -118,8 +114,14 @@ Result<std::string> load(const std::filesystem::path& file) {
 // --- Cornell ------------------------------------------------------------------------------------
 
 Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
-    auto text = load(file);
-    if (!text) return text.error();
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return bytes.error();
+    return parse_cornell_brdf(*bytes, file.string());
+}
+
+Result<SampleSet> parse_cornell_brdf(std::string_view text, std::string_view name) {
+    if (auto ok = check_not_empty(text, name); !ok) return ok.error();
+    const std::filesystem::path file(name);
     const Context ctx(file);
 
     std::vector<std::string> comments;
@@ -127,7 +129,7 @@ Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file) {
     long long count = -1;
     SampleSet set;
     int64_t index = 0;
-    for (const Line& line : lines_of(*text)) {
+    for (const Line& line : lines_of(text)) {
         const std::string_view t = trim(line.text);
         if (t.empty()) continue;
         if (t.front() == '#') {
@@ -217,8 +219,14 @@ enum class AltaOut { InvSteradian, InvSteradianCosine, Rgb, Xyz };
 }  // namespace
 
 Result<SampleSet> read_alta(const std::filesystem::path& file) {
-    auto text = load(file);
-    if (!text) return text.error();
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return bytes.error();
+    return parse_alta(*bytes, file.string());
+}
+
+Result<SampleSet> parse_alta(std::string_view text, std::string_view name) {
+    if (auto ok = check_not_empty(text, name); !ok) return ok.error();
+    const std::filesystem::path file(name);
     const Context ctx(file);
 
     nlohmann::json header = nlohmann::json::object();
@@ -233,7 +241,7 @@ Result<SampleSet> read_alta(const std::filesystem::path& file) {
     SampleSet set;
     int64_t rows_read = 0, dropped_grazing = 0;
 
-    for (const Line& line : lines_of(*text)) {
+    for (const Line& line : lines_of(text)) {
         const std::string_view t = trim(line.text);
         if (t.empty()) continue;
         if (t.front() == '#') {
@@ -398,8 +406,14 @@ Result<SampleSet> read_alta(const std::filesystem::path& file) {
 // --- ASTM E1392 ---------------------------------------------------------------------------------
 
 Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions& options) {
-    auto text = load(file);
-    if (!text) return text.error();
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return bytes.error();
+    return parse_astm(*bytes, file.string(), options);
+}
+
+Result<SampleSet> parse_astm(std::string_view text, std::string_view name, const AstmOptions& options) {
+    if (auto ok = check_not_empty(text, name); !ok) return ok.error();
+    const std::filesystem::path file(name);
     const Context ctx(file);
 
     nlohmann::json header = nlohmann::json::object();
@@ -409,7 +423,7 @@ Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions
     size_t channels = 0;
     SampleSet set;
     const double to_deg = options.angle_unit == AngleUnit::Degrees ? 1.0 : kDegPerRad;
-    for (const Line& line : lines_of(*text)) {
+    for (const Line& line : lines_of(text)) {
         const std::string_view t = trim(line.text);
         if (t.empty() || t.front() == '#') continue;
         if (!have_vars) {

@@ -156,9 +156,18 @@ Result<MerlBrdf> parse_merl(std::string_view bytes, std::string_view name) {
                                                     " bytes, the dimension header alone needs 12)");
     int32_t dims[3];
     std::memcpy(dims, bytes.data(), 12);
+    if (__builtin_bswap32(uint32_t(dims[0])) == uint32_t(kMerlThetaH) &&
+        __builtin_bswap32(uint32_t(dims[1])) == uint32_t(kMerlThetaD) &&
+        __builtin_bswap32(uint32_t(dims[2])) == uint32_t(kMerlPhiD))
+        return unexpected(ErrorCode::Unsupported,
+                          file + ": MERL dimensions are 90x90x180 byte-swapped: a big-endian file; MERL files "
+                                 "are little-endian (int32 dimensions and doubles)");
     if (dims[0] != kMerlThetaH || dims[1] != kMerlThetaD || dims[2] != kMerlPhiD) {
-        const int64_t product = int64_t(dims[0]) * dims[1] * dims[2];
-        const ErrorCode code = product == kMerlBins ? ErrorCode::Unsupported : ErrorCode::Malformed;
+        // The same bin count in another shape is a valid but unsupported layout. The product is
+        // taken in double: int64 overflows for large int32 dimensions (fuzz finding, UBSan);
+        // a double product can equal kMerlBins only when the exact product does.
+        const double product = double(dims[0]) * double(dims[1]) * double(dims[2]);
+        const ErrorCode code = product == double(kMerlBins) ? ErrorCode::Unsupported : ErrorCode::Malformed;
         return unexpected(code, file + ": MERL dimensions " + std::to_string(dims[0]) + "x" +
                                     std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
                                     ", expected 90x90x180 (theta_h x theta_d x phi_d)");

@@ -272,6 +272,11 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
     info.compression = kinds > 1 ? "mixed" : counts[0] ? "rle" : counts[2] ? "old-rle" : "flat";
 
     // Bytes → floats, placing each scanline per the orientation (+Y is up, +X is right).
+    // The products of several EXPOSURE/COLORCORR lines can leave float's range even when every
+    // line is a finite positive number.
+    for (const double d : {info.exposure, info.color_correction[0], info.color_correction[1], info.color_correction[2]})
+        if (!(std::isfinite(d) && d > 0))
+            return malformed(str("the product of the EXPOSURE/COLORCORR lines is ", d, ", not a finite positive factor"));
     double scale[3][256];
     for (int c = 0; c < 3; ++c) {
         const double divisor = info.exposure * info.color_correction[c];
@@ -294,7 +299,15 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
             float* dst = &image.pixels[image.index(x, y, 0)];
             if (src[3] == 0) continue;  // exponent 0 is black
             const double f = std::ldexp(1.0, int(src[3]) - 136);
-            for (int c = 0; c < 3; ++c) dst[c] = float(scale[c][src[c]] * f);
+            for (int c = 0; c < 3; ++c) {
+                dst[c] = float(scale[c][src[c]] * f);
+                // A tiny EXPOSURE (or COLORCORR) divides a large stored value past float's
+                // range: refuse rather than hand Inf to the renderer.
+                if (!std::isfinite(dst[c]))
+                    return malformed(str("pixel ", x, ",", y, " channel ", c, " is ", double(scale[c][src[c]] * f),
+                                         " after dividing by EXPOSURE ", info.exposure, " and COLORCORR ",
+                                         info.color_correction[c], ": beyond float range"));
+            }
         }
     }
     return image;
@@ -345,9 +358,19 @@ Result<HdrImage> read_rgbe(const std::filesystem::path& file) {
     return decode_rgbe(*bytes, file);
 }
 
+Result<HdrImage> parse_rgbe(std::string_view bytes, std::string_view name) {
+    return decode_rgbe(bytes, std::filesystem::path(name));
+}
+
 Result<void> write_rgbe(const HdrImage& image, const std::filesystem::path& file,
                         RgbeEncoding encoding) {
-    const std::string name = quoted(file);
+    auto bytes = encode_rgbe(image, encoding, file.string());
+    if (!bytes) return bytes.error();
+    return write_file_atomic(file, *bytes);
+}
+
+Result<std::string> encode_rgbe(const HdrImage& image, RgbeEncoding encoding, std::string_view file) {
+    const std::string name = quoted(std::filesystem::path(file));
     if (auto ok = image.validate(); !ok)
         return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": " + ok.error().message);
     const int w = image.width, h = image.height;
@@ -408,7 +431,7 @@ Result<void> write_rgbe(const HdrImage& image, const std::filesystem::path& file
             for (int c = 0; c < 4; ++c) encode_plane_rle(planes.data() + size_t(c) * size_t(w), w, out);
         }
     }
-    return write_file_atomic(file, out);
+    return out;
 }
 
 }  // namespace brdfkit

@@ -9,6 +9,8 @@
 #include <brdfkit/core/vec.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include "message_text.h"
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -62,14 +64,8 @@ bool parse_int64(std::string_view s, int64_t& v) {
     return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
-std::string quoted(std::string_view s) {
-    constexpr size_t kMax = 60;  // a garbage field can be long; show its start only
-    std::string q = "'";
-    q.append(s.substr(0, kMax));
-    if (s.size() > kMax) q += "...";
-    q += "'";
-    return q;
-}
+// A garbage field can be long and binary: show its start only, escaped.
+std::string quoted(std::string_view s) { return internal::quote_excerpt(s); }
 
 std::vector<std::string_view> split(std::string_view line, char sep) {
     std::vector<std::string_view> out;

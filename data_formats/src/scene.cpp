@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "message_text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -632,7 +634,7 @@ Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
     try {
         j = json::parse(text.begin(), text.end());
     } catch (const json::exception& e) {
-        return unexpected(ErrorCode::Malformed, ctx.name + ": not valid JSON: " + e.what());
+        return unexpected(ErrorCode::Malformed, ctx.name + ": not valid JSON: " + internal::escape_nonprintable(e.what()));
     }
     BRDFKIT_TRY(check_keys(ctx, j, "(top level)",
                            {"camera", "materials", "objects", "environment", "lights", "render", "shadow_catcher", "backplate"}));

@@ -220,6 +220,26 @@ TEST(BrdfTable, RejectsChecksumMismatchAndNaNValues) {
     expect_error_contains(parse_brdf_table(nan_file, "bad.bkt"), "finite");
 }
 
+// Regression (review while writing fuzz/fuzz_brdf_table.cpp): a header whose "format" is not a
+// string made nlohmann's value() throw out of the parser; a byte-swapped version is named.
+TEST(BrdfTable, RejectsNonStringFormatAndNamesBigEndianFiles) {
+    const std::string bytes = serialize_brdf_table(linear_table(small_grid()));
+    for (const nlohmann::json& format : {nlohmann::json(1), nlohmann::json::array(), nlohmann::json(nullptr)})
+        expect_error_contains(parse_brdf_table(with_header(bytes, [&](nlohmann::json& h) { h["format"] = format; }),
+                                               "bad.bkt"),
+                              "'format'");
+    std::string swapped = bytes;
+    const uint32_t be_version = 0x01000000u;
+    std::memcpy(swapped.data() + 8, &be_version, 4);
+    auto r = parse_brdf_table(swapped, "bad.bkt");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(r.error().message.find("big-endian"), std::string::npos) << r.error().message;
+    auto empty = parse_brdf_table(std::string_view(), "bad.bkt");  // a null data pointer
+    ASSERT_FALSE(empty);
+    EXPECT_NE(empty.error().message.find("empty"), std::string::npos) << empty.error().message;
+}
+
 TEST(BrdfTable, ReportsMissingFile) {
     auto r = read_brdf_table("/nonexistent/brdfkit/bad.bkt");
     ASSERT_FALSE(r);

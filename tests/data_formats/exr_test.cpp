@@ -421,6 +421,105 @@ TEST(ExrReader, RejectsUnsupportedAndAbsurdFiles) {
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
 }
 
+// Regression (docs/fuzzing.md): the pixel buffer follows decoded data, not the header. A file
+// whose windows claim 16384 x 16384 but that holds one scanline of data (and a zeroed offset
+// table) is refused by the library before anything is sized from the header; and display-window
+// padding beyond kMaxExrPaddingBytes (zeros no file data stand for) is refused up front.
+TEST(ExrReader, MemoryFollowsTheDataNotTheHeader) {
+    TempDir dir;
+    const std::vector<ChannelSpec> rgb = {{"R", PixType::Half}, {"G", PixType::Half}, {"B", PixType::Half}};
+    // Display 8192 x 4096 around a 2 x 2 data window: 384 MiB of RGB float padding.
+    write_bytes(dir / "padded.exr", tiny_exr(rgb, {0, 0, 1, 1}, {0, 0, 8191, 4095}, pattern));
+    auto padded = read_exr(dir / "padded.exr");
+    ASSERT_FALSE(padded);
+    EXPECT_EQ(padded.error().code, ErrorCode::LimitExceeded) << padded.error().message;
+    EXPECT_NE(padded.error().message.find("zero padding"), std::string::npos) << padded.error().message;
+    EXPECT_NE(padded.error().message.find("padded.exr"), std::string::npos);
+    // Padding within the cap still reads, zero outside the data window.
+    write_bytes(dir / "small_pad.exr", tiny_exr(rgb, {2, 1, 3, 2}, {0, 0, 63, 31}, pattern));
+    auto small = read_exr(dir / "small_pad.exr");
+    ASSERT_TRUE(small) << small.error().to_string();
+    EXPECT_EQ(small->width, 64);
+    EXPECT_EQ(small->height, 32);
+    EXPECT_EQ(small->pixels.size(), size_t(64) * 32 * 3);
+    EXPECT_EQ(small->at(0, 0, 0), 0.0f);
+    EXPECT_EQ(small->at(63, 31, 2), 0.0f);
+    EXPECT_EQ(small->at(2, 1, 0), float(pattern(2, 2, 1)));  // tiny_exr sorts channels: R is index 2
+    // A data window of 16384 rows with one row of data: refused, and fast.
+    std::string cut = tiny_exr(rgb, {0, 0, 16383, 16383}, {0, 0, 16383, 16383}, pattern);
+    write_bytes(dir / "cut.exr", cut);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = read_exr(dir / "cut.exr");
+    ASSERT_FALSE(r);
+    EXPECT_TRUE(r.error().code == ErrorCode::Malformed || r.error().code == ErrorCode::LimitExceeded)
+        << r.error().to_string();
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+}
+
+// Regression (fuzz finding, docs/fuzzing.md): OpenEXR 3.1 allocates an attribute's value from
+// its size field before reading it, so a 1.5 KB file whose unknown attribute claimed 1.85 GB
+// took 12-28 s of zero-filling under the fuzzer. The reader now walks the header first: sizes
+// beyond the file, and sizes that disagree with the type (which would desynchronise the
+// library's reading from ours), are refused before the library sees the bytes.
+TEST(ExrReader, RefusesAttributeSizesTheFileCannotHold) {
+    TempDir dir;
+    const std::vector<ChannelSpec> rgb = {{"R", PixType::Half}, {"G", PixType::Half}, {"B", PixType::Half}};
+    const std::string valid = tiny_exr(rgb, {0, 0, 3, 1}, {0, 0, 3, 1}, pattern);
+    // Inserts an attribute first in the header and shifts the two scanline offsets (absolute
+    // file positions) by its length. The file ends with the 2-entry offset table and two
+    // chunks of 8 + 4·3·2 bytes.
+    auto with_attribute = [&](const std::string& name, const std::string& type, int32_t size, const std::string& value) {
+        std::string attr = name + '\0' + type + '\0';
+        put<int32_t>(attr, size);
+        attr += value;
+        std::string b = valid.substr(0, 8) + attr + valid.substr(8);
+        const size_t table_at = b.size() - 2 * 8 - 2 * (8 + 24);
+        for (size_t k = 0; k < 2; ++k) {
+            uint64_t offset;
+            std::memcpy(&offset, b.data() + table_at + 8 * k, 8);
+            offset += attr.size();
+            std::memcpy(b.data() + table_at + 8 * k, &offset, 8);
+        }
+        return b;
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    write_bytes(dir / "huge_attr.exr", with_attribute("junk", "mystery", 1852402688, "abcd"));
+    auto huge = read_exr(dir / "huge_attr.exr");
+    ASSERT_FALSE(huge);
+    EXPECT_EQ(huge.error().code, ErrorCode::Malformed);
+    EXPECT_NE(huge.error().message.find("claims 1852402688 bytes"), std::string::npos) << huge.error().message;
+    EXPECT_NE(huge.error().message.find("huge_attr.exr"), std::string::npos);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+
+    write_bytes(dir / "short_box.exr", with_attribute("extraWindow", "box2i", 10, std::string(10, '\0')));
+    auto box = read_exr(dir / "short_box.exr");
+    ASSERT_FALSE(box);
+    EXPECT_NE(box.error().message.find("has size 10, expected 16"), std::string::npos) << box.error().message;
+
+    std::string preview;
+    put<uint32_t>(preview, 100000);
+    put<uint32_t>(preview, 100000);
+    write_bytes(dir / "preview.exr", with_attribute("preview", "preview", 8, preview));
+    auto pv = read_exr(dir / "preview.exr");
+    ASSERT_FALSE(pv);
+    EXPECT_NE(pv.error().message.find("preview"), std::string::npos) << pv.error().message;
+
+    // A well-formed extra attribute of an unknown type still reads.
+    write_bytes(dir / "extra.exr", with_attribute("note", "mystery", 4, "abcd"));
+    auto extra = read_exr(dir / "extra.exr");
+    ASSERT_TRUE(extra) << extra.error().to_string();
+    EXPECT_EQ(extra->width, 4);
+}
+
+// Regression: a byte-swapped (big-endian) magic is named as such.
+TEST(ExrReader, NamesAByteSwappedMagic) {
+    TempDir dir;
+    write_bytes(dir / "be.exr", std::string("\x01\x31\x2f\x76", 4) + std::string(64, '\0'));
+    auto r = read_exr(dir / "be.exr");
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("big-endian"), std::string::npos) << r.error().message;
+}
+
 void expect_malformed(const Result<HdrImage>& r, const std::string& name) {
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::Malformed) << r.error().message;

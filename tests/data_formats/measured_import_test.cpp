@@ -200,6 +200,33 @@ TEST(CornellBrdf, ReadsFixtureAndRejectsBadInput) {
 
 // --- ALTA ---------------------------------------------------------------------------------------
 
+// Regression (bad-input catalogue, docs/fuzzing.md): a binary or UTF-16 file used to put its raw
+// bytes — NULs, control characters — into the message. They are escaped now, and the in-memory
+// entry points answer exactly as the path functions do.
+TEST(MeasuredImport, MessagesEscapeBinaryBytesAndParseMatchesRead) {
+    TempDir dir;
+    std::string utf16 = "\xff\xfe";
+    for (char c : std::string("# num wls\n3\n")) utf16 += std::string{c, '\0'};
+    const auto file = dir.write("utf16.brdf", utf16);
+    auto r = read_cornell_brdf(file);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message.find('\0'), std::string::npos) << "raw NUL in the message";
+    EXPECT_NE(r.error().message.find("\\xff\\xfe"), std::string::npos) << r.error().message;
+    auto p = parse_cornell_brdf(utf16, file.string());
+    ASSERT_FALSE(p);
+    EXPECT_EQ(p.error().message, r.error().message);
+    auto alta = parse_alta("#DIM 1 1\n#VS 0\n#PARAM_IN COS_TH\n#PARAM_OUT INV_STERADIAN\n1.0 2.0\n", "mem.alta");
+    ASSERT_TRUE(alta) << alta.error().to_string();
+    EXPECT_EQ(alta->metadata["source_file"], "mem.alta");
+    auto astm = parse_astm("VARS theta_i,phi_i,theta_s,phi_s,BRDF\n0.5,0,0.5,3.14159,1\n", "mem.astm",
+                           AstmOptions{AngleUnit::Radians});
+    ASSERT_TRUE(astm) << astm.error().to_string();
+    EXPECT_NEAR(astm->samples[0].theta_i_deg, 0.5 * 180 / 3.141592653589793, 1e-9);
+    auto empty = parse_astm("", "empty.astm");
+    ASSERT_FALSE(empty);
+    EXPECT_NE(empty.error().message.find("empty.astm: the file is empty"), std::string::npos) << empty.error().message;
+}
+
 TEST(AltaData, ReadsRetroReflectiveTape) {
     auto set = read_alta(shared("alta_retro-3M-jaune.dat"));
     ASSERT_TRUE(set) << set.error().to_string();

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <iostream>
@@ -121,6 +122,31 @@ TEST(Merl, RejectsBadFiles) {
     auto rn = parse_merl(nan, "bad.binary");
     ASSERT_FALSE(rn);
     EXPECT_NE(rn.error().message.find("not finite"), std::string::npos);
+}
+
+// Regression (fuzz finding, docs/fuzzing.md): the dimension product overflowed int64 for large
+// int32 dimensions (UBSan: signed integer overflow in parse_merl). Extreme dimensions are now
+// plain Malformed errors; byte-swapped (big-endian) dimensions are named as such.
+TEST(Merl, ExtremeAndByteSwappedDimensions) {
+    for (const auto& d : {std::array<int32_t, 3>{2147483647, 2147483647, 2147483647},
+                          std::array<int32_t, 3>{-2147483647 - 1, -2147483647 - 1, 2147483647},
+                          std::array<int32_t, 3>{36335224, 11819956, 999999}, std::array<int32_t, 3>{0, 0, 0}}) {
+        std::string bytes(64, '\0');
+        std::memcpy(bytes.data(), d.data(), 12);
+        auto r = parse_merl(bytes, "bad.binary");
+        ASSERT_FALSE(r);
+        EXPECT_EQ(r.error().code, ErrorCode::Malformed) << r.error().message;
+        EXPECT_NE(r.error().message.find("MERL dimensions"), std::string::npos) << r.error().message;
+    }
+    std::string be(64, '\0');
+    for (int k = 0; k < 3; ++k) {
+        const int32_t v = int32_t(__builtin_bswap32(uint32_t(k == 2 ? 180 : 90)));
+        std::memcpy(be.data() + 4 * k, &v, 4);
+    }
+    auto r = parse_merl(be, "be.binary");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(r.error().message.find("big-endian"), std::string::npos) << r.error().message;
 }
 
 // The measured-accuracy test of the issue: a MERL file synthesised from an analytic glossy

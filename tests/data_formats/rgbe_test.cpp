@@ -435,6 +435,23 @@ TEST(RgbeReader, RejectsBadMagicHeaderAndResolutionLines) {
     expect_error(read_string(dir, kHeader + "-Y 0 +X 1\n" + line), ErrorCode::Malformed, "zero size");
 }
 
+// Regression (bad-input catalogue, docs/fuzzing.md): EXPOSURE=1e-300 is a finite positive
+// number, but dividing stored values by it leaves float's range; the reader used to return Inf
+// pixels. Several EXPOSURE lines whose product overflows are refused the same way.
+TEST(RgbeReader, RefusesExposureThatPushesPixelsBeyondFloat) {
+    TempDir dir;
+    const std::string body = "FORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n" + px(200, 100, 50, 130) + px(0, 0, 0, 0);
+    expect_error(read_string(dir, "#?RADIANCE\nEXPOSURE=1e-300\n" + body), ErrorCode::Malformed, "beyond float range");
+    std::string many = "#?RADIANCE\n";
+    for (int i = 0; i < 4; ++i) many += "EXPOSURE=1e100\n";
+    expect_error(read_string(dir, many + body), ErrorCode::Malformed, "not a finite positive factor");
+    // A small but representable exposure still reads, and pixels are finite.
+    auto ok = read_string(dir, "#?RADIANCE\nEXPOSURE=1e-20\n" + body);
+    ASSERT_TRUE(ok) << ok.error().to_string();
+    EXPECT_TRUE(std::isfinite(ok->at(0, 0, 0)));
+    EXPECT_NEAR(ok->at(0, 0, 0), 200.5 * std::ldexp(1.0, 130 - 136) / 1e-20, 1e15);
+}
+
 TEST(RgbeReader, RejectsAbsurdDimensionsFastWithoutAllocating) {
     TempDir dir;
     const auto t0 = std::chrono::steady_clock::now();

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -35,6 +36,13 @@ namespace brdfkit {
 // 23170² panorama: 3 GiB of RGB floats, the most we ever allocate for one image.
 inline constexpr int kMaxHdrSide = 65536;
 inline constexpr int64_t kMaxHdrPixels = int64_t(1) << 28;
+// Memory follows the data, not the header (docs/fuzzing.md): the readers allocate the pixel
+// buffer only as pixel data decode — RGBE per decoded scanline (after checking the file can hold
+// one 4-byte scanline per row), OpenEXR per decoded block of rows — so a header that lies about
+// the size of a short file costs at most what the file really holds plus one block (≤ 16 MiB).
+// The one exception, OpenEXR display-window pixels outside the data window (zeros, valid per the
+// format, not backed by data), is capped here: more padding than this is refused.
+inline constexpr int64_t kMaxExrPaddingBytes = int64_t(64) << 20;
 
 enum class HdrFormat { Unknown, OpenExr, Radiance };
 const char* to_string(HdrFormat format);
@@ -118,6 +126,9 @@ struct ExrWriteOptions {
 // Errors: NotFound, Io, LimitExceeded (display or data window above the caps), Malformed
 // (not an EXR, truncated or corrupt), Unsupported (deep data, no R/G/B or Y channels).
 [[nodiscard]] Result<HdrImage> read_exr(const std::filesystem::path& file);
+// The same from the file's bytes in memory (an Imf::IStream over them; for fuzzing and tests).
+// `name` stands for the file in messages.
+[[nodiscard]] Result<HdrImage> parse_exr(std::string bytes, std::string_view name);
 
 // Writes a single-part scanline EXR with channels R, G, B (+ A), display = data window, written
 // atomically (write_file_atomic). Non-finite values are written as they are (EXR can hold them).
@@ -139,6 +150,8 @@ enum class RgbeEncoding { Flat, RunLength };
 // "scanline 17: run overruns the line"), Unsupported (xyze or another FORMAT), LimitExceeded
 // (width or height > kMaxHdrSide or W·H > kMaxHdrPixels).
 [[nodiscard]] Result<HdrImage> read_rgbe(const std::filesystem::path& file);
+// The same from bytes in memory; `name` stands for the file in messages.
+[[nodiscard]] Result<HdrImage> parse_rgbe(std::string_view bytes, std::string_view name);
 
 // Writes "#?RADIANCE", a SOFTWARE=brdfkit line, FORMAT=32-bit_rle_rgbe and "-Y H +X W", then
 // scanlines top to bottom: new-style RLE when requested and 8 <= width < 32768, flat otherwise.
@@ -150,6 +163,9 @@ enum class RgbeEncoding { Flat, RunLength };
 // Errors: InvalidArgument, Io.
 [[nodiscard]] Result<void> write_rgbe(const HdrImage& image, const std::filesystem::path& file,
                                       RgbeEncoding encoding = RgbeEncoding::RunLength);
+// The bytes write_rgbe writes (same checks and errors; `name` labels them).
+[[nodiscard]] Result<std::string> encode_rgbe(const HdrImage& image, RgbeEncoding encoding,
+                                              std::string_view name);
 
 // ---- dispatch --------------------------------------------------------------------------------
 

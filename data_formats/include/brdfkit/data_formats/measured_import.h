@@ -3,7 +3,8 @@
 // filled by coords.h, f in 1/sr, unknown uncertainties NaN, spectral data left spectral (reduce to
 // colour with reduce_bands() only when asked).
 //
-// Every reader loads the whole file through read_file_bytes (bounded size), refuses NaN/Inf,
+// Every reader loads the whole file through read_file_bytes (bounded size; the parse_* entry points
+// take the text in memory and do the same checks), refuses NaN/Inf,
 // wrong column counts, out-of-range angles, missing or contradictory headers and empty files with
 // an error that names the file and the line, and never allocates from an untrusted count beyond
 // kMaxSampleBands bands. The metadata records the source file name (not its path), the format,
@@ -13,6 +14,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include <filesystem>
+#include <string_view>
 
 namespace brdfkit {
 
@@ -28,6 +30,9 @@ inline constexpr double kAltaMinCosThetaO = 1e-3;
 // use of them, and the metadata says so ("units_note").
 // Errors: NotFound/Io/LimitExceeded, Malformed (line-numbered).
 [[nodiscard]] Result<SampleSet> read_cornell_brdf(const std::filesystem::path& file);
+// The same from text in memory (fuzzing, tests); `name` stands for the file in messages and its
+// last path component is recorded as "source_file".
+[[nodiscard]] Result<SampleSet> parse_cornell_brdf(std::string_view text, std::string_view name);
 
 // ALTA text data (*.alta, *.dat): `#DIM nin nout`, `#VS k`, `#PARAM_IN`, `#PARAM_OUT`, then rows
 // of nin inputs, nout outputs and the confidence columns of #VS, whitespace-separated.
@@ -50,6 +55,7 @@ inline constexpr double kAltaMinCosThetaO = 1e-3;
 //    every output, which is the same when nout = 1.)
 // Other parametrisations, #FORMAT binary and ENERGY outputs: Unsupported, naming the value.
 [[nodiscard]] Result<SampleSet> read_alta(const std::filesystem::path& file);
+[[nodiscard]] Result<SampleSet> parse_alta(std::string_view text, std::string_view name);
 
 // ASTM E1392 style text (*.astm): header lines `KEY value` (SOURCE, SAMPLE, DATE, NUM_POINTS, ...;
 // all kept in the metadata), ending with `VARS theta_i,phi_i,theta_s,phi_s,<channels...>`, then one
@@ -64,6 +70,8 @@ struct AstmOptions {
     AngleUnit angle_unit = AngleUnit::Degrees;
 };
 [[nodiscard]] Result<SampleSet> read_astm(const std::filesystem::path& file, const AstmOptions& options = {});
+[[nodiscard]] Result<SampleSet> parse_astm(std::string_view text, std::string_view name,
+                                           const AstmOptions& options = {});
 
 // By name, then by content: *.samples.csv → read_sample_set; *.brdf → Cornell; *.alta, *.dat →
 // ALTA; *.astm → ASTM. Files with another name are recognised by their first line ("# brdfkit-
