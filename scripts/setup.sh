@@ -32,6 +32,7 @@ packages=(
   libgtest-dev libgmock-dev libtbb-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libtinyobjloader-dev libsuitesparse-dev libbenchmark-dev
   umockdev libumockdev-dev chromium
+  clang-14 libclang-rt-14-dev   # fuzz/run: libFuzzer with ASan + UBSan
 )
 
 missing=()
