@@ -196,7 +196,15 @@ TEST(BadInputCli, InfoConvertRenderAndPlanExitOneNamingTheFileWithBoundedMemory)
         EXPECT_EQ(r.exit_code, 1) << r.err;
         const std::string& named = c.names.empty() ? c.file : c.names;
         EXPECT_NE(r.err.find(named), std::string::npos) << "the error does not name " << named << ": " << r.err;
-        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+        // One error line, and it is the last thing printed (progress lines of the stages that
+        // ran before the failure, e.g. "loading scene: 14%", may precede it).
+        size_t error_lines = 0;
+        for (size_t at = r.err.find("brdfkit: error:"); at != std::string::npos; at = r.err.find("brdfkit: error:", at + 1))
+            ++error_lines;
+        EXPECT_EQ(error_lines, 1u) << "one error line: " << r.err;
+        const size_t last_line = r.err.rfind('\n', r.err.size() >= 2 ? r.err.size() - 2 : 0);
+        EXPECT_NE(r.err.find("brdfkit: error:", last_line == std::string::npos ? 0 : last_line), std::string::npos)
+            << "the error is not the last line: " << r.err;
         for (const char* out : {"out.bkt", "out.exr", "out.samples.csv", "out.plan.csv"})
             EXPECT_FALSE(std::filesystem::exists(dir / out)) << out << " written despite the error";
         EXPECT_GT(m.peak_rss_kib, 0);
