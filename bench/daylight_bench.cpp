@@ -40,7 +40,6 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/daylight_model.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_output.h>
 #include <brdfkit/render/render_scene.h>
@@ -71,15 +70,11 @@ namespace fs = std::filesystem;
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNoiseTarget = 0.02;  // "the same noise level": 2 % relative RMSE
 
-double cpu_seconds() {
-    timespec t{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+using bench::cpu_seconds;
 
 double luminance(const HdrImage& img, size_t p) {
     const size_t i = p * size_t(img.channels);
-    return 0.2126 * img.pixels[i] + 0.7152 * img.pixels[i + 1] + 0.0722 * img.pixels[i + 2];
+    return rec709_luminance({img.pixels[i], img.pixels[i + 1], img.pixels[i + 2]});
 }
 
 struct Options {
@@ -126,8 +121,7 @@ struct ConfigResult {
 };
 
 // A clear sky whose levels follow the IES clear-day model (so its true E_sun : E_sky is the
-// model's ratio, which the model correction then restores): the zenith luminance makes the
-// sky's horizontal illuminance the model's diffuse E_sky, the sun disc carries the model's DNI.
+// model's ratio, which the model correction then restores; CieSkyOptions::ies_levels).
 Result<CieSkyImage> model_clear_sky(double elevation_deg, double compass_azimuth_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
@@ -135,37 +129,13 @@ Result<CieSkyImage> model_clear_sky(double elevation_deg, double compass_azimuth
     o.sun_azimuth_rad = compass_azimuth_deg * kDeg;
     o.width = width;
     o.ground_albedo = 0.2;
-    const DaylightAvailability d = ies_daylight_availability(SkyClass::Clear, o.sun_elevation_rad, o.day_of_year);
-    auto k = cie_sky_coefficients(o.type);
-    if (!k) return k.error();
-    const double h = o.sun_elevation_rad, a = o.sun_azimuth_rad;
-    const Vec3d sun{std::sin(a) * std::cos(h), std::cos(a) * std::cos(h), std::sin(h)};  // x east, y north
-    o.zenith_luminance_cd_m2 = d.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(*k, sun);
-    o.sun_normal_illuminance_lux = d.direct_normal_lux;
+    o.ies_levels = true;
     return make_cie_sky(o);
-}
-
-HdrImage saturate(const HdrImage& img, float level) {
-    HdrImage out = img;
-    for (float& v : out.pixels) v = std::min(v, level);
-    return out;
 }
 
 double found_ratio(const HdrImage& img) {
     auto x = extract_bright_sources(img);
-    if (!x || x->sources.empty()) return 0;
-    return x->sources[0].horizontal_y / sky_horizontal_y(*x, 0);
-}
-
-// The saturation level (map units, every channel) at which the extracted E_sun : E_sky of the
-// clipped map is `ratio`: bisection in log space over 15 decades (the ratio grows with the level).
-float level_for_ratio(const HdrImage& img, double ratio) {
-    double lo = 1e-3, hi = 1e12;
-    for (int i = 0; i < 40; ++i) {
-        const double mid = std::sqrt(lo * hi);
-        (found_ratio(saturate(img, float(mid))) < ratio ? lo : hi) = mid;
-    }
-    return float(std::sqrt(lo * hi));
+    return x ? extracted_sun_ratio(*x) : 0;
 }
 
 Result<SceneDescription> describe(const Case& c, const Config& cfg, const Options& opt) {
@@ -265,14 +235,10 @@ double shadow_contrast(const HdrImage& img, const Masks& m) {
 // E_sun : E_sky of the extracted lights against the (clipped) map, both horizontal.
 std::string lights_ratio(const RenderScene& s) {
     if (s.lights().empty()) return "(sun in the map)";
-    const Rgb e = s.environment().horizontal_irradiance();
     double sun = 0;
-    for (const DirectionalLight& l : s.lights()) {
-        const Rgb& i = l.irradiance();
-        sun += (0.2126 * i.r + 0.7152 * i.g + 0.0722 * i.b) * std::max(0.0, l.direction().z);
-    }
+    for (const DirectionalLight& l : s.lights()) sun += rec709_luminance(l.irradiance()) * std::max(0.0, l.direction().z);
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f", sun / (0.2126 * e.r + 0.7152 * e.g + 0.0722 * e.b));
+    std::snprintf(buf, sizeof buf, "%.3f", sun / rec709_luminance(s.environment().horizontal_irradiance()));
     return buf;
 }
 
@@ -384,8 +350,13 @@ int run(const Options& opt) {
             std::fprintf(stderr, "generated sky: %s\n", sky.error().to_string().c_str());
             return 1;
         }
-        const float level = level_for_ratio(sky->image, opt.clip_ratio);
-        const HdrImage clipped = saturate(sky->image, level);
+        auto level_or = saturation_level_for_ratio(sky->image, opt.clip_ratio);
+        if (!level_or) {
+            std::fprintf(stderr, "generated sky: %s\n", level_or.error().to_string().c_str());
+            return 1;
+        }
+        const float level = *level_or;
+        const HdrImage clipped = saturate_channels(sky->image, level);
         truth_hdri = opt.out_dir / "daylight_sky_truth.exr";
         clip_hdri = opt.out_dir / "daylight_sky_clipped.exr";
         ExrWriteOptions exact;

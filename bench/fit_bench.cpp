@@ -97,7 +97,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 }
 
 // Stage-2 settings to try (--set=KEY=VALUE, repeatable): smoothness, smoothness_vartheta,
-// prior_sigma_empty, prior_sigma_data, max_iterations, prior_per_cell_volume (0/1),
+// prior_sigma_empty, prior_sigma_data, max_iterations,
 // reciprocity_sigma, smoothness_reference_samples (0: no sparse-data scaling of λ). False (with a message) for an unknown key.
 bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrides) {
     for (const auto& [k, v] : overrides) {
@@ -106,7 +106,6 @@ bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrid
         else if (k == "prior_sigma_empty") o.table.prior_sigma_empty = v;
         else if (k == "prior_sigma_data") o.table.prior_sigma_data = v;
         else if (k == "max_iterations") o.table.max_iterations = int(v);
-        else if (k == "prior_per_cell_volume") o.table.prior_per_cell_volume = v != 0;
         else if (k == "reciprocity_sigma") o.table.reciprocity_sigma = v;
         else if (k == "smoothness_reference_samples") o.table.smoothness_reference_samples = v;
         else {

@@ -109,13 +109,7 @@ void BM_BareEmbree(benchmark::State& state) {
 }
 BENCHMARK(BM_BareEmbree)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// CPU seconds of this process (all threads): unlike wall time, hardly affected by the other
-// work on a shared machine.
-double cpu_seconds() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+using bench::cpu_seconds;
 
 std::string load_average() {
     std::string s;

@@ -4,18 +4,27 @@
 // reference's mean. Monte Carlo noise falls as c / sqrt(spp), and the reference's own noise
 // (c² / reference_spp, independent seeds) adds in quadrature, so the fitted c is
 //   c² = mean over the points of  err² / (1/spp + 1/reference_spp),
-// the same fit as render_bench's --rmse-study (render_bench.cpp still has its own copy of
-// relative_rmse and this fit; it can switch to this header when it is next edited).
+// the fit of daylight_bench; render_bench's --rmse-study uses relative_rmse and
+// interpolate_seconds_at. cpu_seconds() is the cost both benches time renders in.
 #pragma once
 #include <brdfkit/data_formats/hdr_image.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <ctime>
 #include <optional>
 #include <vector>
 
 namespace brdfkit::bench {
+
+// CPU seconds of this process (all threads): unlike wall time, hardly affected by the other
+// work on a shared machine.
+inline double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // Relative RMSE of `a` against `ref` over the pixels whose mask entry is non-zero (all pixels
 // when `mask` is empty); both images the same size and channel count. 0 when the reference's

@@ -82,12 +82,9 @@ int run_capture_command(const CaptureCliOptions& o) {
     }
 
     // The report folder is made (and checked) before the capture, not after it.
-    std::optional<ReportTarget> report_target;
-    if (!o.report.empty()) {
-        auto t = open_report_target(o.report);
-        if (!t) return fail(t.error());
-        report_target = std::move(*t);
-    }
+    auto opened = open_report_target(o.report);
+    if (!opened) return fail(opened.error());
+    const std::optional<ReportTarget> report_target = std::move(*opened);
 
     CaptureOptions co;
     co.session = o.out;

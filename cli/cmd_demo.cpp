@@ -23,7 +23,6 @@
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/render/backplate.h>
 #include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/daylight_model.h>
 #include <brdfkit/render/hdri_analysis.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/material.h>
@@ -172,9 +171,8 @@ Result<PaintRender> render_paint(const RenderSetup& s, const Lighting& light, st
 
 // The paper's case, generated: a type-12 clear sky at the IES clear-day levels (so its true
 // E_sun : E_sky is the model's) whose every channel is then clipped at one saturation level, as
-// a camera's shortest exposure clips the sun. The level is found by bisection (in log space,
-// between the median pixel and the peak) so that the sun the extraction finds is left with
-// `ratio` of the sky's horizontal illuminance.
+// a camera's shortest exposure clips the sun, chosen so that the sun the extraction finds is
+// left with `ratio` of the sky's horizontal illuminance (sun_correction.h).
 struct ClippedSky {
     CieSkyImage sky;             // unclipped
     HdrImage clipped;
@@ -183,53 +181,24 @@ struct ClippedSky {
     double clipped_ratio = 0;    // what the extraction finds in the clipped one
 };
 
-HdrImage clip_channels(const HdrImage& image, float level) {
-    HdrImage out = image;
-    for (float& v : out.pixels) v = std::min(v, level);
-    return out;
-}
-
 Result<ClippedSky> make_clipped_sky(int width, double ratio) {
     CieSkyOptions o;
     o.type = 12;  // CIE standard clear sky, low luminance turbidity
     o.sun_elevation_rad = 35 * kDeg;
     o.sun_azimuth_rad = 200 * kDeg;
     o.width = width;
-    const DaylightAvailability day = ies_daylight_availability(SkyClass::Clear, o.sun_elevation_rad, o.day_of_year);
-    auto k = cie_sky_coefficients(o.type);
-    if (!k) return k.error();
-    const double h = o.sun_elevation_rad;
-    const Vec3d sun{std::sin(o.sun_azimuth_rad) * std::cos(h), std::cos(o.sun_azimuth_rad) * std::cos(h), std::sin(h)};
-    o.zenith_luminance_cd_m2 = day.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(*k, sun);
-    o.sun_normal_illuminance_lux = day.direct_normal_lux;
+    o.ies_levels = true;
     auto sky = make_cie_sky(o);
     if (!sky) return sky.error();
     ClippedSky c{std::move(*sky), {}, 0, 0, 0};
     c.true_ratio = c.sky.sky_horizontal_lux > 0 ? c.sky.sun_horizontal_lux / c.sky.sky_horizontal_lux : 0;
-    auto found_ratio = [](const HdrImage& img) -> Result<double> {
-        auto x = extract_bright_sources(img);
-        if (!x) return x.error();
-        if (x->sources.empty() || x->sources[0].direction.z <= 0) return 0.0;
-        const double e_sky = sky_horizontal_y(*x, 0);
-        return e_sky > 0 ? x->sources[0].horizontal_y / e_sky : 0.0;
-    };
-    std::vector<float> values = c.sky.image.pixels;
-    std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
-    double lo = std::max(double(values[values.size() / 2]), 1e-30);
-    double hi = *std::max_element(c.sky.image.pixels.begin(), c.sky.image.pixels.end());
-    // 20 halvings of a ≤ 8-decade log range: the level to < 0.002 % — far finer than the
-    // ratio's own step as whole pixels leave or join the sun's region.
-    for (int i = 0; i < 20; ++i) {
-        const double mid = std::sqrt(lo * hi);
-        auto r = found_ratio(clip_channels(c.sky.image, float(mid)));
-        if (!r) return r.error();
-        (*r < ratio ? lo : hi) = mid;
-    }
-    c.clipped = clip_channels(c.sky.image, float(hi));
-    c.saturation_cd_m2 = hi * o.efficacy_lm_per_w;
-    auto r = found_ratio(c.clipped);
-    if (!r) return r.error();
-    c.clipped_ratio = *r;
+    auto level = saturation_level_for_ratio(c.sky.image, ratio);
+    if (!level) return level.error();
+    c.clipped = saturate_channels(c.sky.image, *level);
+    c.saturation_cd_m2 = double(*level) * o.efficacy_lm_per_w;
+    auto x = extract_bright_sources(c.clipped);
+    if (!x) return x.error();
+    c.clipped_ratio = extracted_sun_ratio(*x);
     return c;
 }
 

@@ -75,12 +75,9 @@ int run_fit(const FitCliOptions& o) {
     auto set = read_measured(in);
     if (!set) return fail(set.error());
     // The report folder is made (and checked) before the fit, not after it.
-    std::optional<ReportTarget> report_target;
-    if (!o.report.empty()) {
-        auto t = open_report_target(o.report);
-        if (!t) return fail(t.error());
-        report_target = std::move(*t);
-    }
+    auto opened = open_report_target(o.report);
+    if (!opened) return fail(opened.error());
+    const std::optional<ReportTarget> report_target = std::move(*opened);
 
     auto options = fit_options_for_preset(o.preset);
     if (!options) return fail(options.error());

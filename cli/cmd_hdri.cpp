@@ -83,14 +83,6 @@ void add_common(CLI::App* app, HdriCliOptions& o) {
                     "DIR/hdri_report.json) or R.json");
 }
 
-// `--report`, made (and checked) before the work.
-Result<std::optional<ReportTarget>> open_report(const HdriCliOptions& o) {
-    if (o.report.empty()) return std::optional<ReportTarget>();
-    auto t = open_report_target(o.report);
-    if (!t) return t.error();
-    return std::optional<ReportTarget>(std::move(*t));
-}
-
 // The HDRI section of this one map: the overlay (written beside index.html), the analysis
 // tables and plots, and for extract the correction's numbers.
 Result<void> write_hdri_report(const ReportTarget& target, const HdriCliOptions& o, const std::string& command,
@@ -119,7 +111,7 @@ HdriAnalysisOptions analysis_options(const HdriCliOptions& o) {
 }
 
 int run_analyze(const HdriCliOptions& o) {
-    auto report_target = open_report(o);
+    auto report_target = open_report_target(o.report);  // made (and checked) before the work
     if (!report_target) return fail(report_target.error());
     auto img = read_hdr_image(o.file);
     if (!img) return fail(img.error());
@@ -159,7 +151,7 @@ int run_extract(const HdriCliOptions& o) {
         std::fprintf(stderr, "brdfkit: error: --sun-ratio: %s\n", spec.error().message.c_str());
         return kExitUsage;
     }
-    auto report_target = open_report(o);
+    auto report_target = open_report_target(o.report);  // made (and checked) before the work
     if (!report_target) return fail(report_target.error());
     auto img = read_hdr_image(o.file);
     if (!img) return fail(img.error());

@@ -124,12 +124,9 @@ int run_render(const RenderCliOptions& o) {
     if (!o.shadow_out.empty() && !scene->shadow_catcher())
         return fail(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
     // The report folder is made (and checked) before the render, not after it.
-    std::optional<ReportTarget> report_target;
-    if (!o.report.empty()) {
-        auto t = open_report_target(o.report);
-        if (!t) return fail(t.error());
-        report_target = std::move(*t);
-    }
+    auto opened = open_report_target(o.report);
+    if (!opened) return fail(opened.error());
+    const std::optional<ReportTarget> report_target = std::move(*opened);
     auto result = render(*scene, ro, progress_bar());
     if (!result) return fail(result.error());
 

@@ -164,21 +164,20 @@ Result<void> prepare_report_folder(const std::filesystem::path& dir) {
     return {};
 }
 
-Result<ReportTarget> open_report_target(const std::string& target) {
-    if (target.empty()) return unexpected(ErrorCode::InvalidArgument, "--report needs a folder or a .json file name");
+Result<std::optional<ReportTarget>> open_report_target(const std::string& target) {
+    if (target.empty()) return std::optional<ReportTarget>();
     ReportTarget t;
     t.path = target;
     t.json_only = lower_extension(t.path) == "json";
     if (!t.json_only) BRDFKIT_TRY(prepare_report_folder(t.path));
-    return t;
+    return std::optional<ReportTarget>(std::move(t));
 }
 
 nlohmann::json catcher_numbers(const RenderScene& scene, const RenderResult& r) {
-    auto y = [](const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; };
-    const double e_sky = y(scene.environment().horizontal_irradiance());
+    const double e_sky = rec709_luminance(scene.environment().horizontal_irradiance());
     double e_sun = 0;
     for (const DirectionalLight& l : scene.lights())
-        if (l.direction().z > 0) e_sun += y(l.irradiance()) * l.direction().z;
+        if (l.direction().z > 0) e_sun += rec709_luminance(l.irradiance()) * l.direction().z;
     const double fraction = e_sky + e_sun > 0 ? e_sky / (e_sky + e_sun) : 1;
     std::vector<double> umbra;
     int64_t on_catcher = 0;
@@ -186,7 +185,7 @@ nlohmann::json catcher_numbers(const RenderScene& scene, const RenderResult& r) 
         if (r.catcher_coverage[i] < 0.99f) continue;  // pixels wholly on the catcher
         ++on_catcher;
         const float* p = &r.shadow_factor.pixels[3 * i];
-        const double s = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        const double s = rec709_luminance({p[0], p[1], p[2]});
         if (s < 0.5 * (1 + fraction)) umbra.push_back(s);
     }
     double median = 0;

@@ -108,10 +108,11 @@ struct ReportTarget {
  * Opens `--report TARGET` before the command does its work, so a folder that cannot be made
  * or written fails at once rather than after a long capture or render: creates the folder
  * (and its parents) and checks that a file can be created in it. A JSON target is not
- * touched (its folder must exist when the JSON is written).
- * Errors: InvalidArgument (empty TARGET), Io naming the folder and the OS reason.
+ * touched (its folder must exist when the JSON is written). An empty TARGET (no --report)
+ * gives nullopt.
+ * Errors: Io naming the folder and the OS reason.
  */
-[[nodiscard]] Result<ReportTarget> open_report_target(const std::string& target);
+[[nodiscard]] Result<std::optional<ReportTarget>> open_report_target(const std::string& target);
 
 // The folder part of open_report_target (also the demo's output folder): created with its
 // parents and checked writable with a probe file. Errors: Io naming `dir` and the reason.

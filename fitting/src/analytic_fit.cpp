@@ -2,6 +2,8 @@
 // (analytic_fit.h).
 #include <brdfkit/fitting/analytic_fit.h>
 
+#include "stats.h"
+
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 
@@ -185,12 +187,7 @@ double rms_error(const FitSamples& s, std::span<const size_t> idx, const std::ve
     return n ? std::sqrt(sum / double(n)) : 0;
 }
 
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0;
-    const size_t k = std::min(v.size() - 1, size_t(q * double(v.size())));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return v[k];
-}
+using internal::quantile;
 
 // ks for a new lobe so its peak (D = 1/(πα²), V ≈ 1/4, F ≈ F(0) ≈ 0.04) reaches `peak` 1/sr.
 double ks_for_peak(double peak, double alpha) {

@@ -1,6 +1,8 @@
 // fit.cpp — the fit pipeline, presets and the report (fit.h).
 #include <brdfkit/fitting/fit.h>
 
+#include "stats.h"
+
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/fitting/fit_samples.h>
@@ -28,12 +30,7 @@ constexpr size_t kMinSamples = 20;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0;
-    const size_t k = std::min(v.size() - 1, size_t(q * double(v.size())));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return v[k];
-}
+using internal::quantile;
 
 Result<void> check_samples(const SampleSet& set) {
     const size_t nb = set.bands.size();

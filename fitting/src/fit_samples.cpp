@@ -1,6 +1,8 @@
 // fit_samples.cpp — log-compressed samples for the fits (fit_samples.h).
 #include <brdfkit/fitting/fit_samples.h>
 
+#include "stats.h"
+
 #include <brdfkit/core/check.h>
 
 #include <algorithm>
@@ -13,12 +15,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180;
 constexpr size_t kMinNegativeValues = 5;  // fewer do not estimate a spread
 
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0;
-    const size_t k = std::min(v.size() - 1, size_t(q * double(v.size())));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return v[k];
-}
+using internal::quantile;
 
 }  // namespace
 

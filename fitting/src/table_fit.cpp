@@ -260,16 +260,9 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
         add_other(std::make_unique<internal::DifferenceCost>(p.weight, pl(p.b) - pl(p.a)), {&x[size_t(p.a)], &x[size_t(p.b)]});
     const double inv_data = 1 / (o.prior_sigma_data * o.prior_sigma_data);
     const double inv_empty = 1 / (o.prior_sigma_empty * o.prior_sigma_empty);
-    double prior_scale = 1;
-    if (o.prior_per_cell_volume) {
-        const TableGrid& g = o.grid;
-        const double cell = 1.0 / (double(g.sigma.count - 1) * (g.vartheta.count - 1) * (g.phi.count - 1));
-        const double cell_ref = 1.0 / (22.0 * 63.0 * 15.0);
-        prior_scale = std::sqrt(cell / cell_ref);
-    }
     for (size_t k = 0; k < nu; ++k) {
         const double inv_s2 = inv_data + (inv_empty - inv_data) / (1 + 4 * st.density[k]);
-        add_other(std::make_unique<internal::PriorCost>(prior_scale * std::sqrt(inv_s2), prior_log[k]), {&x[k]});
+        add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2), prior_log[k]), {&x[k]});
     }
     if (o.reciprocity_sigma > 0)
         for (const Merged& m : st.reciprocity) {

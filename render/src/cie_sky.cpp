@@ -259,15 +259,15 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     const DaylightAvailability ies = ies_daylight_availability(cls, h, o.day_of_year);
     if (o.zenith_luminance_cd_m2) {
         out.zenith_luminance_cd_m2 = *o.zenith_luminance_cd_m2;
+    } else if (o.ies_levels || cls == SkyClass::PartlyCloudy) {
+        out.zenith_luminance_cd_m2 = ies.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(k, sun);
     } else if (cls == SkyClass::Clear) {
         if (h > 80 * kDeg)
             kLog.warning(str("CIE sky: the clear-sky zenith luminance formula diverges toward a zenith sun; "
                              "evaluated at 80 deg instead of ", h / kDeg, " deg"));
         out.zenith_luminance_cd_m2 = clear_sky_zenith_luminance(h, o.turbidity);
-    } else if (cls == SkyClass::Overcast) {
-        out.zenith_luminance_cd_m2 = overcast_sky_zenith_luminance(h);
     } else {
-        out.zenith_luminance_cd_m2 = ies.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(k, sun);
+        out.zenith_luminance_cd_m2 = overcast_sky_zenith_luminance(h);
     }
     out.sun_normal_lux = visible ? o.sun_normal_illuminance_lux.value_or(ies.direct_normal_lux) : 0.0;
     out.has_sun_disc = out.sun_normal_lux > 0;

@@ -135,9 +135,9 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
             e.texels_[pixel[k]].pdf[mode] = d.probability(int(k)) / e.row_solid_angle_[pixel[k] / size_t(image.width)];
         }
     };
-    build(w, 0, e.plain_buckets_);
+    build(w, mode_index(EnvSampling::Plain), e.plain_buckets_);
     // A constant map has nothing above its mean: compensation would leave no distribution.
-    build(any ? wc : w, 1, e.compensated_buckets_);
+    build(any ? wc : w, mode_index(EnvSampling::Compensated), e.compensated_buckets_);
     if (sum_omega_y <= 0) e.kind_ = Kind::None;  // all black: nothing to sample or see
     return e;
 }

@@ -95,6 +95,36 @@ double sky_horizontal_y(const ExtractionResult& x, int sun_index) {
     return e;
 }
 
+double extracted_sun_ratio(const ExtractionResult& x) {
+    if (x.sources.empty()) return 0;
+    const double e_sky = sky_horizontal_y(x, 0);
+    return e_sky > 0 ? x.sources[0].horizontal_y / e_sky : 0;
+}
+
+HdrImage saturate_channels(const HdrImage& image, float level) {
+    HdrImage out = image;
+    for (float& v : out.pixels) v = std::min(v, level);
+    return out;
+}
+
+Result<float> saturation_level_for_ratio(const HdrImage& image, double ratio, const ExtractionOptions& options) {
+    if (!(ratio > 0))
+        return unexpected(ErrorCode::InvalidArgument, str("saturation level: E_sun : E_sky ", ratio, " must be > 0"));
+    if (image.pixels.empty()) return unexpected(ErrorCode::InvalidArgument, "saturation level: the image is empty");
+    std::vector<float> values = image.pixels;
+    const auto mid = values.begin() + std::ptrdiff_t(values.size() / 2);
+    std::nth_element(values.begin(), mid, values.end());
+    double lo = std::max(double(*mid), 1e-30);
+    double hi = std::max(double(*std::max_element(image.pixels.begin(), image.pixels.end())), lo);
+    for (int i = 0; i < 24; ++i) {
+        const double level = std::sqrt(lo * hi);
+        auto x = extract_bright_sources(saturate_channels(image, float(level)), options);
+        if (!x) return x.error();
+        (extracted_sun_ratio(*x) < ratio ? lo : hi) = level;
+    }
+    return float(hi);
+}
+
 Result<SunCorrectionReport> correct_sun(ExtractionResult& x, std::optional<SkyClass> sky_class,
                                         const SunCorrectionOptions& o) {
     if (o.day_of_year < 1 || o.day_of_year > 366)

@@ -10,7 +10,6 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/daylight_model.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_scene.h>
 #include <brdfkit/render/sun_correction.h>
@@ -120,18 +119,14 @@ TEST(DaylightRender, ExtractionKeepsTheImageAndLowersTheNoiseUnderSyferfontein) 
 }
 
 // A clear sky whose levels follow the IES clear-day model, so the model correction restores its
-// true sun (the construction of sun_correction_test's PaperCases).
+// true sun (the construction of sun_correction_test's PaperCases; CieSkyOptions::ies_levels).
 CieSkyImage model_clear_sky(double elevation_deg, double compass_azimuth_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
     o.sun_elevation_rad = elevation_deg * kDeg;
     o.sun_azimuth_rad = compass_azimuth_deg * kDeg;
     o.width = width;
-    const DaylightAvailability d = ies_daylight_availability(SkyClass::Clear, o.sun_elevation_rad, o.day_of_year);
-    const double h = o.sun_elevation_rad, az = o.sun_azimuth_rad;
-    const Vec3d sun{std::sin(az) * std::cos(h), std::cos(az) * std::cos(h), std::sin(h)};
-    o.zenith_luminance_cd_m2 = d.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(*cie_sky_coefficients(12), sun);
-    o.sun_normal_illuminance_lux = d.direct_normal_lux;
+    o.ies_levels = true;
     auto s = make_cie_sky(o);
     EXPECT_TRUE(s) << s.error().to_string();
     return std::move(*s);
@@ -140,24 +135,13 @@ CieSkyImage model_clear_sky(double elevation_deg, double compass_azimuth_deg, in
 TEST(DaylightRender, CorrectionRestoresTheRenderOfAClippedSky) {
     test::TempDir dir;
     const CieSkyImage truth = model_clear_sky(30, 125.87, 512);
-    // Clip every channel at the level that leaves E_sun : E_sky = 1:5 (bisection in log space).
-    auto clip = [&](double level) {
-        HdrImage out = truth.image;
-        for (float& v : out.pixels) v = std::min(v, float(level));
-        return out;
-    };
-    double lo = 1e-3, hi = 1e12;
-    for (int i = 0; i < 40; ++i) {
-        const double mid = std::sqrt(lo * hi);
-        auto x = extract_bright_sources(clip(mid));
-        ASSERT_TRUE(x);
-        const double r = x->sources.empty() ? 0 : x->sources[0].horizontal_y / sky_horizontal_y(*x, 0);
-        (r < 0.2 ? lo : hi) = mid;
-    }
+    // Clip every channel at the level that leaves E_sun : E_sky = 1:5.
+    auto level = saturation_level_for_ratio(truth.image, 0.2);
+    ASSERT_TRUE(level) << level.error().to_string();
     ExrWriteOptions exact;
     exact.pixel_type = ExrPixelType::Float;
     ASSERT_TRUE(write_exr(truth.image, dir / "truth.exr", exact));
-    ASSERT_TRUE(write_exr(clip(std::sqrt(lo * hi)), dir / "clipped.exr", exact));
+    ASSERT_TRUE(write_exr(saturate_channels(truth.image, *level), dir / "clipped.exr", exact));
 
     const RenderResult t = render_sphere(R"({"hdri": "truth.exr", "extract_sources": true})", dir.path(), 64, 1);
     const RenderResult a = render_sphere(R"({"hdri": "clipped.exr"})", dir.path(), 64, 2);

@@ -67,7 +67,8 @@ TEST(SunRatio, Parses) {
 }
 
 // A clear sky whose levels follow the IES clear-day model, so the true E_sun : E_sky is the
-// model's ratio: the zenith luminance is scaled to make the sky's E_h the model's E_sky.
+// model's ratio (CieSkyOptions::ies_levels: the zenith luminance makes the sky's E_h the model's
+// E_sky).
 CieSkyImage model_clear_sky(double elevation_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
@@ -75,35 +76,17 @@ CieSkyImage model_clear_sky(double elevation_deg, int width) {
     o.sun_azimuth_rad = 200 * kDeg;
     o.width = width;
     o.ground_albedo = 0.2;
-    const DaylightAvailability d = ies_daylight_availability(SkyClass::Clear, o.sun_elevation_rad, 172);
-    auto k = cie_sky_coefficients(12);
-    const double h = o.sun_elevation_rad;
-    const Vec3d sun_dir{std::sin(o.sun_azimuth_rad) * std::cos(h), std::cos(o.sun_azimuth_rad) * std::cos(h), std::sin(h)};
-    o.zenith_luminance_cd_m2 = d.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(*k, sun_dir);
-    o.sun_normal_illuminance_lux = d.direct_normal_lux;
+    o.ies_levels = true;
     auto s = make_cie_sky(o);
     EXPECT_TRUE(s) << s.error().to_string();
     return std::move(*s);
 }
 
-// Clips every channel at `level` (a camera's saturation).
-HdrImage saturate(const HdrImage& img, float level) {
-    HdrImage out = img;
-    for (float& v : out.pixels) v = std::min(v, level);
-    return out;
-}
-
-// The saturation level at which the clipped sun's E_sun : E_sky becomes `ratio` (bisection in
-// log space; the sky stays below the level).
+// The saturation level at which the clipped sun's E_sun : E_sky becomes `ratio`.
 float level_for_ratio(const HdrImage& img, double ratio) {
-    double lo = 1e-3, hi = 1e12;
-    for (int i = 0; i < 32; ++i) {  // 15 decades / 2^32: the level to ~1e-8
-        const double mid = std::sqrt(lo * hi);
-        auto x = extract_bright_sources(saturate(img, float(mid)));
-        const double r = x && !x->sources.empty() ? x->sources[0].horizontal_y / sky_horizontal_y(*x, 0) : 0;
-        (r < ratio ? lo : hi) = mid;
-    }
-    return float(std::sqrt(lo * hi));
+    auto level = saturation_level_for_ratio(img, ratio);
+    EXPECT_TRUE(level) << level.error().to_string();
+    return level ? *level : 0.0f;
 }
 
 // Irradiance (luminance) at point `p` of the ground plane (normal +z) from the map and the
@@ -156,16 +139,16 @@ TEST_P(ClippedSunRestored, ToTheModelRatioWithinTwoPercent) {
     ASSERT_EQ(x_true->sources.size(), 1u);
     const double true_e = x_true->sources[0].irradiance_y;
     const float level = level_for_ratio(truth.image, c.clipped_ratio);
-    const HdrImage clipped = saturate(truth.image, level);
+    const HdrImage clipped = saturate_channels(truth.image, level);
     auto x = extract_bright_sources(clipped);
     ASSERT_TRUE(x);
     ASSERT_EQ(x->sources.size(), 1u);
-    const double found = x->sources[0].horizontal_y / sky_horizontal_y(*x, 0);
+    const double found = extracted_sun_ratio(*x);
     SunCorrectionOptions o;  // model
     auto r = correct_sun(*x, SkyClass::Clear, o);
     ASSERT_TRUE(r) << r.error().to_string();
     const SunSkyTarget model = daylight_model_target(SkyClass::Clear, c.elevation_deg * kDeg, 172);
-    const double restored = x->sources[0].horizontal_y / sky_horizontal_y(*x, 0);
+    const double restored = extracted_sun_ratio(*x);
     std::printf("h %4.1f° %dx%d, saturation %.4g: found %.3f (asked %.2f), model %.3f, factor %.2f, restored %.4f, "
                 "sun E vs unclipped %+.3f%%\n",
                 c.elevation_deg, truth.image.width, truth.image.height, double(level), found, c.clipped_ratio, model.ratio,
@@ -228,7 +211,7 @@ TEST(SunCorrection, OnlyUpwardNothingWithoutSunAndWarns) {
     ASSERT_TRUE(w);
     EXPECT_TRUE(w->applied);
     EXPECT_TRUE(w->warned);
-    EXPECT_NEAR(x->sources[0].horizontal_y / sky_horizontal_y(*x, 0), 500, 500 * 1e-9);
+    EXPECT_NEAR(extracted_sun_ratio(*x), 500, 500 * 1e-9);
     // No sun: nothing.
     ExtractionResult empty;
     empty.clipped = truth.image;
@@ -242,7 +225,7 @@ TEST(SunCorrection, OnlyUpwardNothingWithoutSunAndWarns) {
 
 TEST(SunCorrection, MeasuredRatio) {
     const CieSkyImage truth = model_clear_sky(30, 512);
-    auto x = extract_bright_sources(saturate(truth.image, level_for_ratio(truth.image, 1.0)));
+    auto x = extract_bright_sources(saturate_channels(truth.image, level_for_ratio(truth.image, 1.0)));
     ASSERT_TRUE(x);
     SunCorrectionOptions o;
     o.ratio = *parse_sun_ratio("measured:90000,15000");
@@ -252,7 +235,7 @@ TEST(SunCorrection, MeasuredRatio) {
     // The clipped sun's centroid is within 0.1° of 30°; the target uses the found elevation.
     EXPECT_NEAR(r->target_ratio, 90000 * std::sin(r->sun_elevation_deg * kDeg) / 15000, 1e-9);
     EXPECT_NEAR(r->target_ratio, 3.0, 0.01);
-    EXPECT_NEAR(x->sources[0].horizontal_y / sky_horizontal_y(*x, 0), r->target_ratio, 1e-9);
+    EXPECT_NEAR(extracted_sun_ratio(*x), r->target_ratio, 1e-9);
 }
 
 }  // namespace

@@ -65,12 +65,6 @@ struct TableFitOptions {
     // e-folds: 92 of 147 units of held-out squared error came from ϑ > 88° (docs/fitting.md).
     double prior_sigma_empty = 1.0;
     double prior_sigma_data = 30.0;
-    // Scale every node's prior weight by sqrt(ΔV/ΔV_ref), ΔV the grid's cell volume in the warped
-    // unit cube and ΔV_ref that of the balanced fit grid (23×64×16), so the pull is the same
-    // continuous regulariser on every grid, as the smoothness is. Without it the prior's total
-    // weight grows with the node count while the data's does not: on sparse data (1439 Cornell
-    // samples) a finer grid is pulled harder toward a prior that lacks the colour travel.
-    bool prior_per_cell_volume = false;
     double reciprocity_sigma = 0.5;               // log units; 0 disables the reciprocity term
     RobustLoss loss = RobustLoss::Cauchy;
     // In σ_y units. Wider than stage 1's 2: a trilinear table misses the data near the mirror

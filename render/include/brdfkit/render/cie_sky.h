@@ -118,6 +118,10 @@ struct CieSkyOptions {
     // clear → clear_sky_zenith_luminance(h, turbidity); overcast → overcast_sky_zenith_luminance(h);
     // partly cloudy → the Lz that makes the sky's E_h equal the IES partly cloudy diffuse E_sky.
     std::optional<double> zenith_luminance_cd_m2;
+    // Unless zenith_luminance_cd_m2 is set: for every class, the Lz that makes the sky's E_h the
+    // IES diffuse E_sky (as for partly cloudy skies), so that with the default sun (the IES DNI)
+    // the map's E_sun : E_sky is the IES model's ratio — the sky the model correction restores.
+    bool ies_levels = false;
     double turbidity = 2.45;             // Linke-like turbidity of the clear-sky Lz formula, >= 1.7
     // Direct-NORMAL illuminance of the sun disc in lux (a plane facing the sun; the horizontal
     // illuminance is this · sin h). Default: the IES model for the type's class and day_of_year.

@@ -71,6 +71,26 @@ struct SunCorrectionReport {
 // horizontal irradiance of every source but `sun_index` (−1: of every source).
 double sky_horizontal_y(const ExtractionResult& extraction, int sun_index);
 
+// E_sun : E_sky of an extraction whose first source is the sun: its horizontal irradiance over
+// sky_horizontal_y(extraction, 0). 0 without sources or without sky light.
+double extracted_sun_ratio(const ExtractionResult& extraction);
+
+// ---- a camera-clipped sun (the source paper's defect, generated for demos, benches and tests) ----
+
+// `image` with every channel clipped at `level` (image units): what a camera's shortest
+// exposure does to the sun, while the sky stays below the level.
+HdrImage saturate_channels(const HdrImage& image, float level);
+
+// The saturation level at which the sun extract_bright_sources(saturate_channels(image, level),
+// options) finds is left with E_sun : E_sky = `ratio` (the ratio grows with the level):
+// bisection in log space between the median pixel and the brightest one, 24 halvings (the level
+// to ~1e-6 relative, finer than the ratio's own steps as whole pixels leave the sun's region);
+// returns the lowest level found whose ratio reaches `ratio` — the brightest pixel (no clipping)
+// when even the unclipped map's ratio is below it.
+// Errors: InvalidArgument for ratio <= 0 or an empty image; those of extract_bright_sources.
+[[nodiscard]] Result<float> saturation_level_for_ratio(const HdrImage& image, double ratio,
+                                                       const ExtractionOptions& options = {});
+
 // Scales extraction.sources[0] in place (irradiance, irradiance_y, excess_sum_y, horizontal_y)
 // when it is a sun above the horizon and the target asks for more. `sky_class` is needed by
 // model mode (without it model mode applies nothing and says so in the note).
