@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <numbers>
 
@@ -118,7 +119,7 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
     }
     // Each mode's alias table over its pixels of positive weight (the others can never be
     // picked); the pmf is the same as over all pixels (the sum of the same non-zero weights).
-    auto build = [&](const std::vector<double>& weights, int mode, BucketVector& out) {
+    auto build = [&](const std::vector<double>& weights, double offset, int mode, BucketVector& out) {
         std::vector<double> nz;
         std::vector<uint32_t> pixel;
         for (size_t p = 0; p < weights.size(); ++p)
@@ -132,15 +133,47 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
             out[k].threshold = d.threshold(int(k));
             out[k].pixel = pixel[k];
             out[k].alias = uint32_t(d.alias(int(k)));
-            e.texels_[pixel[k]].pdf[mode] = d.probability(int(k)) / e.row_solid_angle_[pixel[k] / size_t(image.width)];
         }
+        // texel_pdf() = max(Y − offset, 0) / Σw: the pmf w/Σw over Ω_row, with the same sum.
+        e.pdf_offset_[mode] = offset;
+        e.pdf_scale_[mode] = d.total() > 0 ? 1 / d.total() : 0.0;
     };
-    build(w, mode_index(EnvSampling::Plain), e.plain_buckets_);
+    build(w, 0.0, mode_index(EnvSampling::Plain), e.plain_buckets_);
     // A constant map has nothing above its mean: compensation would leave no distribution.
-    build(any ? wc : w, mode_index(EnvSampling::Compensated), e.compensated_buckets_);
+    build(any ? wc : w, any ? mean_y : 0.0, mode_index(EnvSampling::Compensated), e.compensated_buckets_);
     if (sum_omega_y <= 0) e.kind_ = Kind::None;  // all black: nothing to sample or see
     return e;
 }
+
+double fast_atan2(double y, double x) {
+    const double ax = std::abs(x), ay = std::abs(y);
+    const double hi = std::max(ax, ay), lo = std::min(ax, ay);
+    // Zeros, infinities and NaNs (ax + ay is NaN when either is: std::max drops a NaN) as std::atan2.
+    if (!(hi > 0) || !(hi < std::numeric_limits<double>::infinity()) || std::isnan(ax + ay)) return std::atan2(y, x);
+    // atan(t) for t = lo/hi in [0, 1] as t·P(t²) (coefficients: environment.h's fit).
+    const double t = lo / hi, s = t * t;
+    double p = 0.002766283501762026;
+    p = p * s - 0.01573124912218365;
+    p = p * s + 0.04213762358919304;
+    p = p * s - 0.07456854826004547;
+    p = p * s + 0.10618370636953849;
+    p = p * s - 0.14197797794085124;
+    p = p * s + 0.19991872029109073;
+    p = p * s - 0.33333036709286273;
+    p = p * s + 0.9999999817886557;
+    double a = t * p;
+    if (ay > ax) a = kPi / 2 - a;
+    if (std::signbit(x)) a = kPi - a;
+    return std::copysign(a, y);
+}
+
+namespace {
+// floor(f) when every value within `margin` of f has the same floor, else -1 (undecided).
+int floor_if_clear(double f, double margin) {
+    const double lo = std::floor(f - margin);
+    return lo == std::floor(f + margin) && lo >= 0 && lo < 2147483647.0 ? int(lo) : -1;
+}
+}  // namespace
 
 int Environment::pixel_of(const Vec3d& dir) const {
     // World azimuth φ sees image azimuth φ − rotation: rotate the direction by −rotation.
@@ -149,11 +182,24 @@ int Environment::pixel_of(const Vec3d& dir) const {
     // lookup runs several times per path vertex. Exact agreement at pixel edges is not needed
     // (sample() and pdf() both go through here).
     const double rho = std::sqrt(x * x + y * y);
-    const double v = std::atan2(rho, dir.z) * (1 / kPi);
-    double u = rho > 0 ? 0.5 - std::atan2(y, x) * (0.5 / kPi) : 0.5;
-    if (u >= 1) u -= 1;
-    const int px = std::clamp(int(u * width_), 0, width_ - 1);
-    const int py = std::clamp(int(v * height_), 0, height_ - 1);
+    // The pixel coordinates from fast_atan2 first: off by at most kFastAtan2MaxError·(size/π)
+    // (plus the rounding of a few operations, far below the 1e-7 pixel added); where that
+    // margin crosses no pixel edge the exact formula below gives the same pixel, and only
+    // otherwise (a few directions in a million) is it evaluated.
+    const double margin_v = kFastAtan2MaxError * (1 / kPi) * height_ + 1e-7;
+    const double margin_u = kFastAtan2MaxError * (0.5 / kPi) * width_ + 1e-7;
+    int py = floor_if_clear(fast_atan2(rho, dir.z) * (1 / kPi) * height_, margin_v);
+    if (py < 0 || py >= height_) {
+        const double v = std::atan2(rho, dir.z) * (1 / kPi);
+        py = std::clamp(int(v * height_), 0, height_ - 1);
+    }
+    if (!(rho > 0)) return py * width_ + std::clamp(int(0.5 * width_), 0, width_ - 1);
+    int px = floor_if_clear((0.5 - fast_atan2(y, x) * (0.5 / kPi)) * width_, margin_u);
+    if (px < 0 || px >= width_) {
+        double u = 0.5 - std::atan2(y, x) * (0.5 / kPi);
+        if (u >= 1) u -= 1;
+        px = std::clamp(int(u * width_), 0, width_ - 1);
+    }
     return py * width_ + px;
 }
 
@@ -163,7 +209,7 @@ Rgb Environment::eval_pdf(const Vec3d& dir, EnvSampling mode, double& pdf) const
         case Kind::Uniform: pdf = 1 / (4 * kPi); return uniform_;
         case Kind::Image: {
             const Texel& t = texels_[size_t(pixel_of(dir))];
-            pdf = t.pdf[mode_index(mode)];
+            pdf = texel_pdf(t, mode_index(mode));
             return {t.r, t.g, t.b};
         }
     }
@@ -191,7 +237,7 @@ std::optional<LightSample> Environment::sample(double u1, double u2, EnvSampling
     }
     const BucketVector& b = buckets(mode);
     const Distribution1D::Pick pick =
-        alias_sample(BucketTable{b.data(), texels_.data(), row_solid_angle_.data(), width_, mode_index(mode)}, b.size(), u1);
+        alias_sample(BucketTable{b.data(), this, mode_index(mode)}, b.size(), u1);
     const int pixel = int(b[size_t(pick.index)].pixel);
     const int y = pixel / width_, x = pixel % width_;
     // Uniform in solid angle within the pixel: cos θ uniform between the row's edges, u uniform.
@@ -205,7 +251,7 @@ std::optional<LightSample> Environment::sample(double u1, double u2, EnvSampling
     // The picked pixel's radiance and density: the direction lies inside it by construction
     // (a neighbour only through rounding within ~1e-16 of an edge).
     const Texel& t = texels_[size_t(pixel)];
-    s.pdf = t.pdf[mode_index(mode)];
+    s.pdf = texel_pdf(t, mode_index(mode));
     s.radiance = {t.r, t.g, t.b};
     if (!(s.pdf > 0)) return std::nullopt;
     return s;
@@ -216,7 +262,7 @@ double Environment::pdf(const Vec3d& dir, EnvSampling mode) const {
         case Kind::None: return 0;
         case Kind::Uniform: return 1 / (4 * kPi);
         case Kind::Image: {
-            return texels_[size_t(pixel_of(dir))].pdf[mode_index(mode)];
+            return texel_pdf(texels_[size_t(pixel_of(dir))], mode_index(mode));
         }
     }
     return 0;
@@ -258,9 +304,9 @@ DirectionalLight::DirectionalLight(const Vec3d& direction, const Rgb& irradiance
 
 Rgb DirectionalLight::eval(const Vec3d& dir) const {
     if (is_delta()) return {};
-    // Inside the disc: 1 − cos(angle) <= 1 − cos r, in the cancellation-free form.
-    const double d = length(dir - dir_);  // = 2 sin(angle/2)
-    return 0.5 * d * d <= one_minus_cos_ ? radiance_ : Rgb{};
+    // Inside the disc: 1 − cos(angle) <= 1 − cos r, in the cancellation-free form
+    // 1 − cos(angle) = |dir − dir_|²/2 (|dir − dir_| = 2 sin(angle/2)).
+    return 0.5 * length_squared(dir - dir_) <= one_minus_cos_ ? radiance_ : Rgb{};
 }
 
 LightSample DirectionalLight::sample(double u1, double u2) const {
@@ -276,8 +322,7 @@ LightSample DirectionalLight::sample(double u1, double u2) const {
 
 double DirectionalLight::pdf(const Vec3d& dir) const {
     if (is_delta()) return 0;
-    const double d = length(dir - dir_);
-    return 0.5 * d * d <= one_minus_cos_ ? 1 / solid_angle_ : 0;
+    return 0.5 * length_squared(dir - dir_) <= one_minus_cos_ ? 1 / solid_angle_ : 0;
 }
 
 }  // namespace brdfkit

@@ -155,7 +155,8 @@ class TableMaterial final : public Material {
 
 Vec3d sample_ggx_vndf_reflection(const Vec3d& wo, double alpha, double u1, double u2) {
     // Heitz 2018: stretch the view, sample the projected hemisphere, unstretch.
-    const Vec3d vh = normalize(Vec3d{alpha * wo.x, alpha * wo.y, wo.z});
+    // Unit-scale vectors here and below: sqrt(a·a) cannot overflow (normalize_fast).
+    const Vec3d vh = normalize_fast(Vec3d{alpha * wo.x, alpha * wo.y, wo.z});
     const double lensq = vh.x * vh.x + vh.y * vh.y;
     const Vec3d t1 = lensq > 0 ? Vec3d{-vh.y, vh.x, 0} / std::sqrt(lensq) : Vec3d{1, 0, 0};
     const Vec3d t2 = cross(vh, t1);
@@ -165,13 +166,13 @@ Vec3d sample_ggx_vndf_reflection(const Vec3d& wo, double alpha, double u1, doubl
     const double s = 0.5 * (1 + vh.z);
     p2 = (1 - s) * std::sqrt(std::max(0.0, 1 - p1 * p1)) + s * p2;
     const Vec3d nh = t1 * p1 + t2 * p2 + vh * std::sqrt(std::max(0.0, 1 - p1 * p1 - p2 * p2));
-    const Vec3d h = normalize(Vec3d{alpha * nh.x, alpha * nh.y, std::max(0.0, nh.z)});
+    const Vec3d h = normalize_fast(Vec3d{alpha * nh.x, alpha * nh.y, std::max(0.0, nh.z)});
     return h * (2 * dot(wo, h)) - wo;
 }
 
 double ggx_vndf_reflection_pdf(const Vec3d& wo, const Vec3d& wi, double alpha) {
     const Vec3d sum = wo + wi;
-    const double len = length(sum);
+    const double len = length_fast(sum);
     if (!(len > 0) || wo.z <= 0) return 0;
     const Vec3d h = sum / len;
     if (dot(wo, h) <= 0) return 0;

@@ -460,6 +460,84 @@ TEST(EnvironmentSampling, RealHdriPdfIntegratesToOneAndMatchesEval) {
     EXPECT_GT(env->pdf(sun_world, EnvSampling::Plain), 1e3);
 }
 
+TEST(EnvironmentSampling, FastAtan2IsWithinItsBoundEverywhere) {
+    // Dense in angle over all four quadrants and at several magnitudes (the polynomial sees
+    // only the ratio; the magnitudes check the reduction), plus the axes and signed zeros.
+    double worst = 0;
+    for (double scale : {1e-300, 1e-20, 1.0, 3.7, 1e20, 1e300})
+        for (int i = 0; i <= 400000; ++i) {
+            const double a = -kPi + 2 * kPi * i / 400000;
+            const double y = scale * std::sin(a), x = scale * std::cos(a);
+            worst = std::max(worst, std::abs(fast_atan2(y, x) - std::atan2(y, x)));
+        }
+    // Ratios near 0 and 1, where the reduction switches octant.
+    for (double t = 1e-12; t < 1; t *= 1.01)
+        for (double sx : {1.0, -1.0})
+            for (double sy : {1.0, -1.0}) {
+                worst = std::max(worst, std::abs(fast_atan2(sy * t, sx) - std::atan2(sy * t, sx)));
+                worst = std::max(worst, std::abs(fast_atan2(sy, sx * t) - std::atan2(sy, sx * t)));
+                worst = std::max(worst, std::abs(fast_atan2(sy * (1 - t), sx) - std::atan2(sy * (1 - t), sx)));
+            }
+    std::printf("[ fast_atan2 ] largest error %.3g rad (bound %.3g)\n", worst, kFastAtan2MaxError);
+    EXPECT_LE(worst, 0.5 * kFastAtan2MaxError);
+    EXPECT_GT(worst, 1e-10);  // the polynomial really is approximate: the test can see an error
+    for (double x : {0.0, -0.0, 1.0, -1.0, 2.5, -2.5})
+        for (double y : {0.0, -0.0, 1.0, -1.0, 2.5, -2.5}) {
+            const double f = fast_atan2(y, x), e = std::atan2(y, x);
+            EXPECT_NEAR(f, e, kFastAtan2MaxError) << y << ", " << x;
+            EXPECT_EQ(std::signbit(f), std::signbit(e)) << y << ", " << x;
+        }
+    EXPECT_TRUE(std::isnan(fast_atan2(std::nan(""), 1.0)));
+}
+
+// The map's lookup (fast_atan2 with the exact fallback near pixel edges) picks exactly the
+// pixel of the exact mapping u = (π − φ)/2π, v = θ/π — also for directions within 1e-12 to
+// 1e-6 rad of a pixel edge, on both sides, where the polynomial alone would misplace some.
+TEST(EnvironmentSampling, LookupPicksTheExactPixelAtPixelEdges) {
+    const int w = 64, h = 32;
+    HdrImage img(w, h, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) img.at(x, y, c) = float(1 + y * w + x);  // the pixel's own number
+    auto env = Environment::from_image(img, 0, 1.0);
+    ASSERT_TRUE(env);
+    // The mapping as the environment evaluates it, operation for operation (a division by π
+    // instead of the product with 1/π rounds differently exactly at an edge).
+    auto exact_pixel = [&](const Vec3d& d) {
+        const double rho = std::sqrt(d.x * d.x + d.y * d.y);
+        const double v = std::atan2(rho, d.z) * (1 / kPi);
+        double u = rho > 0 ? 0.5 - std::atan2(d.y, d.x) * (0.5 / kPi) : 0.5;
+        if (u >= 1) u -= 1;
+        return std::clamp(int(v * h), 0, h - 1) * w + std::clamp(int(u * w), 0, w - 1);
+    };
+    int checked = 0, mismatches = 0, near_edge_differs = 0;
+    auto check = [&](double theta, double phi) {
+        const Vec3d d{std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+        const int want = exact_pixel(d);
+        const int got = int(env->eval(d).r) - 1;
+        ++checked;
+        if (got != want) ++mismatches;
+        // Would the polynomial alone have chosen another pixel? (Shows the fallback is exercised.)
+        const double rho = std::sqrt(d.x * d.x + d.y * d.y);
+        double u = rho > 0 ? 0.5 - fast_atan2(d.y, d.x) * (0.5 / kPi) : 0.5;
+        if (u >= 1) u -= 1;
+        const int fast = std::clamp(int(fast_atan2(rho, d.z) * (1 / kPi) * h), 0, h - 1) * w + std::clamp(int(u * w), 0, w - 1);
+        if (fast != want) ++near_edge_differs;
+    };
+    for (int k = 0; k <= w; ++k)
+        for (double delta : {0.0, 1e-12, -1e-12, 1e-9, -1e-9, 5e-9, -5e-9, 1e-8, -1e-8, 1e-6, -1e-6})
+            for (double theta : {0.3, 1.2, 2.9}) check(theta, kPi - 2 * kPi * k / w + delta);
+    for (int k = 0; k <= h; ++k)
+        for (double delta : {0.0, 1e-12, -1e-12, 1e-9, -1e-9, 5e-9, -5e-9, 1e-8, -1e-8, 1e-6, -1e-6})
+            for (double phi : {0.1, 2.0, -2.5}) check(kPi * k / h + delta, phi);
+    Pcg32 rng(11, 3);
+    for (int i = 0; i < 20000; ++i) check(std::acos(1 - 2 * rng.uniform()), 2 * kPi * rng.uniform());
+    std::printf("[ environment lookup ] %d directions, %d differ from the exact mapping; the polynomial alone "
+                "would differ at %d\n", checked, mismatches, near_edge_differs);
+    EXPECT_EQ(mismatches, 0);
+    EXPECT_GT(near_edge_differs, 0);
+}
+
 TEST(EnvironmentSampling, DirectionalDiscIsUniformOverItsSolidAngle) {
     const double r = 0.265 * kPi / 180;
     DirectionalLight sun(direction_from_elevation_azimuth(0.4, 1.0), {1000, 1000, 1000}, r);

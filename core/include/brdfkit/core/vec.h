@@ -44,6 +44,14 @@ template <typename T> T length(const Vec3<T>& a) { return std::hypot(a.x, a.y, a
 template <typename T> constexpr T length_squared(const Vec3<T>& a) { return dot(a, a); }
 // Unit vector along `a`; `a` must be non-zero (a zero vector gives NaNs, by IEEE rules).
 template <typename T> Vec3<T> normalize(const Vec3<T>& a) { return a / length(a); }
+// |a| as sqrt(a·a) (within ~1 ulp of length()), for hot loops: several times faster than
+// length()'s three-argument hypot, which guards against overflow and underflow of the squares.
+// Only for vectors whose squared components are representable: |a| between about 1e-150 and
+// 1e150 for double, 1e-18 and 1e18 for float (unit directions, sums of two of them, triangle
+// edge products of scene-sized geometry).
+template <typename T> T length_fast(const Vec3<T>& a) { return std::sqrt(dot(a, a)); }
+// normalize() with length_fast(); the same range restriction.
+template <typename T> Vec3<T> normalize_fast(const Vec3<T>& a) { return a / length_fast(a); }
 
 // Angle between two unit vectors, accurate at 0 and π (no acos near ±1).
 template <typename T> T angle_between(const Vec3<T>& a, const Vec3<T>& b) {

@@ -28,6 +28,17 @@ namespace brdfkit {
 
 enum class EnvSampling { Plain, Compensated };
 
+// atan2(y, x) from a polynomial: atan on [0, 1] as t·P(t²), P of degree 8 interpolating
+// atan(√s)/√s at the Chebyshev nodes of s ∈ [0, 1] (its largest error, 9.7e-9 rad, at the
+// ends), with the octant reduction of std::atan2 and its conventions (the result's sign is
+// y's, ±π for y = ±0 and x < 0; std::atan2 itself for x = y = 0 and NaNs). For finite
+// arguments |fast_atan2(y, x) − atan2(y, x)| <= kFastAtan2MaxError (2× the measured error,
+// checked by sampling_test). A fraction of the cost of glibc's correctly rounded atan2; the
+// environment's lookups use it and decide with std::atan2 wherever the bound could put the
+// direction in another pixel, so they pick exactly the pixels std::atan2 would.
+inline constexpr double kFastAtan2MaxError = 2e-8;
+double fast_atan2(double y, double x);
+
 // Storage for large tables read at random addresses (the environment's per-pixel records):
 // 2 MB-aligned and, on Linux, advised for transparent huge pages (MADV_HUGEPAGE), so a random
 // lookup misses the cache but not also the TLB — with 4 kB pages every lookup into a 16 MB table
@@ -89,16 +100,26 @@ class Environment {
     std::string to_string() const;
 
   private:
-    // One pixel of the map in one aligned 32-byte record: its radiance and the solid-angle
-    // density of each sampling mode (P / Ω_row), so a lookup — eval_pdf(), what every escaped
-    // BRDF-sampled ray needs — reads one cache line. (As separate arrays, 6 MB of radiance and
-    // 4 MB of pmf per mode for a 1k map, it read two.)
-    struct alignas(32) Texel {
+    // One pixel of the map in one aligned 16-byte record, its radiance: a lookup — eval_pdf(),
+    // what every escaped BRDF-sampled ray needs, a cache miss in a table of 8 MB for a 1k map —
+    // reads one line. The solid-angle density of each sampling mode is not stored but computed
+    // from the radiance (texel_pdf): the pixel's weight is w = max(Y − offset, 0)·Ω_row, so
+    // P / Ω_row = max(Y − offset, 0) / Σw, the same number as the stored density up to the
+    // rounding of one division (it had 32 bytes with two double densities: twice the table).
+    struct alignas(16) Texel {
         float r = 0, g = 0, b = 0;
         float unused = 0;
-        double pdf[2] = {0, 0};  // [EnvSampling::Plain], [EnvSampling::Compensated]
     };
-    static_assert(sizeof(Texel) == 32);
+    static_assert(sizeof(Texel) == 16);
+    // Rec.709 luminance of a texel, in double exactly as from_image() weighted it.
+    static double texel_luminance(const Texel& t) {
+        return 0.2126 * double(t.r) + 0.7152 * double(t.g) + 0.0722 * double(t.b);
+    }
+    // Solid-angle density of mode `mode` (0 Plain, 1 Compensated) at a direction in texel `t`:
+    // exactly 0 for the pixels that mode's alias table does not hold, positive for the others.
+    double texel_pdf(const Texel& t, int mode) const {
+        return std::max(texel_luminance(t) - pdf_offset_[mode], 0.0) * pdf_scale_[mode];
+    }
     // The alias table of one mode over the pixels it can pick (weight > 0) only — under MIS
     // compensation that is the part of the map brighter than its mean (for syferfontein a few
     // per cent of the pixels), so the table a light sample reads at a random place is a small
@@ -110,14 +131,13 @@ class Environment {
     };
     struct BucketTable {  // the view alias_sample() (distribution.h) reads
         const Bucket* b;
-        const Texel* t;
-        const double* omega;  // per pixel row
-        int width, mode;
+        const Environment* env;
+        int mode;
         double threshold(int i) const { return b[i].threshold; }
         int alias(int i) const { return int(b[i].alias); }
         double probability(int i) const {
             const uint32_t p = b[i].pixel;
-            return t[p].pdf[mode] * omega[p / uint32_t(width)];
+            return env->texel_pdf(env->texels_[p], mode) * env->row_solid_angle_[p / uint32_t(env->width_)];
         }
     };
 
@@ -132,6 +152,9 @@ class Environment {
     using BucketVector = std::vector<Bucket, LargeTableAllocator<Bucket>>;
     TexelVector texels_;                         // width·height
     BucketVector plain_buckets_, compensated_buckets_;
+    // texel_pdf() per mode: the luminance the weights subtract (0, or the map's mean Ȳ under
+    // compensation) and 1 / Σw.
+    double pdf_offset_[2] = {0, 0}, pdf_scale_[2] = {0, 0};
     Rgb mean_;
 
     int pixel_of(const Vec3d& dir) const;
