@@ -1,6 +1,16 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+# render_mpi.cpp (renders over MPI ranks) is its own little library so that only it is compiled
+# with mpi.h and links MPI; built without MPI when Open MPI was not found.
+list(FILTER cli_sources EXCLUDE REGEX "/render_mpi\\.cpp$")
+add_library(brdfkit_render_mpi STATIC "${CMAKE_CURRENT_SOURCE_DIR}/render_mpi.cpp")
+target_link_libraries(brdfkit_render_mpi PRIVATE brdfkit::render brdfkit::data_formats)
+if(MPI_CXX_FOUND)
+  target_link_libraries(brdfkit_render_mpi PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(brdfkit_render_mpi PRIVATE BRDFKIT_HAVE_MPI=1)
+endif()
+brdfkit_warnings(brdfkit_render_mpi)
 add_executable(brdfkit ${cli_sources})
-target_link_libraries(brdfkit PRIVATE brdfkit::acquisition brdfkit::fitting brdfkit::render brdfkit::report brdfkit::data_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(brdfkit PRIVATE brdfkit_render_mpi brdfkit::acquisition brdfkit::fitting brdfkit::render brdfkit::report brdfkit::data_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_include_directories(brdfkit PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_definitions(brdfkit PRIVATE BRDFKIT_VERSION="${PROJECT_VERSION}")
 brdfkit_warnings(brdfkit)

@@ -5,6 +5,7 @@
 // writes the render section of the lab report (the PNG, the statistics, the shadow catcher's
 // numbers; report_sections.h) with DIR/render_report.json.
 #include "cli_util.h"
+#include "render_mpi.h"
 #include "report_sections.h"
 
 #include <brdfkit/data_formats/scene.h>
@@ -32,6 +33,8 @@ struct RenderCliOptions {
     std::string tonemap = "aces";
     std::string strategy = "mis";
     bool json = false;
+    bool mpi = false;         // --mpi (also implied by a launch under mpirun/srun)
+    std::string checkpoint;   // --checkpoint DIR
 };
 
 // `--report`: the render section for this one image — the PNG (the --png tone mapping), the
@@ -97,10 +100,31 @@ Result<void> write_render_report(const ReportTarget& target, const RenderCliOpti
 }
 
 int run_render(const RenderCliOptions& o) {
+    // Over MPI ranks (render_mpi.h) with --mpi or when a launcher started several of us (N
+    // copies each writing the same file would be wrong); with --checkpoint also in one process.
+    // A plain render never initialises MPI.
+    const int launched_ranks = mpi_launch_size();
+    const bool use_mpi = o.mpi || launched_ranks > 1;
+    if (use_mpi && !mpi_built())
+        return fail(launched_ranks > 1 ? "started as " + std::to_string(launched_ranks) + " MPI ranks, but this brdfkit was " +
+                                             kBuiltWithoutMpi
+                                       : std::string("--mpi: ") + kBuiltWithoutMpi);
+    std::unique_ptr<RenderRanks> ranks;
+    if (use_mpi || !o.checkpoint.empty()) {
+        auto started = RenderRanks::start(use_mpi);
+        if (!started) return fail(started.error());
+        ranks = std::move(*started);
+    }
+    // Every error of a rank ends all ranks, naming the rank (RenderRanks::fail).
+    auto failed = [&](const std::string& message) {
+        if (ranks && ranks->uses_mpi()) ranks->fail(message);
+        return fail(message);
+    };
+    const bool root = !ranks || ranks->root();
     auto desc = read_scene(o.scene);
-    if (!desc) return fail(desc.error());
-    auto scene = build_render_scene(*desc, progress_bar());
-    if (!scene) return fail(o.scene + ": " + scene.error().message);
+    if (!desc) return failed(desc.error().message);
+    auto scene = build_render_scene(*desc, root ? progress_bar() : ProgressCallback{});
+    if (!scene) return failed(o.scene + ": " + scene.error().message);
 
     RenderOptions ro;
     ro.spp = desc->render.spp;
@@ -122,13 +146,32 @@ int run_render(const RenderCliOptions& o) {
                   : o.strategy == "light" ? LightStrategy::LightOnly
                                           : LightStrategy::Mis;
     if (!o.shadow_out.empty() && !scene->shadow_catcher())
-        return fail(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
+        return failed(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
     // The report folder is made (and checked) before the render, not after it.
-    auto opened = open_report_target(o.report);
-    if (!opened) return fail(opened.error());
-    const std::optional<ReportTarget> report_target = std::move(*opened);
-    auto result = render(*scene, ro, progress_bar());
-    if (!result) return fail(result.error());
+    std::optional<ReportTarget> report_target;
+    if (root) {
+        auto opened = open_report_target(o.report);
+        if (!opened) return failed(opened.error().message);
+        report_target = std::move(*opened);
+    }
+    Result<RenderResult> result = unexpected(ErrorCode::InvalidArgument, "not rendered");
+    RankRenderOutcome ranked;
+    if (ranks) {
+        RankRenderOptions job;
+        job.checkpoint_dir = o.checkpoint;
+        job.key.scene_hash = desc->hash;
+        job.key.seed = ro.seed;
+        auto outcome = ranks->render(*scene, ro, job, progress_bar());
+        if (!outcome) return failed(outcome.error().message);
+        if (!outcome->root) return kExitOk;  // rank 0 writes the outputs
+        ranked = std::move(*outcome);
+        result = resolve_film(ranked.film);
+        result->stats.seconds = ranked.render_seconds + ranked.reduce_seconds;
+        ranked.film = Film{};  // the sums are no longer needed
+    } else {
+        result = render(*scene, ro, progress_bar());
+    }
+    if (!result) return failed(result.error().message);
 
     RenderMetadata meta;
     meta.spp = result->stats.spp;
@@ -139,23 +182,23 @@ int run_render(const RenderCliOptions& o) {
     meta.threads = result->stats.threads;
     meta.max_depth = ro.max_depth;
     meta.strategy = to_string(ro.strategy);
-    if (auto w = write_render_exr(result->image, meta, o.out); !w) return fail(w.error());
+    if (auto w = write_render_exr(result->image, meta, o.out); !w) return failed(w.error().message);
     ToneMapOptions tm;
     tm.exposure_ev = o.exposure_given ? o.exposure_ev : desc->camera.exposure_ev;
     tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
     if (!o.png.empty())
-        if (auto w = write_tonemapped_png(result->image, tm, o.png); !w) return fail(w.error());
+        if (auto w = write_tonemapped_png(result->image, tm, o.png); !w) return failed(w.error().message);
     if (!o.shadow_out.empty()) {
         // The catcher's shadow factor alone (1 where the camera does not see the catcher).
         if (std::filesystem::path(o.shadow_out).extension() == ".png") {
             // A picture of the factor: S itself, sRGB-encoded, clipped to [0, 1].
             ToneMapOptions sm;
             sm.curve = ToneCurve::Clamp;
-            if (auto w = write_tonemapped_png(result->shadow_factor, sm, o.shadow_out); !w) return fail(w.error());
+            if (auto w = write_tonemapped_png(result->shadow_factor, sm, o.shadow_out); !w) return failed(w.error().message);
         } else {
             RenderMetadata shadow_meta = meta;
             shadow_meta.strategy += ", shadow factor";
-            if (auto w = write_render_exr(result->shadow_factor, shadow_meta, o.shadow_out); !w) return fail(w.error());
+            if (auto w = write_render_exr(result->shadow_factor, shadow_meta, o.shadow_out); !w) return failed(w.error().message);
         }
     }
     const RenderStats& s = result->stats;
@@ -174,9 +217,16 @@ int run_render(const RenderCliOptions& o) {
                      {"threads", s.threads},
                      {"seed", ro.seed},
                      {"scene_hash", desc->hash}};
+    if (ranks) {
+        // Over ranks: seconds is the wall time of the passes and the reduction; threads the sum.
+        j["ranks"] = ranked.ranks;
+        j["reduce_seconds"] = ranked.reduce_seconds;
+        j["render_seconds"] = ranked.render_seconds;
+        if (!o.checkpoint.empty()) j["resumed_spp"] = ranked.resumed_spp;
+    }
     if (!catcher_json.is_null()) j["catcher"] = catcher_json;
     if (report_target)
-        if (auto w = write_render_report(*report_target, o, meta, tm, *result, j); !w) return fail(w.error());
+        if (auto w = write_render_report(*report_target, o, meta, tm, *result, j); !w) return failed(w.error().message);
     if (o.json) {
         std::printf("%s\n", j.dump(2).c_str());
     } else {
@@ -215,6 +265,10 @@ void add_render_command(CLI::App& root, CommandList& commands) {
     app->add_option("--strategy", o->strategy, "Light transport: mis (default), brdf or light (for checks)")
         ->check(CLI::IsMember({"mis", "brdf", "light"}));
     app->add_flag("--json", o->json, "Print the render statistics as JSON");
+    app->add_flag("--mpi", o->mpi,
+                  "Split the render over MPI ranks (run under mpirun; implied when mpirun starts several ranks)");
+    app->add_option("--checkpoint", o->checkpoint,
+                    "Keep each rank's finished passes in DIR and reuse them when rerun (needs --spp, not --time)");
     app->add_option("--report", o->report,
                     "Also write the render report: a folder DIR (DIR/index.html with the PNG, DIR/render_report.json) "
                     "or R.json");

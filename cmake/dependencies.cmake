@@ -15,3 +15,6 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+# Optional (issue 11): Open MPI for `brdfkit render --mpi`. Only cli/render_mpi.cpp sees mpi.h
+# and links it (cli/CMakeLists.txt); without it, --mpi says how to get it.
+find_package(MPI COMPONENTS CXX)

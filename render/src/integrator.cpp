@@ -167,6 +167,11 @@ struct Tracer {
             const TriangleMesh& mesh = scene.mesh(hit.geometry);
             const size_t t = size_t(hit.primitive) * 3;
             const uint32_t i0 = mesh.indices[t], i1 = mesh.indices[t + 1], i2 = mesh.indices[t + 2];
+            // The environment's light sample needs nothing of the hit point (its numbers were
+            // drawn before the ray cast), so it is taken here, where it overlaps the cache
+            // misses on the triangle's indices and then its vertices (a 1M-triangle mesh is
+            // cold) instead of waiting behind them. The same sample as in the NEE step below.
+            const std::optional<LightSample> env_ls = nee ? env.sample(ue1, ue2, env_mode) : std::nullopt;
             const double b1 = hit.u, b2 = hit.v, b0 = 1 - b1 - b2;
             const Vec3d p0(mesh.positions[i0]), p1(mesh.positions[i1]), p2(mesh.positions[i2]);
             // The hit point from barycentrics lies on the triangle's plane (up to double
@@ -174,14 +179,14 @@ struct Tracer {
             const Vec3d p = p0 * b0 + p1 * b1 + p2 * b2;
             const Vec3d wo = -d;
             Vec3d ng = cross(p1 - p0, p2 - p0);
-            const double ng_len = length(ng);
+            const double ng_len = length_fast(ng);  // a cross product of float edges: no overflow
             if (!(ng_len > 0)) break;  // degenerate triangle: Embree should not report it
             ng = ng / ng_len;
             if (dot(ng, wo) < 0) ng = -ng;  // two-sided: face the viewer
             Vec3d ns = ng;
             if (!mesh.normals.empty()) {
                 const Vec3d n = Vec3d(mesh.normals[i0]) * b0 + Vec3d(mesh.normals[i1]) * b1 + Vec3d(mesh.normals[i2]) * b2;
-                const double nl = length(n);
+                const double nl = length_fast(n);
                 if (nl > 0) ns = n / nl;
                 if (dot(ns, ng) < 0) ns = -ns;
             }
@@ -222,7 +227,7 @@ struct Tracer {
                     const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, mat.pdf(wo_l, wi_l)) : 1.0;
                     L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * (wi_l.z * w / ls.pdf);
                 };
-                if (auto ls = env.sample(ue1, ue2, env_mode)) add_light(*ls);
+                if (env_ls) add_light(*env_ls);
                 for (const DirectionalLight& light : scene.lights()) {
                     double ul1, ul2;
                     rng.next_2d(ul1, ul2);
@@ -306,42 +311,63 @@ std::string RenderStats::to_string() const {
                threads, " threads}");
 }
 
-Result<RenderResult> render(const RenderScene& scene, const RenderOptions& options, const ProgressCallback& progress) {
+Film make_film(const RenderScene& scene, const RenderOptions& options, TileShare share) {
+    return Film::create(scene.camera().width(), scene.camera().height(), std::max(1, options.tile_size),
+                        options.keep_variance, scene.shadow_catcher().has_value(), share);
+}
+
+Result<void> render_samples(const RenderScene& scene, const RenderOptions& options, int first_sample,
+                            int end_sample, Film& film, const ProgressCallback& progress) {
     BRDFKIT_TRY(check_options(options));
     const PinholeCamera& cam = scene.camera();
     const int W = cam.width(), H = cam.height();
-    const size_t n = size_t(W) * size_t(H);
-    std::vector<double> sum(3 * n, 0.0), sum_y2(options.keep_variance ? n : 0, 0.0);
     const bool catcher = scene.shadow_catcher().has_value();
+    if (film.width != W || film.height != H || film.tile_size != options.tile_size ||
+        film.keeps_variance() != options.keep_variance || film.has_catcher() != catcher)
+        return unexpected(ErrorCode::InvalidArgument, str(film.to_string(), " does not fit the ", W, "x", H,
+                                                          " camera, tile size ", options.tile_size, " and channels"));
+    // Each pixel's sums continue in sample order (below), which is what makes any pass split
+    // give the same bits; a pass that does not start where the film ends would break that.
+    if (first_sample != film.spp || end_sample <= first_sample)
+        return unexpected(ErrorCode::InvalidArgument,
+                          str("samples [", first_sample, ", ", end_sample, ") do not continue ", film.to_string()));
     const Vec3d catcher_e = catcher ? catcher_irradiance(scene) : Vec3d{0, 0, 0};
-    std::vector<double> sum_shadow(catcher ? 3 * n : 0, 0.0);
-    std::vector<int32_t> catcher_hits(catcher ? n : 0, 0);
     const int ts = options.tile_size;
     const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts, tiles = tiles_x * tiles_y;
+    // This film's tiles (every tile for the whole share {0, 1}).
+    std::vector<int> my_tiles;
+    for (int t = film.share.index; t < tiles; t += film.share.count) my_tiles.push_back(t);
+    const int64_t n_tiles = int64_t(my_tiles.size());
     const EnvSampling env_mode = env_mode_for(options);
     std::atomic<int64_t> rays{0};
     std::mutex progress_mutex;
     std::atomic<int64_t> tiles_done{0};
+    std::vector<double>& sum = film.radiance_sum;
+    std::vector<double>& sum_y2 = film.luminance_sq_sum;
+    std::vector<double>& sum_shadow = film.shadow_sum;
+    std::vector<int32_t>& catcher_hits = film.catcher_hits;
 
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-    const bool timed = options.time_budget_s > 0;
-    const int64_t total_progress = timed ? 1000 : int64_t(tiles);
-
-    // Samples [s0, s1) of every pixel.
+    // Samples [s0, s1) of every pixel of the film's tiles.
     auto run_pass = [&](int s0, int s1) {
         arena.execute([&] {
-            tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
-                for (int tile = r.begin(); tile < r.end(); ++tile) {
+            tbb::parallel_for(tbb::blocked_range<int64_t>(0, n_tiles, 1), [&](const tbb::blocked_range<int64_t>& r) {
+                for (int64_t k = r.begin(); k < r.end(); ++k) {
+                    const int tile = my_tiles[size_t(k)];
                     Tracer tracer{scene, options, env_mode};
                     tracer.catcher_irradiance = catcher_e;
                     const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
                     for (int y = y0; y < std::min(y0 + ts, H); ++y)
                         for (int x = x0; x < std::min(x0 + ts, W); ++x) {
                             const size_t pix = size_t(y) * size_t(W) + size_t(x);
-                            Vec3d acc{0, 0, 0}, acc_shadow{0, 0, 0};
-                            double acc_y2 = 0;
+                            // Continue the pixel's sums (not a pass-local sum added to them):
+                            // the float64 additions then run in sample order whatever the
+                            // pass split, so the result is bit-identical for any split.
+                            Vec3d acc{sum[3 * pix], sum[3 * pix + 1], sum[3 * pix + 2]};
+                            Vec3d acc_shadow = catcher ? Vec3d{sum_shadow[3 * pix], sum_shadow[3 * pix + 1], sum_shadow[3 * pix + 2]}
+                                                       : Vec3d{0, 0, 0};
+                            double acc_y2 = options.keep_variance ? sum_y2[pix] : 0.0;
                             int hits = 0;
                             for (int s = s0; s < s1; ++s) {
                                 Vec3d shadow{-1, -1, -1};
@@ -353,44 +379,87 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
                                     ++hits;
                                 }
                             }
-                            sum[3 * pix] += acc.x;
-                            sum[3 * pix + 1] += acc.y;
-                            sum[3 * pix + 2] += acc.z;
+                            sum[3 * pix] = acc.x;
+                            sum[3 * pix + 1] = acc.y;
+                            sum[3 * pix + 2] = acc.z;
                             if (catcher) {
-                                sum_shadow[3 * pix] += acc_shadow.x;
-                                sum_shadow[3 * pix + 1] += acc_shadow.y;
-                                sum_shadow[3 * pix + 2] += acc_shadow.z;
+                                sum_shadow[3 * pix] = acc_shadow.x;
+                                sum_shadow[3 * pix + 1] = acc_shadow.y;
+                                sum_shadow[3 * pix + 2] = acc_shadow.z;
                                 catcher_hits[pix] += hits;
                             }
-                            if (options.keep_variance) sum_y2[pix] += acc_y2;
+                            if (options.keep_variance) sum_y2[pix] = acc_y2;
                         }
                     rays += tracer.rays;
                     const int64_t done = ++tiles_done;
-                    if (progress && !timed) {
+                    if (progress) {
                         // One caller at a time (the callback need not be thread-safe); a busy
                         // lock skips an update, except the last, which waits for it.
                         std::unique_lock lock(progress_mutex, std::defer_lock);
-                        if (done == tiles) lock.lock();
+                        if (done == n_tiles) lock.lock();
                         else (void)lock.try_lock();
-                        if (lock.owns_lock()) progress(Progress{"rendering", done, total_progress});
+                        if (lock.owns_lock()) progress(Progress{"rendering", done, n_tiles});
                     }
                 }
             });
         });
     };
+    run_pass(first_sample, end_sample);
+    film.spp = end_sample;
+    film.rays += rays.load();
+    film.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    film.threads = arena.max_concurrency();
+    return {};
+}
 
-    int spp_done = 0;
-    if (!timed) {
-        run_pass(0, options.spp);
-        spp_done = options.spp;
+RenderResult resolve_film(const Film& film) {
+    const size_t n = film.pixel_count();
+    const int spp_done = film.spp;
+    BRDFKIT_CHECK(spp_done >= 1);
+    const std::vector<double>& sum = film.radiance_sum;
+    RenderResult result;
+    result.image = HdrImage(film.width, film.height, 3);
+    for (size_t i = 0; i < 3 * n; ++i) result.image.pixels[i] = float(sum[i] / spp_done);
+    if (film.keeps_variance()) {
+        result.luminance_variance.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            const double mean = lum({sum[3 * i], sum[3 * i + 1], sum[3 * i + 2]}) / spp_done;
+            const double var = std::max(0.0, film.luminance_sq_sum[i] / spp_done - mean * mean);
+            result.luminance_variance[i] = float(spp_done > 1 ? var / (spp_done - 1) : var);
+        }
+    }
+    if (film.has_catcher()) {
+        result.shadow_factor = HdrImage(film.width, film.height, 3);
+        result.catcher_coverage.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            const int k = film.catcher_hits[i];
+            for (int c = 0; c < 3; ++c)
+                result.shadow_factor.pixels[3 * i + size_t(c)] = k > 0 ? float(film.shadow_sum[3 * i + size_t(c)] / k) : 1.0f;
+            result.catcher_coverage[i] = float(double(k) / spp_done);
+        }
+    }
+    result.stats.spp = spp_done;
+    result.stats.seconds = film.seconds;
+    result.stats.camera_samples = int64_t(n) * spp_done;
+    result.stats.rays = film.rays;
+    result.stats.threads = film.threads;
+    return result;
+}
+
+Result<RenderResult> render(const RenderScene& scene, const RenderOptions& options, const ProgressCallback& progress) {
+    BRDFKIT_TRY(check_options(options));
+    Film film = make_film(scene, options);
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    if (options.time_budget_s <= 0) {
+        BRDFKIT_TRY(render_samples(scene, options, 0, options.spp, film, progress));
     } else {
         // Passes that double up to 64 spp, sized by the measured time per sample, stopping
         // before the budget would be exceeded.
         int pass = 1;
-        while (spp_done < kMaxSceneSpp) {
+        while (film.spp < kMaxSceneSpp) {
             const double t_before = elapsed();
-            run_pass(spp_done, spp_done + pass);
-            spp_done += pass;
+            BRDFKIT_TRY(render_samples(scene, options, film.spp, film.spp + pass, film));
             const double now = elapsed();
             if (progress) progress(Progress{"rendering", std::min<int64_t>(1000, int64_t(1000 * now / options.time_budget_s)), 1000});
             const double per_spp = (now - t_before) / pass;
@@ -400,33 +469,8 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
         }
         if (progress) progress(Progress{"rendering", 1000, 1000});
     }
-    const double seconds = elapsed();
-
-    RenderResult result;
-    result.image = HdrImage(W, H, 3);
-    for (size_t i = 0; i < 3 * n; ++i) result.image.pixels[i] = float(sum[i] / spp_done);
-    if (options.keep_variance) {
-        result.luminance_variance.resize(n);
-        for (size_t i = 0; i < n; ++i) {
-            const double mean = lum({sum[3 * i], sum[3 * i + 1], sum[3 * i + 2]}) / spp_done;
-            const double var = std::max(0.0, sum_y2[i] / spp_done - mean * mean);
-            result.luminance_variance[i] = float(spp_done > 1 ? var / (spp_done - 1) : var);
-        }
-    }
-    if (catcher) {
-        result.shadow_factor = HdrImage(W, H, 3);
-        result.catcher_coverage.resize(n);
-        for (size_t i = 0; i < n; ++i) {
-            const int k = catcher_hits[i];
-            for (int c = 0; c < 3; ++c) result.shadow_factor.pixels[3 * i + size_t(c)] = k > 0 ? float(sum_shadow[3 * i + size_t(c)] / k) : 1.0f;
-            result.catcher_coverage[i] = float(double(k) / spp_done);
-        }
-    }
-    result.stats.spp = spp_done;
-    result.stats.seconds = seconds;
-    result.stats.camera_samples = int64_t(n) * spp_done;
-    result.stats.rays = rays.load();
-    result.stats.threads = arena.max_concurrency();
+    film.seconds = elapsed();
+    RenderResult result = resolve_film(film);
     kLog.debug(result.stats.to_string());
     return result;
 }

@@ -22,6 +22,7 @@
 #include <brdfkit/core/progress.h>
 #include <brdfkit/core/result.h>
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/render/film.h>
 #include <brdfkit/render/render_scene.h>
 
 #include <cstdint>
@@ -70,8 +71,27 @@ struct RenderResult {
 };
 
 // Errors: InvalidArgument for options out of range (spp < 1, max_depth < 1, ...).
+// make_film + render_samples (one pass, or passes under a time budget) + resolve_film.
 [[nodiscard]] Result<RenderResult> render(const RenderScene& scene, const RenderOptions& options,
                                           const ProgressCallback& progress = {});
+
+// An empty film (film.h) for the scene's camera, options.tile_size, keep_variance and catcher,
+// covering the tiles of `share` (the whole image by default).
+Film make_film(const RenderScene& scene, const RenderOptions& options, TileShare share = {});
+
+// Adds samples [s0, s1) of every pixel of `film`'s tiles to its sums (options.spp and
+// time_budget_s are ignored; the rest of `options` as for render()). s0 must equal film.spp:
+// each pixel's float64 sums continue in sample order, so the film after any split of
+// [0, spp) into passes is bit-identical to one pass, and films of the shares of one count
+// merge (film.h) into the film of the whole image bit for bit. `progress` counts the film's
+// tiles of this pass. Errors: InvalidArgument (options out of range, a film of another size,
+// tiling or channels, samples that do not continue the film).
+[[nodiscard]] Result<void> render_samples(const RenderScene& scene, const RenderOptions& options, int s0, int s1,
+                                          Film& film, const ProgressCallback& progress = {});
+
+// The image (sum / spp, as float), variance and catcher images of a whole film with
+// film.spp >= 1 (BRDFKIT_CHECK), and its statistics (stats.seconds = film.seconds).
+RenderResult resolve_film(const Film& film);
 
 // One ray query of a path, recorded for the benchmark of bare Embree against the tracer.
 struct RecordedRay {
