@@ -42,6 +42,7 @@ void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.
 void add_sky_command(CLI::App& root, CommandList& commands);      // cmd_sky.cpp (issue 7)
 void add_hdri_command(CLI::App& root, CommandList& commands);     // cmd_hdri.cpp (issue 7)
 void add_backplate_command(CLI::App& root, CommandList& commands); // cmd_backplate.cpp (issue 8)
+void add_batch_command(CLI::App& root, CommandList& commands);     // cmd_batch.cpp (issue 11)
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

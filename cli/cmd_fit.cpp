@@ -2,18 +2,16 @@
 //   [--holdout 0.1] [--seed N] [--report REPORT.json|DIR] [--loss cauchy|huber|none] [--json]
 // INPUT: a sample set (*.samples.csv), any measured format data_formats reads (Cornell .brdf,
 // ALTA, ASTM), or a capture session folder holding exactly one *.samples.csv. Fits the table
-// (fitting/fit.h), writes it with the fit report in its header, prints the held-out numbers.
+// (fitting/fit.h, through fit_job.h), writes it with the fit report in its header, prints the
+// held-out numbers.
 #include "cli_util.h"
+#include "fit_job.h"
 #include "report_sections.h"
 
 #include <brdfkit/data_formats/brdf_table.h>
-#include <brdfkit/data_formats/file_io.h>
-#include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/fitting/fit.h>
 
 #include <cstdio>
-#include <map>
-#include <mutex>
 
 namespace brdfkit::cli {
 namespace {
@@ -28,22 +26,6 @@ struct FitCliOptions {
     int threads = 2;
     bool json = false;
 };
-
-// The sample file of a session folder: its one *.samples.csv.
-Result<std::filesystem::path> session_samples(const std::filesystem::path& dir) {
-    std::vector<std::filesystem::path> found;
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-        const std::string name = e.path().filename().string();
-        if (e.is_regular_file() && name.size() > 12 && name.ends_with(".samples.csv")) found.push_back(e.path());
-    }
-    if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot list the folder: " + ec.message());
-    if (found.empty()) return unexpected(ErrorCode::NotFound, dir.string() + ": no *.samples.csv in this session folder");
-    if (found.size() > 1)
-        return unexpected(ErrorCode::InvalidArgument, dir.string() + ": " + std::to_string(found.size()) +
-                                                          " *.samples.csv files; name the one to fit");
-    return found.front();
-}
 
 // `brdfkit fit --report DIR`: the fit section of the lab report alone, on the samples as fitted
 // (reduced to the table's bands, so measured and fitted compare like with like), beside
@@ -65,57 +47,20 @@ Result<void> write_fit_report(const ReportTarget& target, const SampleSet& set, 
 }
 
 int run_fit(const FitCliOptions& o) {
-    std::filesystem::path in = o.input;
-    std::error_code ec;
-    if (std::filesystem::is_directory(in, ec)) {
-        auto f = session_samples(in);
-        if (!f) return fail(f.error());
-        in = *f;
-    }
-    auto set = read_measured(in);
-    if (!set) return fail(set.error());
+    // The pipeline (input, options, fit, atomic write) is fit_job.h's, shared with `batch fit`.
+    auto job = prepare_fit(o.input, FitJobSettings{o.preset, o.bands, o.loss, o.holdout, o.seed, o.threads});
+    if (!job) return fail(job.error());
     // The report folder is made (and checked) before the fit, not after it.
     auto opened = open_report_target(o.report);
     if (!opened) return fail(opened.error());
     const std::optional<ReportTarget> report_target = std::move(*opened);
 
-    auto options = fit_options_for_preset(o.preset);
-    if (!options) return fail(options.error());
-    auto bands = parse_fit_bands(o.bands);
-    if (!bands) return fail(bands.error());
-    auto loss = parse_robust_loss(o.loss);
-    if (!loss) return fail(loss.error());
-    // rgb/xyz of a set that already has those bands is the identity; skip the reduction.
-    const bool already_rgb = set->bands.size() == 3 && set->bands[0].name == "r";
-    options->bands = (*bands == FitBands::Rgb && already_rgb) ? FitBands::Input : *bands;
-    options->holdout_fraction = o.holdout;
-    options->seed = o.seed;
-    options->threads = o.threads;
-    options->analytic.loss = *loss;
-    options->table.loss = *loss;
-    options->provenance = {{"input_file", in.filename().string()},
-                           {"command", "brdfkit fit --preset " + o.preset + " --bands " + o.bands},
-                           {"version", BRDFKIT_VERSION}};
-    // One bar for all bands: the sum of their iterations over the sum of their budgets.
-    auto bar = progress_bar();
-    auto mutex = std::make_shared<std::mutex>();
-    auto done = std::make_shared<std::map<std::string, int64_t>>();
-    options->progress = [bar, mutex, done](const Progress& p) {
-        std::lock_guard<std::mutex> lock(*mutex);
-        (*done)[std::string(p.stage)] = p.done;
-        int64_t sum = 0;
-        for (const auto& [k, v] : *done) sum += v;
-        const int64_t total = p.total * int64_t(std::max<size_t>(3, done->size()));
-        bar(Progress{"fitting", std::min(sum, total), total});
-    };
-
-    auto result = fit_brdf(*set, *options);
-    if (!result) return fail(Error{result.error().code, in.filename().string() + ": " + result.error().message});
-    if (auto w = write_brdf_table(result->table, o.out); !w) return fail(w.error());
+    auto result = run_fit_job(*job, o.out, progress_bar());
+    if (!result) return fail(result.error());
     const FitReport& r = result->report;
     const nlohmann::json j = r.to_json();
     if (report_target)
-        if (auto w = write_fit_report(*report_target, *set, *options, *result); !w) return fail(w.error());
+        if (auto w = write_fit_report(*report_target, job->samples, job->options, *result); !w) return fail(w.error());
     if (o.json) {
         std::printf("%s\n", j.dump(2).c_str());
         return kExitOk;

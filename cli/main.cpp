@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
     add_backplate_command(app, commands);
     add_sky_command(app, commands);
     add_hdri_command(app, commands);
+    add_batch_command(app, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
