@@ -336,7 +336,12 @@ Result<void> CaptureRun::save_session() {
     run["retries"] = s_.retries;
     run["reconnects"] = s_.reconnects;
     run["faults"] = s_.faults;
-    return write_file_atomic(o_.session / kSessionFileName, session_.dump(1) + "\n");
+    // A full disk (ENOSPC) or a file-size limit (EFBIG) is no device fault: no retry, re-homing or
+    // reconnect can fix it, so it goes up as LimitExceeded, which with_recovery does not retry
+    // (run() reports it as Io). write_file_atomic leaves the previous session.json in place.
+    if (auto w = write_file_atomic(o_.session / kSessionFileName, session_.dump(1) + "\n"); !w)
+        return Error{ErrorCode::LimitExceeded, w.error().message};
+    return {};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -865,7 +870,14 @@ Result<void> CaptureRun::run() {
     };
     // Devices first: a run that finds no instrument leaves no session folder behind.
     if (auto r = with_recovery("connecting", setup); !r) return stopped(r.error(), -1);
-    BRDFKIT_TRY(open_session());
+    if (auto r = open_session(); !r) {
+        Error cause = r.error();
+        if (journal_ && cause.code == ErrorCode::LimitExceeded) {  // session.json could not be written
+            cause.code = ErrorCode::Io;
+            cause.message = "capture stopped before its first row: " + cause.message + "; continue with --resume";
+        }
+        return cause;
+    }
 
     report_progress();
     for (size_t i = 0; i < plan_.positions.size(); ++i) {
@@ -904,7 +916,13 @@ Result<void> CaptureRun::run() {
     if (gonio_) (void)gonio_->set_shutter(false);
     s_.complete = done_.size() == plan_.positions.size();
     session_["runs"][size_t(run_index_)]["status"] = s_.complete ? "complete" : "incomplete";
-    return save_session();
+    if (auto r = save_session(); !r) {
+        // Every row is journaled; only the run record could not be written.
+        return Error{ErrorCode::Io, r.error().message + " (the journal " + s_.journal.string() + " holds " +
+                                        std::to_string(done_.size()) + " of " +
+                                        std::to_string(plan_.positions.size()) + " rows)"};
+    }
+    return {};
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "../../bench/fault_campaign.h"  // the campaign of bench/fault_campaign_bench.cpp
 #include "sample_compare.h"
 #include "test_util.h"
 
@@ -367,6 +368,47 @@ const FaultCase kFaultCases[] = {
 
 INSTANTIATE_TEST_SUITE_P(EveryKind, CaptureFaults, testing::ValuesIn(kFaultCases),
                          [](const testing::TestParamInfo<FaultCase>& param_info) { return std::string(param_info.param.name); });
+
+// The fault campaign of bench/fault_campaign_bench.cpp (docs/reliability.md), short: every fault
+// kind at two rates (unplugs and the dark drift on a schedule) over a 4×5×3 plan instead of the
+// 479-position one. Each case either completes or stops cleanly and is resumed on a healthy bench;
+// every plan row must then be journaled once, with values within 5 u of the truth
+// (bench/fault_campaign.h defines "lost").
+TEST(Capture, ShortFaultCampaignLosesNoRow) {
+    test::TempDir dir;
+    test::QuietLog quiet;
+    bench::CampaignMenu menu;
+    menu.rates = {0.01, 0.05};
+    menu.gonio_unplug = {"@80"};
+    menu.camera_unplug = {"@150"};
+    menu.stream_unplug = {"@60"};
+    menu.dark_drift = {"@90"};
+    auto plan = bench::campaign_plan(4, 5, 3);
+    ASSERT_TRUE(plan.has_value()) << plan.error().to_string();
+    std::vector<bench::FaultOutcome> outcomes;
+    int fired_cases = 0, stops = 0;
+    for (const bench::FaultCase& c : bench::campaign_cases(menu)) {
+        auto o = bench::run_fault_case(c, *plan, dir / "campaign", 17);
+        ASSERT_TRUE(o.has_value()) << c.spec << ": " << o.error().to_string();
+        EXPECT_EQ(o->lost(), 0) << bench::to_string(c.device) << " " << c.spec << ": missing " << o->missing
+                                << ", duplicated " << o->duplicated << ", foreign " << o->foreign << ", unjournaled "
+                                << o->unjournaled << ", wrong " << o->wrong << " (max |error|/u " << o->max_z
+                                << "); " << o->stop_message;
+        if (!o->complete) {
+            ++stops;
+            EXPECT_NE(o->stop_message.find(o->stopped_before_session ? "could not start" : "--resume"),
+                      std::string::npos)
+                << o->stop_message;
+        }
+        fired_cases += o->fired > 0;
+        outcomes.push_back(std::move(*o));
+    }
+    std::printf("%s\n%zu cases over %zu positions: %d fired their fault, %d stopped cleanly and were resumed\n",
+                bench::campaign_table(outcomes).c_str(), outcomes.size(), plan->positions.size(), fired_cases, stops);
+    // At rate 0.01 a rare opportunity (a move's limit switch) may not come up in a short run;
+    // most cases must have had their fault, or the campaign tests nothing.
+    EXPECT_GE(fired_cases, int(outcomes.size()) * 3 / 4);
+}
 
 TEST(Capture, DarkDriftIsCaughtBeforeTheNextGeometry) {
     test::TempDir dir;
