@@ -9,6 +9,17 @@
 //   fit_bench --bands-study=../shared/data/brdf/cornell_mystique.brdf [--presets=fast,balanced]
 //   fit_bench --hue-study=../shared/data/brdf/cornell_mystique.brdf [--presets=fast] [--bands=xyz]
 //             [--hue-sigmas=40,50] [--path-in-training] [--plot=docs/images/fit_hue_mystique.png]
+//   fit_bench --measured=FILE[,FILE...] [--presets=fast,balanced,accurate] [--bands=rgb]
+//   fit_bench --plans=balanced:20x40x32,accurate:40x70x56 [--noise=realistic] [--single-lobe]
+//
+// --measured fits measured files (Cornell, ALTA, ASTM: read_measured) per preset with their
+// held-out 10 % — the fit of the FitSlow.Cornell* tests, as a benchmark. --plans replaces the
+// random sample counts of the sweep by uniform lattices in (σ, √(ϑ/π), φ) per preset (the
+// simulated captures of FitSlow.LayeredPaint*); --single-lobe adds the best single analytic lobe
+// (the peer comparison) to each fit. Every mode takes --json=FILE: one object per fit with its
+// configuration, wall time, peak RSS and the fit's FitReport (FitReport::to_json without the
+// model parameters) — for --hue-study the printed comparison per σ and model — which bench/run
+// turns into the tables of docs/accuracy.md and docs/performance.md.
 //
 // Per configuration it prints wall time (s), peak RSS of the fitting process (MiB), held-out
 // log-RMSE pooled over bands, the noise floor (the truth against the same noisy held-out samples)
@@ -28,14 +39,18 @@
 #include <brdfkit/fitting/synthetic_samples.h>
 #include <brdfkit/fitting/table_metrics.h>
 
+#include <nlohmann/json.hpp>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -75,6 +90,14 @@ struct Config {
     FitBands bands = FitBands::Input;
     std::string bands_name;
     std::map<std::string, double> overrides;  // --set
+    // --plans: a uniform lattice (σ × √(ϑ/π) × φ nodes) instead of `count` random samples.
+    int lattice[3] = {0, 0, 0};
+    bool single_lobe = false;  // --single-lobe: fit the best single lobe beside the table
+    bool uniform() const { return lattice[0] > 0; }
+    std::string plan() const {
+        return uniform() ? std::to_string(lattice[0]) + "x" + std::to_string(lattice[1]) + "x" + std::to_string(lattice[2])
+                         : std::to_string(count);
+    }
 };
 
 struct Outcome {
@@ -82,9 +105,11 @@ struct Outcome {
     bool ok = false;
     std::string failure;  // "timeout after 600 s", "exit 1", ...
     double seconds = 0, peak_mib = 0;
+    double cpu_s = 0;  // user + system CPU seconds of the child (all its threads): robust to load
     double heldout = 0, noise_floor = 0, max_delta_e = 0, max_albedo = 0;
     double heldout_delta_e_median = 0, heldout_delta_e_p95 = 0;
     bool converged = false;
+    nlohmann::json report;  // the child's FitReport::to_json (trimmed), for --json
     double ratio() const { return noise_floor > 0 ? heldout / noise_floor : 0; }
 };
 
@@ -126,6 +151,12 @@ bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrid
         SyntheticSampleOptions so;
         so.layout = SampleLayout::Random;
         so.count = c.count;
+        if (c.uniform()) {
+            so.layout = SampleLayout::Uniform;
+            so.n_sigma = c.lattice[0];
+            so.n_vartheta = c.lattice[1];
+            so.n_phi = c.lattice[2];
+        }
         so.max_sigma_deg = 70;
         so.max_theta_o_deg = 80;
         so.noise = c.noise.model;
@@ -145,6 +176,7 @@ bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrid
     options->threads = threads;
     if (!apply_overrides(*options, c.overrides)) std::_Exit(5);
     options->holdout_fraction = 0.1;
+    options->single_lobe_baseline = c.single_lobe;
     const auto t0 = std::chrono::steady_clock::now();
     auto fit = fit_brdf(*samples, *options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -162,6 +194,19 @@ bool apply_overrides(FitOptions& o, const std::map<std::string, double>& overrid
                                 r.max_albedo.albedo, converged ? 1 : 0, r.heldout_delta_e00_median,
                                 r.heldout_delta_e00_p95);
     if (n > 0 && ::write(fd, line, size_t(n)) != n) std::_Exit(7);
+    // Then the report as one line of JSON, without the models' parameters (large, and not what
+    // the tables show). The parent drains the pipe while waiting, so its size does not matter.
+    nlohmann::json j = r.to_json();
+    j.erase("prior");
+    j.erase("stage1");
+    if (j["single_lobe_baseline"].is_object()) j["single_lobe_baseline"].erase("model");
+    j["stage2"] = {{"converged", converged}};
+    const std::string text = j.dump() + "\n";
+    for (size_t done = 0; done < text.size();) {
+        const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+        if (w <= 0) std::_Exit(7);
+        done += size_t(w);
+    }
     std::_Exit(0);
 }
 
@@ -189,7 +234,16 @@ Outcome run(const Config& c, int threads, double timeout_s, bool verbose) {
     int status = 0;
     rusage usage{};
     bool timed_out = false;
+    std::string text;
+    char buf[4096];
+    // Non-blocking reads while waiting: a child whose output exceeds the pipe's buffer would
+    // otherwise block in write() until the time limit.
+    ::fcntl(pipe_fd[0], F_SETFL, ::fcntl(pipe_fd[0], F_GETFL) | O_NONBLOCK);
+    auto drain = [&] {
+        for (ssize_t n; (n = ::read(pipe_fd[0], buf, sizeof buf)) > 0;) text.append(buf, size_t(n));
+    };
     for (;;) {
+        drain();
         const pid_t done = ::wait4(pid, &status, WNOHANG, &usage);
         if (done == pid) break;
         if (std::chrono::steady_clock::now() > deadline) {
@@ -200,11 +254,11 @@ Outcome run(const Config& c, int threads, double timeout_s, bool verbose) {
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    std::string text;
-    char buf[512];
-    for (ssize_t n; (n = ::read(pipe_fd[0], buf, sizeof buf)) > 0;) text.append(buf, size_t(n));
+    drain();
     ::close(pipe_fd[0]);
     out.peak_mib = double(usage.ru_maxrss) / 1024.0;  // Linux: KiB
+    out.cpu_s = double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
     if (timed_out) {
         out.failure = "timeout after " + std::to_string(int(timeout_s)) + " s";
         out.seconds = timeout_s;
@@ -223,6 +277,14 @@ Outcome run(const Config& c, int threads, double timeout_s, bool verbose) {
         return out;
     }
     out.converged = converged != 0;
+    const size_t nl = text.find('\n');
+    if (nl != std::string::npos) {
+        out.report = nlohmann::json::parse(text.substr(nl + 1), nullptr, /*allow_exceptions=*/false);
+        if (out.report.is_discarded()) {
+            out.failure = "unreadable child report";
+            return out;
+        }
+    }
     out.ok = true;
     return out;
 }
@@ -316,7 +378,8 @@ void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
         for (auto* o : same) {
             const cv::Point c(px(o->seconds), py(o->ratio()));
             marker(c, n, colour_of(o->config.preset));
-            cv::putText(img, o->config.count >= 1000 ? cv::format("%dk", o->config.count / 1000) : cv::format("%d", o->config.count),
+            cv::putText(img, o->config.uniform() ? o->config.plan()
+                             : o->config.count >= 1000 ? cv::format("%dk", o->config.count / 1000) : cv::format("%d", o->config.count),
                         c + cv::Point(8, -6), font, 0.4, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
         }
     }
@@ -340,11 +403,89 @@ void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
     if (!cv::imwrite(path, img)) std::fprintf(stderr, "fit_bench: could not write the plot %s\n", path.c_str());
 }
 
+// --json=FILE: one object per fit — its configuration, wall time and peak RSS measured from
+// outside the child, and the child's FitReport (FitReport::to_json without the model
+// parameters). Input files are named by their file name only. False (with a message) when the
+// file cannot be written.
+bool write_json(const std::vector<Outcome>& outcomes, const std::string& mode, int threads, const std::string& path) {
+    if (path.empty()) return true;
+    nlohmann::json fits = nlohmann::json::array();
+    for (const Outcome& o : outcomes) {
+        const Config& c = o.config;
+        nlohmann::json f = {{"preset", c.preset},       {"ok", o.ok},           {"failure", o.failure},
+                            {"wall_s", o.seconds},      {"cpu_s", o.cpu_s}, {"peak_mib", o.peak_mib}, {"converged", o.converged},
+                            {"single_lobe", c.single_lobe}, {"overrides", c.overrides}};
+        if (c.input_file.empty()) {
+            f["truth"] = "pearl-colorshift";
+            f["layout"] = c.uniform() ? "uniform" : "random";
+            f["plan"] = c.plan();
+            f["noise"] = c.noise.name;
+            f["noise_model"] = {{"relative", c.noise.model.relative}, {"floor_per_sr", c.noise.model.floor_per_sr}};
+        } else {
+            f["input"] = std::filesystem::path(c.input_file).filename().string();
+            f["bands"] = c.bands_name;
+        }
+        f["report"] = o.report;
+        fits.push_back(std::move(f));
+    }
+    std::ofstream out(path);
+    out << nlohmann::json{{"mode", mode}, {"threads", threads}, {"fits", fits}}.dump(1) << '\n';
+    if (!out) {
+        std::fprintf(stderr, "fit_bench: could not write %s\n", path.c_str());
+        return false;
+    }
+    return true;
+}
+
+// --measured: measured files fitted per preset with `bands` (the FitSlow.Cornell* fit: the
+// preset's options, 10 % held out, seed 1), each in a child. The log-RMSE above 3 ε is the
+// metric that means something on dark files (below it log(max(f, 0) + ε) is noise).
+int measured_main(const std::vector<std::string>& files, const std::vector<std::string>& presets,
+                  const std::string& bands_name, int threads, double timeout_s, bool verbose,
+                  const std::string& json_path) {
+    auto bands = parse_fit_bands(bands_name);
+    if (!bands) {
+        std::fprintf(stderr, "fit_bench: %s\n", bands.error().message.c_str());
+        return 2;
+    }
+    std::printf("%-28s %-9s %-5s %8s %8s %9s %9s %7s %9s %7s %7s %7s\n", "input", "preset", "bands", "time_s", "peak_MiB",
+                "heldout", "above3eps", "share", "prior", "dE00med", "dE00p95", "albedo");
+    std::vector<Outcome> outcomes;
+    bool all_ok = true;
+    for (const auto& file : files)
+        for (const auto& p : presets) {
+            Config c;
+            c.preset = p;
+            c.input_file = file;
+            c.bands = *bands;
+            c.bands_name = bands_name;
+            outcomes.push_back(run(c, threads, timeout_s, verbose));
+            const Outcome& o = outcomes.back();
+            const std::string name = std::filesystem::path(file).filename().string();
+            if (o.ok) {
+                const nlohmann::json& r = o.report;
+                std::printf("%-28s %-9s %-5s %8.2f %8.0f %9.4f %9.4f %6.0f%% %9.4f %7.2f %7.2f %7.3f\n", name.c_str(), p.c_str(),
+                            bands_name.c_str(), o.seconds, o.peak_mib, o.heldout,
+                            r.value("/heldout_log_rmse_above_floor/value"_json_pointer, 0.0),
+                            100 * r.value("/heldout_log_rmse_above_floor/fraction_of_values"_json_pointer, 0.0),
+                            r.value("prior_heldout_log_rmse", 0.0), o.heldout_delta_e_median, o.heldout_delta_e_p95,
+                            o.max_albedo);
+            } else {
+                std::printf("%-28s %-9s %-5s %s\n", name.c_str(), p.c_str(), bands_name.c_str(), o.failure.c_str());
+                all_ok = false;
+            }
+            std::fflush(stdout);
+        }
+    if (!write_json(outcomes, "measured", threads, json_path)) return 1;
+    return all_ok ? 0 : 1;
+}
+
 // What --bands costs: the same measured file fitted with its own bands, reduced to XYZ and to
 // RGB. Log-RMSE is not comparable across band sets, so the comparison is the held-out CIEDE2000
 // (D65, 10° for spectral input) and the time.
 int bands_study_main(const std::string& file, const std::vector<std::string>& presets, int threads, double timeout_s,
-                     bool verbose) {
+                     bool verbose, const std::string& json_path) {
+    std::vector<Outcome> outcomes;
     std::printf("input %s\n%-9s %-6s %9s %9s %10s %12s %12s\n", file.c_str(), "preset", "bands", "time_s", "peak_MiB",
                 "heldout", "dE00_median", "dE00_p95");
     for (const auto& p : presets)
@@ -354,7 +495,8 @@ int bands_study_main(const std::string& file, const std::vector<std::string>& pr
             c.input_file = file;
             c.bands = bands;
             c.bands_name = name;
-            const Outcome o = run(c, threads, timeout_s, verbose);
+            outcomes.push_back(run(c, threads, timeout_s, verbose));
+            const Outcome& o = outcomes.back();
             if (o.ok)
                 std::printf("%-9s %-6s %9.2f %9.0f %10.4f %12.3f %12.3f\n", p.c_str(), name, o.seconds, o.peak_mib,
                             o.heldout, o.heldout_delta_e_median, o.heldout_delta_e_p95);
@@ -362,7 +504,7 @@ int bands_study_main(const std::string& file, const std::vector<std::string>& pr
                 std::printf("%-9s %-6s %s\n", p.c_str(), name, o.failure.c_str());
             std::fflush(stdout);
         }
-    return 0;
+    return write_json(outcomes, "bands-study", threads, json_path) ? 0 : 1;
 }
 
 // ---- the hue study: does a fit follow the colour travel of a goniochromatic paint? ----------
@@ -471,8 +613,15 @@ void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& titl
 
 int hue_study_main(const std::string& file, const std::vector<std::string>& presets, const std::string& bands_name,
                    const std::vector<double>& sigmas_deg, bool path_in_training, int threads,
-                   const std::string& plot_path, const std::map<std::string, double>& overrides) {
+                   const std::string& plot_path, const std::map<std::string, double>& overrides,
+                   const std::string& json_path) {
     set_log_level(LogLevel::Error);
+    nlohmann::json out = {{"mode", "hue-study"},
+                          {"input", std::filesystem::path(file).filename().string()},
+                          {"bands", bands_name},
+                          {"path_in_training", path_in_training},
+                          {"threads", threads},
+                          {"fits", nlohmann::json::array()}};
     auto raw = read_measured(file);
     if (!raw) {
         std::fprintf(stderr, "fit_bench: %s\n", raw.error().to_string().c_str());
@@ -525,6 +674,9 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
     std::printf("fit input: %zu of %zu samples (%s), bands %s, colour %s\n", input.samples.size(), set.samples.size(),
                 path_in_training ? "path samples included" : "path samples held out", bands_name.c_str(),
                 color->observer_note());
+    out["samples"] = set.samples.size();
+    out["training_samples"] = input.samples.size();
+    out["colour"] = color->observer_note();
     const int nb = int(set.bands.size());
     for (const std::string& preset : presets) {
         auto o = fit_options_for_preset(preset);
@@ -550,6 +702,17 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
                     100 * r.heldout_relative.median, 100 * r.heldout_relative.p95,
                     100 * r.single_lobe.heldout_relative.median, 100 * r.single_lobe.heldout_relative.p95,
                     r.heldout_delta_e00_median, r.single_lobe.heldout_delta_e00_median);
+        nlohmann::json fit_json = {
+            {"preset", preset},
+            {"grid", r.grid},
+            {"wall_s", seconds},
+            {"heldout_relative_values", r.heldout_relative.values},
+            {"heldout_relative", {{"table_median", r.heldout_relative.median}, {"table_p95", r.heldout_relative.p95},
+                                  {"single_lobe_median", r.single_lobe.heldout_relative.median},
+                                  {"single_lobe_p95", r.single_lobe.heldout_relative.p95}}},
+            {"heldout_dE00_median", {{"table", r.heldout_delta_e00_median},
+                                     {"single_lobe", r.single_lobe.heldout_delta_e00_median}}},
+            {"panels", nlohmann::json::array()}};
         const BrdfTable& table = fit->table;
         const AnalyticPrior& single = *fit->single_lobe;
         const AnalyticPrior& prior = fit->prior;
@@ -564,14 +727,29 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
                     "dE00max", "h_range", "meas_range", "mean|dh|");
         for (HuePanel& p : panels) {
             if (p.measured.empty()) continue;
+            nlohmann::json panel = {{"sigma_deg", p.sigma_deg},
+                                    {"measured_points", p.measured.size()},
+                                    {"aspecular_min_deg", p.measured.front().aspecular_deg},
+                                    {"aspecular_max_deg", p.measured.back().aspecular_deg},
+                                    {"measured_hue_range_deg", hue_range_deg(p.measured)},
+                                    {"models", nlohmann::json::array()}};
             for (auto [name, eval] : {std::pair{"table", &table_eval}, {"single-lobe", &single_eval}, {"prior", &prior_eval}}) {
                 const auto path = model_hue_path(*eval, nb, *color, p.measured);
                 const HueTravelComparison c = compare_hue_paths(p.measured, path);
                 std::printf("  %-6g %-12s %6d %9.2f %11.2f %8.2f %10.1f %10.1f %12.1f\n", p.sigma_deg, name, c.points,
                             c.mean_delta_e00, c.median_delta_e00, c.max_delta_e00, c.model_hue_range_deg,
                             c.reference_hue_range_deg, c.mean_abs_hue_difference_deg);
+                panel["models"].push_back({{"model", name},
+                                           {"points", c.points},
+                                           {"dE00_mean", c.mean_delta_e00},
+                                           {"dE00_median", c.median_delta_e00},
+                                           {"dE00_max", c.max_delta_e00},
+                                           {"hue_range_deg", c.model_hue_range_deg},
+                                           {"reference_hue_range_deg", c.reference_hue_range_deg},
+                                           {"mean_abs_hue_difference_deg", c.mean_abs_hue_difference_deg}});
                 if (std::string(name) == "table") p.table_at_measured = path;
             }
+            fit_json["panels"].push_back(std::move(panel));
             std::vector<double> dense;
             for (double g = p.measured.front().aspecular_deg; g <= p.measured.back().aspecular_deg; g += 0.5) dense.push_back(g);
             p.table_dense = model_hue_path(table_eval, nb, *color, p.sigma_deg, dense);
@@ -583,6 +761,15 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
                                       "` (" + bands_name + " bands; " + color->observer_note() + ")";
             write_hue_plot(panels, title, plot_path);
         }
+        out["fits"].push_back(std::move(fit_json));
+    }
+    if (!json_path.empty()) {
+        std::ofstream f(json_path);
+        f << out.dump(1) << '\n';
+        if (!f) {
+            std::fprintf(stderr, "fit_bench: could not write %s\n", json_path.c_str());
+            return 1;
+        }
     }
     return 0;
 }
@@ -593,7 +780,11 @@ int bench_main(int argc, char** argv) {
     std::vector<std::string> noises = {"low", "realistic", "high"};
     double timeout_s = 600;
     int threads = 2;
-    std::string csv_path, plot_path, bands_study, hue_study, bands_name = "xyz";
+    std::string csv_path, plot_path, bands_study, hue_study, bands_name = "xyz", json_path;
+    std::vector<std::string> measured;
+    // --plans=PRESET:SxVxP,...: (preset, lattice) pairs replacing presets × counts.
+    std::vector<std::pair<std::string, std::array<int, 3>>> plans;
+    bool single_lobe = false, bands_given = false;
     std::vector<double> hue_sigmas = {40, 50};
     std::map<std::string, double> overrides;
     bool verbose = false, path_in_training = false, presets_given = false;
@@ -617,7 +808,28 @@ int bench_main(int argc, char** argv) {
             else if (key == "--plot") plot_path = v;
             else if (key == "--bands-study") bands_study = v;
             else if (key == "--hue-study") hue_study = v;
-            else if (key == "--bands") bands_name = v;
+            else if (key == "--bands") {
+                bands_name = v;
+                bands_given = true;
+            }
+            else if (key == "--json") json_path = v;
+            else if (key == "--measured") measured = split(v, ',');
+            else if (key == "--single-lobe") single_lobe = true;
+            else if (key == "--plans") {
+                for (const auto& item : split(v, ',')) {
+                    const size_t colon = item.find(':');
+                    std::array<int, 3> n{0, 0, 0};
+                    char tail = 0;
+                    if (colon == std::string::npos ||
+                        std::sscanf(item.c_str() + colon + 1, "%dx%dx%d%c", &n[0], &n[1], &n[2], &tail) != 3 ||
+                        n[0] < 1 || n[1] < 1 || n[2] < 1 || n[0] > 1024 || n[1] > 1024 || n[2] > 1024) {
+                        std::fprintf(stderr, "fit_bench: --plans wants PRESET:SIGMAxVARTHETAxPHI (each 1..1024), got '%s'\n",
+                                     item.c_str());
+                        return 2;
+                    }
+                    plans.push_back({item.substr(0, colon), n});
+                }
+            }
             else if (key == "--hue-sigmas") {
                 hue_sigmas.clear();
                 for (const auto& x : split(v, ',')) hue_sigmas.push_back(std::stod(x));
@@ -637,7 +849,10 @@ int bench_main(int argc, char** argv) {
                              "                 [--noise=low,realistic,high] [--timeout=S] [--threads=N] [--csv=F] [--plot=F.png]\n"
                              "       fit_bench --bands-study=MEASURED_FILE [--presets=...] [--timeout=S]\n"
                              "       fit_bench --hue-study=MEASURED_FILE [--presets=fast] [--bands=rgb|xyz|input]\n"
-                             "                 [--hue-sigmas=40,50] [--path-in-training] [--plot=F.png] [--set=KEY=VALUE]\n");
+                             "                 [--hue-sigmas=40,50] [--path-in-training] [--plot=F.png] [--set=KEY=VALUE]\n"
+                             "       fit_bench --measured=FILE[,FILE...] [--presets=...] [--bands=rgb|xyz|input]\n"
+                             "       fit_bench --plans=PRESET:SxVxP[,...] [--noise=...] [--single-lobe]\n"
+                             "       every mode: [--json=F] (machine-readable results, for bench/run)\n");
                 return 2;
             }
         }
@@ -647,9 +862,12 @@ int bench_main(int argc, char** argv) {
     }
     if (!hue_study.empty()) {
         if (!presets_given) presets = {"fast"};
-        return hue_study_main(hue_study, presets, bands_name, hue_sigmas, path_in_training, threads, plot_path, overrides);
+        return hue_study_main(hue_study, presets, bands_name, hue_sigmas, path_in_training, threads, plot_path, overrides,
+                              json_path);
     }
-    if (!bands_study.empty()) return bands_study_main(bands_study, presets, threads, timeout_s, verbose);
+    if (!bands_study.empty()) return bands_study_main(bands_study, presets, threads, timeout_s, verbose, json_path);
+    if (!measured.empty())
+        return measured_main(measured, presets, bands_given ? bands_name : "rgb", threads, timeout_s, verbose, json_path);
     std::vector<Config> configs;
     for (const auto& noise_name : noises) {
         auto level = std::find_if(noise_levels().begin(), noise_levels().end(),
@@ -658,38 +876,49 @@ int bench_main(int argc, char** argv) {
             std::fprintf(stderr, "fit_bench: unknown noise level '%s' (low, realistic, high)\n", noise_name.c_str());
             return 2;
         }
+        if (!plans.empty()) {
+            for (const auto& [p, n] : plans) {
+                Config c{p, 0, *level};
+                std::copy(n.begin(), n.end(), c.lattice);
+                c.overrides = overrides;
+                c.single_lobe = single_lobe;
+                configs.push_back(c);
+            }
+            continue;
+        }
         for (const auto& p : presets)
             for (int n : counts) {
                 Config c{p, n, *level};
                 c.overrides = overrides;
+                c.single_lobe = single_lobe;
                 configs.push_back(c);
             }
     }
-    std::printf("%-9s %7s %-9s %9s %9s %10s %10s %7s %7s %6s %s\n", "preset", "samples", "noise", "time_s", "peak_MiB",
+    std::printf("%-9s %9s %-9s %9s %9s %10s %10s %7s %7s %6s %s\n", "preset", "samples", "noise", "time_s", "peak_MiB",
                 "heldout", "floor", "ratio", "dE00max", "albedo", "converged");
     std::vector<Outcome> outcomes;
     for (const auto& c : configs) {
         outcomes.push_back(run(c, threads, timeout_s, verbose));
         const Outcome& o = outcomes.back();
         if (o.ok)
-            std::printf("%-9s %7d %-9s %9.2f %9.0f %10.4f %10.4f %7.2f %7.2f %6.3f %s\n", c.preset.c_str(), c.count,
+            std::printf("%-9s %9s %-9s %9.2f %9.0f %10.4f %10.4f %7.2f %7.2f %6.3f %s\n", c.preset.c_str(), c.plan().c_str(),
                         c.noise.name.c_str(), o.seconds, o.peak_mib, o.heldout, o.noise_floor, o.ratio(), o.max_delta_e,
                         o.max_albedo, o.converged ? "yes" : "no (iteration cap)");
         else
-            std::printf("%-9s %7d %-9s %s\n", c.preset.c_str(), c.count, c.noise.name.c_str(), o.failure.c_str());
+            std::printf("%-9s %9s %-9s %s\n", c.preset.c_str(), c.plan().c_str(), c.noise.name.c_str(), o.failure.c_str());
         std::fflush(stdout);
     }
     if (!csv_path.empty()) {
         std::ofstream csv(csv_path);
         csv << "preset,samples,noise,time_s,peak_mib,heldout_log_rmse,noise_floor,ratio,max_delta_e00,max_albedo,converged,failure\n";
         for (const auto& o : outcomes)
-            csv << o.config.preset << ',' << o.config.count << ',' << o.config.noise.name << ',' << o.seconds << ','
+            csv << o.config.preset << ',' << o.config.plan() << ',' << o.config.noise.name << ',' << o.seconds << ','
                 << o.peak_mib << ',' << o.heldout << ',' << o.noise_floor << ',' << o.ratio() << ',' << o.max_delta_e
                 << ',' << o.max_albedo << ',' << (o.converged ? 1 : 0) << ',' << o.failure << '\n';
         if (!csv) std::fprintf(stderr, "fit_bench: could not write %s\n", csv_path.c_str());
     }
     if (!plot_path.empty()) write_plot(outcomes, plot_path);
-    return 0;
+    return write_json(outcomes, plans.empty() ? "sweep" : "plans", threads, json_path) ? 0 : 1;
 }
 
 }  // namespace

@@ -16,6 +16,8 @@
 // rmse_study.h), the same with the reference's own noise removed in quadrature, and the time
 // to reach 2 % interpolated between the points that bracket it. --independent renders with
 // independent PCG32 numbers instead of the stratified PathSampler (RenderOptions::stratified).
+// Both modes take --json=FILE: the printed numbers, machine-readable, for bench/run (which writes
+// the tables of docs/performance.md).
 // Results: docs/performance.md.
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
@@ -24,6 +26,7 @@
 #include <brdfkit/render/render_scene.h>
 
 #include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
 
 #include "rmse_study.h"
 
@@ -34,6 +37,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <string>
@@ -42,19 +47,27 @@
 namespace brdfkit {
 namespace {
 
+// Triangles of each benchmark scene (reported, not measured).
+size_t g_triangles[2] = {0, 0};
+
 RenderScene build(bool million) {
     auto s = RenderScene::create().value();
+    size_t& triangles = g_triangles[million ? 1 : 0];
     const int white = s.add_material(make_lambert_material({0.8, 0.8, 0.8}));
     const int gloss = s.add_material(make_analytic_material(std::make_shared<GgxBrdf>(GgxParams{0.1, 1.5, {1, 1, 1}})));
     TriangleMesh sphere = make_sphere(0.8, million ? 1024 : 128);
     transform_mesh(sphere, {1, 1, 1}, {0, 0, 0}, {0, 0, 0.8});
+    triangles += sphere.triangle_count();
     (void)s.add_mesh(std::move(sphere), gloss);
     if (million) {
         TriangleMesh car = make_car_body({4.2, 1.8, 1.4}, 256);
         transform_mesh(car, {0.5, 0.5, 0.5}, {0, 0, 0.4}, {1.8, 0.5, 0});
+        triangles += car.triangle_count();
         (void)s.add_mesh(std::move(car), gloss);
     }
-    (void)s.add_mesh(make_plane(40, 40), white);
+    TriangleMesh ground = make_plane(40, 40);
+    triangles += ground.triangle_count();
+    (void)s.add_mesh(std::move(ground), white);
     auto img = read_hdr_image(std::string(BRDFKIT_SHARED_DATA_DIR) + "/hdri/syferfontein_18d_clear_1k.hdr");
     if (img) s.set_environment(Environment::from_image(*img, 0, 1).value());
     s.set_camera(PinholeCamera({0, -6, 2}, {0, 0, 0.8}, {0, 0, 1}, 0.53, 160, 120));
@@ -122,6 +135,15 @@ std::string load_average() {
     return s.empty() ? "?" : s;
 }
 
+// --json=FILE: false (with a message) when it cannot be written.
+bool write_json(const nlohmann::json& j, const std::string& path) {
+    if (path.empty()) return true;
+    std::ofstream out(path);
+    out << j.dump(1) << '\n';
+    if (!out) std::fprintf(stderr, "render_bench: could not write %s\n", path.c_str());
+    return bool(out);
+}
+
 double thread_cpu_seconds() {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -132,7 +154,8 @@ double thread_cpu_seconds() {
 // the calling thread (threads = 1 runs the tiles there), `rounds` times, in thread CPU
 // seconds; the median of the per-round ratios (bare rays/s ÷ tracer rays/s) is robust to the
 // other processes' load, which slows both alike within a round.
-int ratio_study(int rounds) {
+int ratio_study(int rounds, const std::string& json_path) {
+    nlohmann::json j = {{"mode", "ratio"}, {"rounds", rounds}, {"load_start", load_average()}, {"scenes", nlohmann::json::array()}};
     std::printf("load average at start: %s\n", load_average().c_str());
     for (int big = 0; big < 2; ++big) {
         const RenderScene& s = scene(big != 0);
@@ -167,9 +190,18 @@ int ratio_study(int rounds) {
                     big ? "sphere 1M + car + ground" : "sphere + ground", rays.size(), median(tracer_rate) / 1e6,
                     median(bare_rate) / 1e6, median(ratios), *std::min_element(ratios.begin(), ratios.end()),
                     *std::max_element(ratios.begin(), ratios.end()), rounds);
+        j["scenes"].push_back({{"scene", big ? "sphere 1M + car + ground" : "sphere + ground"},
+                               {"triangles", g_triangles[big]},
+                               {"rays", rays.size()},
+                               {"tracer_rays_per_cpu_s", median(tracer_rate)},
+                               {"bare_embree_rays_per_cpu_s", median(bare_rate)},
+                               {"ratio_median", median(ratios)},
+                               {"ratio_min", *std::min_element(ratios.begin(), ratios.end())},
+                               {"ratio_max", *std::max_element(ratios.begin(), ratios.end())}});
     }
     std::printf("load average at end: %s\n", load_average().c_str());
-    return 0;
+    j["load_end"] = load_average();
+    return write_json(j, json_path) ? 0 : 1;
 }
 
 struct TimedRender {
@@ -193,7 +225,8 @@ TimedRender timed_render(const RenderScene& s, const RenderOptions& o) {
 // Each study render's own error is then sqrt(err² − e_ref²), whatever the convergence rate
 // (stratified samples converge faster than 1/sqrt(spp), so a c/sqrt(spp) fit would be wrong).
 // The time to 2 % is interpolated (log-log) between the study points that bracket it.
-int rmse_study(const std::string& file, int reference_spp, int max_spp, int threads, bool stratified) {
+int rmse_study(const std::string& file, int reference_spp, int max_spp, int threads, bool stratified,
+               const std::string& json_path) {
     auto desc = read_scene(file);
     if (!desc) {
         std::fprintf(stderr, "%s\n", desc.error().to_string().c_str());
@@ -221,6 +254,18 @@ int rmse_study(const std::string& file, int reference_spp, int max_spp, int thre
     const double e_ref = bench::relative_rmse(a.result.image, b.result.image) / 2;
     std::printf("reference: 2 x %d spp, %.1f s wall, %.1f s CPU; its own rel. RMSE %.5f (%s)\n", reference_spp / 2,
                 a.result.stats.seconds + b.result.stats.seconds, a.cpu_s + b.cpu_s, e_ref, a.result.stats.to_string().c_str());
+    nlohmann::json j = {{"mode", "rmse-study"},
+                        {"scene", std::filesystem::path(file).filename().string()},
+                        {"samples", stratified ? "stratified" : "independent"},
+                        {"load_start", load_average()},
+                        {"reference_spp", 2 * (reference_spp / 2)},
+                        {"reference_wall_s", a.result.stats.seconds + b.result.stats.seconds},
+                        {"reference_cpu_s", a.cpu_s + b.cpu_s},
+                        {"reference_own_rel_rmse", e_ref},
+                        {"threads", a.result.stats.threads},
+                        {"width", ref.width},
+                        {"height", ref.height},
+                        {"points", nlohmann::json::array()}};
     std::printf("%6s %9s %9s %12s %12s %14s\n", "spp", "wall_s", "cpu_s", "rel_rmse", "own_rmse", "Msamples/s");
     std::vector<bench::RmsePoint> wall, cpu;
     for (int spp = 1; spp <= max_spp; spp *= 2) {
@@ -231,6 +276,8 @@ int rmse_study(const std::string& file, int reference_spp, int max_spp, int thre
         const double own = std::sqrt(std::max(e * e - e_ref * e_ref, 0.0));
         std::printf("%6d %9.3f %9.3f %12.5f %12.5f %14.3f\n", spp, r.result.stats.seconds, r.cpu_s, e, own,
                     double(r.result.stats.camera_samples) / r.result.stats.seconds / 1e6);
+        j["points"].push_back({{"spp", spp}, {"wall_s", r.result.stats.seconds}, {"cpu_s", r.cpu_s}, {"rel_rmse", e},
+                               {"own_rel_rmse", own}});
         wall.push_back({spp, r.result.stats.seconds, e});
         cpu.push_back({spp, r.cpu_s, e});
     }
@@ -241,19 +288,28 @@ int rmse_study(const std::string& file, int reference_spp, int max_spp, int thre
     const auto t_wall = bench::interpolate_seconds_at(wall, share, reference_spp, 0.02);
     const auto t_cpu = bench::interpolate_seconds_at(cpu, share, reference_spp, 0.02);
     const int n = a.result.stats.threads;
+    j["load_end"] = load_average();
+    j["to_2_percent"] = nullptr;
+    if (t_wall && t_cpu) {
+        // The spp at 2 % by the same log-log interpolation, with spp as the cost.
+        std::vector<bench::RmsePoint> by_spp = wall;
+        for (auto& p : by_spp) p.seconds = p.spp;
+        const auto spp_2 = bench::interpolate_seconds_at(by_spp, share, reference_spp, 0.02);
+        j["to_2_percent"] = {{"spp", spp_2 ? *spp_2 : 0.0}, {"wall_s", *t_wall}, {"cpu_s", *t_cpu}, {"cores", n}};
+    }
     if (t_wall && t_cpu)
         std::printf("2 %% rel. RMSE: %.2f s wall (%d threads, load average now %s); %.2f s CPU = %.2f s on %d cores\n", *t_wall, n,
                     load_average().c_str(), *t_cpu, *t_cpu / n, n);
     else
         std::printf("2 %% rel. RMSE not bracketed by the study (raise --max-spp)\n");
-    return 0;
+    return write_json(j, json_path) ? 0 : 1;
 }
 
 }  // namespace
 }  // namespace brdfkit
 
 int main(int argc, char** argv) {
-    std::string study;
+    std::string study, json_path;
     int reference_spp = 1024, threads = 0, max_spp = 0, ratio_rounds = 0;
     bool stratified = true;
     std::vector<char*> rest;
@@ -264,12 +320,14 @@ int main(int argc, char** argv) {
         else if (std::strncmp(argv[i], "--max-spp=", 10) == 0) max_spp = std::atoi(argv[i] + 10);
         else if (std::strcmp(argv[i], "--independent") == 0) stratified = false;
         else if (std::strncmp(argv[i], "--ratio=", 8) == 0) ratio_rounds = std::atoi(argv[i] + 8);
+        else if (std::strncmp(argv[i], "--json=", 7) == 0) json_path = argv[i] + 7;
         else rest.push_back(argv[i]);
     }
-    if (ratio_rounds > 0) return brdfkit::ratio_study(ratio_rounds);
+    if (ratio_rounds > 0) return brdfkit::ratio_study(ratio_rounds, json_path);
     if (!study.empty()) {
         reference_spp = std::max(16, reference_spp);
-        return brdfkit::rmse_study(study, reference_spp, max_spp > 0 ? max_spp : reference_spp / 4, threads, stratified);
+        return brdfkit::rmse_study(study, reference_spp, max_spp > 0 ? max_spp : reference_spp / 4, threads, stratified,
+                                   json_path);
     }
     int n = int(rest.size());
     benchmark::Initialize(&n, rest.data());

@@ -27,12 +27,13 @@ fi
 
 # DESIGN.md §3 system dependencies, plus the build tools.
 packages=(
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git python3   # python3: bench/run
   libceres-dev libopencv-dev libopenexr-dev libusb-1.0-0-dev libembree-dev
   libgtest-dev libgmock-dev libtbb-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libtinyobjloader-dev libsuitesparse-dev libbenchmark-dev
   umockdev libumockdev-dev chromium
   clang-14 libclang-rt-14-dev   # fuzz/run: libFuzzer with ASan + UBSan
+  libopenmpi-dev openmpi-bin     # optional: brdfkit render over MPI ranks (docs/scaling.md)
 )
 
 missing=()

@@ -166,6 +166,11 @@ TEST(MerlImport, AccuracyPerGridPreset) {
         100'000, max_theta, 1);
     std::cout << "MERL lookup read with the wrong (edge) positions: median " << wrong.median * 100
               << " %, p95 " << wrong.p95 * 100 << " %\n";
+    // For bench/run's `merl` job (docs/accuracy.md), read from --gtest_output=json.
+    RecordProperty("direct_median_rel_error", std::to_string(direct.median));
+    RecordProperty("direct_p95_rel_error", std::to_string(direct.p95));
+    RecordProperty("wrong_convention_median_rel_error", std::to_string(wrong.median));
+    RecordProperty("wrong_convention_p95_rel_error", std::to_string(wrong.p95));
     EXPECT_LT(direct.median, 0.005);
     EXPECT_GT(wrong.median, 2 * direct.median) << "the position convention must matter";
 
@@ -183,6 +188,7 @@ TEST(MerlImport, AccuracyPerGridPreset) {
             100'000, max_theta, 2);
         std::cout << "MERL -> table " << preset << " (" << grid.to_string() << "): median "
                   << e.median * 100 << " %, p95 " << e.p95 * 100 << " %\n";
+        RecordProperty(std::string(preset) + "_grid", grid.to_string());
         RecordProperty(std::string(preset) + "_median_rel_error", std::to_string(e.median));
         RecordProperty(std::string(preset) + "_p95_rel_error", std::to_string(e.p95));
         if (std::string(preset) == "accurate") {
@@ -218,6 +224,8 @@ TEST(MerlImport, ExportBackMatchesOriginalBins) {
     }
     const ErrorStats e = summarise(errors);
     std::cout << "MERL -> table accurate -> MERL: median " << e.median * 100 << " %, p95 " << e.p95 * 100 << " %\n";
+    RecordProperty("export_median_rel_error", std::to_string(e.median));  // for bench/run (docs/accuracy.md)
+    RecordProperty("export_p95_rel_error", std::to_string(e.p95));
     EXPECT_LT(e.median, 0.01);
 }
 
