@@ -37,14 +37,7 @@ fs::path copy_docs(const test::TempDir& dir) {
 }
 
 RunResult run_bench_run(const test::TempDir& dir, const std::string& args) {
-    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-    const std::string cmd = quoted(repo() / "bench" / "run") + " " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.out = test::read_bytes(out);
-    r.err = test::read_bytes(err);
-    return r;
+    return test::run_shell(dir, quoted(repo() / "bench" / "run") + " " + args);
 }
 
 // A build tree whose bench/lookup_bench is the given shell script.

@@ -42,16 +42,9 @@ bool have_mpirun() { return std::system("command -v mpirun >/dev/null 2>&1") == 
 // (ASAN_OPTIONS for mpirun's children); the plain runs of the other tests keep it. The vader
 // transport's single-copy mechanism needs ptrace rights that containers often lack: off.
 RunResult run_mpi(const test::TempDir& dir, int ranks, const std::string& args, const std::string& env = "") {
-    const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-    const std::string cmd = env + " ASAN_OPTIONS=detect_leaks=0 mpirun -np " + std::to_string(ranks) +
-                            " --oversubscribe --allow-run-as-root --mca btl_vader_single_copy_mechanism none '" +
-                            BRDFKIT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.out = test::read_bytes(out);
-    r.err = test::read_bytes(err);
-    return r;
+    return test::run_shell(dir, env + " ASAN_OPTIONS=detect_leaks=0 mpirun -np " + std::to_string(ranks) +
+                                    " --oversubscribe --allow-run-as-root --mca btl_vader_single_copy_mechanism none '" +
+                                    BRDFKIT_CLI + "' " + args);
 }
 
 std::vector<float> pixels_of(const std::filesystem::path& file) {
