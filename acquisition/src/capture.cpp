@@ -47,7 +47,9 @@ uint64_t key_of(std::initializer_list<uint64_t> parts) {
     for (uint64_t p : parts) h = mix(h, p);
     return h;
 }
-enum KeyKind : uint64_t { kKeySample = 1, kKeyMonitor, kKeyDark, kKeyRamp, kKeyProbe, kKeyPtc, kKeyWhite, kKeyCheck };
+enum KeyKind : uint64_t {
+    kKeySample = 1, kKeyMonitor, kKeyDark, kKeyRamp, kKeyProbe, kKeyPtc, kKeyWhite, kKeyCheck, kKeyCalibrationDark
+};
 
 struct WhiteBand {
     int base_step = 0;
@@ -176,7 +178,11 @@ class CaptureRun {
     Result<const DarkMap*> dark(int step);
     Result<void> measure_darks(int step);
     Result<MergedSignal> white_signal(size_t band, uint64_t key_kind, uint64_t key_extra);
-    Result<void> monitor_dark(int64_t row);
+    Result<bool> monitor_dark(int64_t row, uint64_t check);
+    // A shortest-exposure dark frame's mean against the epoch's dark map, and whether that shift
+    // is beyond the frame's noise (6 σ, at least 0.5 DN).
+    double black_shift(const std::vector<uint16_t>& codes) const;
+    bool black_moved(const std::vector<uint16_t>& codes) const;
     // --- measurement ---
     Result<MergedSignal> bracket(size_t band, int64_t row);
     Result<Sample> measure(int64_t row);
@@ -610,6 +616,15 @@ Result<void> CaptureRun::calibrate(int64_t row) {
         cal_.white[band].rate = w->rate_dn_per_s;
         cal_.white[band].u_rate = w->u_rate;
     }
+    // The black level once more: a drift during the calibration would bias every white rate, and
+    // so every BRDF of the epoch, by the darks subtracted. Io makes the runner re-home and
+    // calibrate again.
+    BRDFKIT_TRY(shutter(false));
+    BRDFKIT_TRY(grab_clean(0, key_of({kKeyCalibrationDark, uint64_t(cal_.epoch)}), codes));
+    if (black_moved(codes))
+        return unexpected(ErrorCode::Io, camera_->describe() + ": the black level moved by " +
+                                             std::to_string(black_shift(codes)) + " DN during the calibration");
+    BRDFKIT_TRY(shutter(true));
     have_cal_ = true;
     need_recheck_ = false;
     ++s_.epochs;
@@ -664,14 +679,25 @@ Result<bool> CaptureRun::recheck(int64_t row) {
     return ok;
 }
 
-Result<void> CaptureRun::monitor_dark(int64_t row) {
+double CaptureRun::black_shift(const std::vector<uint16_t>& codes) const {
+    return mean_code(codes) - cal_.darks.at(0).window_mean_dn();
+}
+
+bool CaptureRun::black_moved(const std::vector<uint16_t>& codes) const {
+    const double sigma = std::sqrt(cal_.noise.dark_variance_dn2 / double(codes.size()) * (1 + 1.0 / o_.dark_frames));
+    return std::abs(black_shift(codes)) > std::max(6 * sigma, 0.5);
+}
+
+// Returns whether the black level had moved (and the dark frames were retaken). `check` 0 is the
+// check before a geometry's exposures, 1, 2, … the checks after them.
+Result<bool> CaptureRun::monitor_dark(int64_t row, uint64_t check) {
     BRDFKIT_TRY(shutter(false));
     std::vector<uint16_t> codes;
-    BRDFKIT_TRY(grab_clean(0, key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries)}), codes));
-    const double mean = mean_code(codes);
-    const double sigma = std::sqrt(cal_.noise.dark_variance_dn2 / double(codes.size()) * (1 + 1.0 / o_.dark_frames));
-    const double shift = mean - cal_.darks.at(0).window_mean_dn();
-    if (std::abs(shift) > std::max(6 * sigma, 0.5)) {
+    const uint64_t key = check == 0 ? key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries)})
+                                    : key_of({kKeyMonitor, uint64_t(row), uint64_t(s_.retries), check});
+    BRDFKIT_TRY(grab_clean(0, key, codes));
+    const double shift = black_shift(codes);
+    if (black_moved(codes)) {
         ++s_.dark_refreshes;
         kLog.warning("row " + std::to_string(row) + ": the black level moved by " + std::to_string(shift) +
                      " DN; taking new dark frames");
@@ -681,8 +707,11 @@ Result<void> CaptureRun::monitor_dark(int64_t row) {
         cal_.black_dn = cal_.darks.at(0).window_mean_dn();
         cal_.saturated_code = cal_.black_dn + kSaturationMargin * (cal_.clip_code - cal_.black_dn);
         BRDFKIT_TRY(save_session());
+        BRDFKIT_TRY(shutter(true));
+        return true;
     }
-    return shutter(true);
+    BRDFKIT_TRY(shutter(true));
+    return false;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -745,7 +774,7 @@ Result<Sample> CaptureRun::measure(int64_t row) {
     const PlannedGeometry& g = plan_.positions[size_t(row)];
     BRDFKIT_TRY(transient("changing to the sample", [&] { return use_slot(SampleSlot::Sample); }));
     BRDFKIT_TRY(transient("moving", [&] { return gonio_->move_to(g.pose); }));
-    BRDFKIT_TRY(transient("dark check", [&] { return monitor_dark(row); }));
+    BRDFKIT_TRY(transient("dark check", [&] { return monitor_dark(row, 0); }));
     Sample smp;
     smp.index = row;
     const Vec3d wi = normalize(g.dirs.wi), wo = normalize(g.dirs.wo);
@@ -758,17 +787,33 @@ Result<Sample> CaptureRun::measure(int64_t row) {
     smp.u.assign(bands_.size(), 0);
     smp.exposure_us = 0;
     const double cos_white = normalize(white_dirs_.wi).z;
-    // Serpentine band order: the filter wheel does not swing back between geometries.
-    for (size_t k = 0; k < bands_.size(); ++k) {
-        const size_t band = (row % 2 == 0) ? k : bands_.size() - 1 - k;
-        auto m = transient("exposure bracket", [&] { return bracket(band, row); });
-        if (!m) return m.error();
-        const BrdfValue v = absolute_brdf(m->rate_dn_per_s, m->u_rate, cal_.white[band].rate, cal_.white[band].u_rate,
-                                          o_.white_reflectance, cos_white, wi.z);
-        smp.f[band] = v.f;
-        smp.u[band] = v.u;
-        smp.exposure_us = std::max(smp.exposure_us, m->exposure_us);
-        smp.saturated = smp.saturated || m->saturated;
+    // The black level is checked again after the exposures: a drift that began during them would
+    // bias every band of this geometry by the darks subtracted, so the geometry is measured again
+    // with the new darks. A level that keeps moving is a device fault the caller handles.
+    constexpr uint64_t kMaxDarkRedos = 3;
+    for (uint64_t check = 1;; ++check) {
+        smp.exposure_us = 0;
+        smp.saturated = false;
+        // Serpentine band order: the filter wheel does not swing back between geometries.
+        for (size_t k = 0; k < bands_.size(); ++k) {
+            const size_t band = (row % 2 == 0) ? k : bands_.size() - 1 - k;
+            auto m = transient("exposure bracket", [&] { return bracket(band, row); });
+            if (!m) return m.error();
+            const BrdfValue v = absolute_brdf(m->rate_dn_per_s, m->u_rate, cal_.white[band].rate,
+                                              cal_.white[band].u_rate, o_.white_reflectance, cos_white, wi.z);
+            smp.f[band] = v.f;
+            smp.u[band] = v.u;
+            smp.exposure_us = std::max(smp.exposure_us, m->exposure_us);
+            smp.saturated = smp.saturated || m->saturated;
+        }
+        auto moved = transient("dark check", [&] { return monitor_dark(row, check); });
+        if (!moved) return moved.error();
+        if (!*moved) break;
+        if (check >= kMaxDarkRedos)
+            return unexpected(ErrorCode::Io, camera_->describe() + ": the black level moved during the exposures of " +
+                                                 std::to_string(kMaxDarkRedos) + " attempts at row " +
+                                                 std::to_string(row));
+        kLog.warning("row " + std::to_string(row) + ": the black level moved during its exposures; measuring it again");
     }
     smp.t_s = inst_.now_s() - t0_ + session_t_offset_;
     return smp;

@@ -544,6 +544,15 @@ Result<void> Gonio::check_refusals(std::string_view what) {
     for (const ScpiError& e : *errs) text += (text.empty() ? "" : "; ") + e.to_string();
     auto s = write("STOP");  // some axes may have started: stop them all
     if (!s && s.error().code == ErrorCode::NotConnected) return s.error();
+    // SCPI -400..-499 are query errors (IEEE 488.2 §21.8.9: a reply lost, e.g. -410 "Query
+    // INTERRUPTED" when a stalled bulk-IN left an answer unread). They describe an earlier
+    // exchange that has already failed, not a refusal of this command, so they are a protocol
+    // fault the caller may retry rather than a refused argument.
+    const bool only_query_errors = std::all_of(errs->begin(), errs->end(),
+                                               [](const ScpiError& e) { return e.code <= -400 && e.code >= -499; });
+    if (only_query_errors)
+        return unexpected(ErrorCode::Protocol, describe() + ": a reply of an earlier query was lost (" + text +
+                                                   ") before " + std::string(what));
     return unexpected(ErrorCode::InvalidArgument, describe() + ": device refused " + std::string(what) + ": " + text);
 }
 

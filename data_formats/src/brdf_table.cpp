@@ -287,8 +287,12 @@ std::string serialize_brdf_table(const BrdfTable& table) {
 
 Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
     const std::string file(name);
+    // Set once the preamble is read: whether the trailing CRC-32 covers the file as it is. A
+    // damaged header usually fails a structure check before the checksum would be compared, so
+    // such errors also say that the checksum fails — which tells corruption from a writer's bug.
+    std::string checksum_note;
     auto malformed = [&](const std::string& what) {
-        return unexpected(ErrorCode::Malformed, file + ": " + what);
+        return unexpected(ErrorCode::Malformed, file + ": " + what + checksum_note);
     };
     if (bytes.empty()) return malformed("empty file, not a brdfkit table");
     if (bytes.size() < 16) {
@@ -298,6 +302,8 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
                          " bytes, shorter than the 16-byte preamble");
     }
     if (!looks_like_brdf_table(bytes)) return malformed("not a brdfkit table (bad magic)");
+    if (get<uint32_t>(bytes, bytes.size() - 4) != crc32_of(bytes.substr(0, bytes.size() - 4)))
+        checksum_note = " (and the file's checksum does not match: it is corrupt or truncated)";
     const uint32_t version = get<uint32_t>(bytes, 8);
     if (version != kVersion && __builtin_bswap32(version) == kVersion)
         return unexpected(ErrorCode::Unsupported,
@@ -306,11 +312,11 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
     if (version != kVersion)
         return unexpected(ErrorCode::Unsupported, file + ": table format version " +
                                                       std::to_string(version) + ", this build reads version " +
-                                                      std::to_string(kVersion));
+                                                      std::to_string(kVersion) + checksum_note);
     const uint32_t header_len = get<uint32_t>(bytes, 12);
     if (header_len > kMaxHeaderBytes)
         return unexpected(ErrorCode::LimitExceeded, file + ": header length " + std::to_string(header_len) +
-                                                        " exceeds the cap of " + std::to_string(kMaxHeaderBytes));
+                                                        " exceeds the cap of " + std::to_string(kMaxHeaderBytes) + checksum_note);
     const size_t header_end = 16 + size_t(header_len);
     if (bytes.size() < header_end + 8)
         return malformed("truncated: the header needs " + std::to_string(header_len) +
@@ -365,6 +371,7 @@ Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name
     const uint32_t stored_crc = get<uint32_t>(bytes, total - 4);
     const uint32_t crc = crc32_of(bytes.substr(0, total - 4));
     if (crc != stored_crc) {
+        checksum_note.clear();  // this error is the checksum itself
         char buf[96];
         std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt",
                       stored_crc, crc);

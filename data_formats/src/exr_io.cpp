@@ -263,7 +263,9 @@ int fixed_attribute_size(const std::string& type) {
 // reading it (fuzz finding: a 1.5 KB file asked for 1.8 GB, 12 s of zero-filling) and sizes tile
 // offset tables from the windows; after this walk both are bounded by the file's size.
 // Returns an empty string when the header is plausible, else what is wrong.
-std::string check_exr_header_fits(std::string_view bytes) {
+// `header_end` receives the offset just past a single-part file's header (its offset table).
+std::string check_exr_header_fits(std::string_view bytes, size_t& header_end) {
+    header_end = 0;
     if (bytes.size() < 8) return "truncated: " + std::to_string(bytes.size()) + " bytes, no version field";
     uint32_t version;
     std::memcpy(&version, bytes.data() + 4, 4);
@@ -344,7 +346,53 @@ std::string check_exr_header_fits(std::string_view bytes) {
                        std::to_string(tile_w) + "x" + std::to_string(tile_h) + " tiles needs " + std::to_string(tiles) +
                        " tile offsets (8 bytes each); the file holds " + std::to_string(bytes.size()) + " bytes";
         }
-        if (!multipart) break;
+        if (!multipart) {
+            header_end = pos;
+            break;
+        }
+    }
+    return {};
+}
+
+// Number of integers x in [lo, hi] with x mod s == 0 (floor division: windows may be negative).
+int64_t multiples_in(int64_t lo, int64_t hi, int64_t s) {
+    auto floor_div = [](int64_t a, int64_t b) { return a / b - ((a % b != 0) && ((a < 0) != (b < 0))); };
+    return floor_div(hi, s) - floor_div(lo - 1, s);
+}
+
+// An uncompressed scan-line chunk is copied into the frame buffer by the size its line should
+// have, not by the size its chunk header declares: OpenEXR 3.1 reads past the chunk when the
+// declared size is smaller (fuzz finding: a SEGV in copyIntoFrameBuffer for a 32784-pixel-wide
+// data window in a 1 KB file). So every chunk of an uncompressed single-part scan-line file must
+// declare exactly its line's size and lie inside the file. Returns what is wrong, or "".
+std::string check_uncompressed_chunks(std::string_view bytes, size_t table_at, const Imath::Box2i& dw,
+                                      const Imf::ChannelList& channels) {
+    const int64_t lines = box_height(dw);
+    if (lines <= 0 || table_at == 0) return {};
+    if (uint64_t(lines) > (bytes.size() - std::min(bytes.size(), table_at)) / 8)
+        return "the line offset table of " + std::to_string(lines) + " lines runs past the end of the file";
+    for (int64_t i = 0; i < lines; ++i) {
+        uint64_t offset;
+        std::memcpy(&offset, bytes.data() + table_at + size_t(i) * 8, 8);
+        if (offset > bytes.size() || bytes.size() - offset < 8)
+            return "line " + std::to_string(i) + " starts at offset " + std::to_string(offset) +
+                   ", outside the file of " + std::to_string(bytes.size()) + " bytes";
+        int32_t y, declared;
+        std::memcpy(&y, bytes.data() + offset, 4);
+        std::memcpy(&declared, bytes.data() + offset + 4, 4);
+        if (y < dw.min.y || y > dw.max.y)
+            return "chunk at offset " + std::to_string(offset) + " is for line " + std::to_string(y) +
+                   ", outside the data window";
+        int64_t expected = 0;
+        for (auto c = channels.begin(); c != channels.end(); ++c) {
+            const Imf::Channel& ch = c.channel();
+            if (ch.xSampling < 1 || ch.ySampling < 1 || multiples_in(y, y, ch.ySampling) == 0) continue;
+            expected += multiples_in(dw.min.x, dw.max.x, ch.xSampling) * (ch.type == Imf::HALF ? 2 : 4);
+        }
+        if (int64_t(declared) != expected || uint64_t(declared) > bytes.size() - offset - 8)
+            return "uncompressed line " + std::to_string(y) + " declares " + std::to_string(declared) +
+                   " bytes of pixel data, its channels need " + std::to_string(expected) +
+                   (uint64_t(std::max(declared, 0)) > bytes.size() - offset - 8 ? " (and the file ends first)" : "");
     }
     return {};
 }
@@ -361,7 +409,8 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
                                                   "writer; OpenEXR files are little-endian)"
                                                 : ": not an OpenEXR image (bad magic number)"));
     }
-    if (const std::string problem = check_exr_header_fits(bytes); !problem.empty())
+    size_t header_end = 0;
+    if (const std::string problem = check_exr_header_fits(bytes, header_end); !problem.empty())
         return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR header: " + problem);
     set_library_limits();
     MemoryIStream stream(file.string(), bytes);
@@ -445,6 +494,10 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
                               str(name, ": display window ", w, "x", h, " around data window ", box_width(dw), "x",
                                   box_height(dw), " would need ", padding >> 20, " MiB of zero padding, above the ",
                                   kMaxExrPaddingBytes >> 20, " MiB limit"));
+    }
+    if (!header.hasTileDescription() && header.compression() == Imf::NO_COMPRESSION) {
+        if (const std::string problem = check_uncompressed_chunks(bytes, header_end, dw, channels); !problem.empty())
+            return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR pixel data: " + problem);
     }
     if (grey && (has[5] || has_by)) {
         MemoryIStream chroma_stream(file.string(), bytes);

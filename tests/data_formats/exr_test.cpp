@@ -511,6 +511,42 @@ TEST(ExrReader, RefusesAttributeSizesTheFileCannotHold) {
     EXPECT_EQ(extra->width, 4);
 }
 
+// Regression (fuzz finding, docs/fuzzing.md): OpenEXR 3.1 copies an uncompressed scan line into
+// the frame buffer by the size the line should have, not by what its chunk declares, and read
+// past the chunk (a SEGV) for a data window 32784 pixels wide in a 1 KB file. Every chunk of an
+// uncompressed file must now declare exactly its line's size.
+TEST(ExrReader, RefusesUncompressedChunksShorterThanTheirLine) {
+    TempDir dir;
+    const std::vector<ChannelSpec> rgb = {{"R", PixType::Half}, {"G", PixType::Half}, {"B", PixType::Half}};
+    const std::string valid = tiny_exr(rgb, {0, 0, 3, 1}, {0, 0, 3, 1}, pattern);
+    write_bytes(dir / "valid.exr", valid);
+    ASSERT_TRUE(read_exr(dir / "valid.exr"));
+
+    // The data window 32784 wide, the display window and the 24-byte chunks unchanged.
+    std::string wide = valid;
+    const std::string key = std::string("dataWindow") + '\0' + "box2i" + '\0';
+    const size_t at = wide.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const int32_t x_max = 32783;
+    std::memcpy(wide.data() + at + key.size() + 4 + 8, &x_max, 4);
+    write_bytes(dir / "wide.exr", wide);
+    auto r = read_exr(dir / "wide.exr");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Malformed);
+    EXPECT_NE(r.error().message.find("declares 24 bytes of pixel data, its channels need 196704"), std::string::npos)
+        << r.error().message;
+    EXPECT_NE(r.error().message.find("wide.exr"), std::string::npos);
+
+    // A chunk that declares less than its line (the last chunk starts 32 bytes before the end).
+    std::string short_chunk = valid;
+    const int32_t declared = 12;
+    std::memcpy(short_chunk.data() + short_chunk.size() - 32 + 4, &declared, 4);
+    write_bytes(dir / "short.exr", short_chunk);
+    auto s = read_exr(dir / "short.exr");
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message.find("declares 12 bytes"), std::string::npos) << s.error().message;
+}
+
 // Regression: a byte-swapped (big-endian) magic is named as such.
 TEST(ExrReader, NamesAByteSwappedMagic) {
     TempDir dir;
