@@ -23,6 +23,7 @@
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfRgbaFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfTileDescriptionAttribute.h>
 #include <OpenEXR/ImfVecAttribute.h>
 #include <OpenEXR/Iex.h>
 
@@ -354,6 +355,39 @@ std::string check_exr_header_fits(std::string_view bytes, size_t& header_end) {
     return {};
 }
 
+// The tiled counterpart of check_uncompressed_chunks below, for single-level files (mip- and
+// rip-mapped uncompressed files rely on OpenEXR's own checks): every tile chunk must lie in the
+// file, name a tile of the grid and declare exactly that tile's size (edge tiles are smaller).
+std::string check_uncompressed_tiles(std::string_view bytes, size_t table_at, const Imath::Box2i& dw,
+                                     const Imf::TileDescription& tiles, const Imf::ChannelList& channels) {
+    if (table_at == 0 || tiles.mode != Imf::ONE_LEVEL || tiles.xSize < 1 || tiles.ySize < 1) return {};
+    const int64_t w = box_width(dw), h = box_height(dw), tw = tiles.xSize, th = tiles.ySize;
+    const int64_t nx = (w + tw - 1) / tw, ny = (h + th - 1) / th;
+    int64_t pixel_bytes = 0;
+    for (auto c = channels.begin(); c != channels.end(); ++c) pixel_bytes += c.channel().type == Imf::HALF ? 2 : 4;
+    if (uint64_t(nx * ny) > (bytes.size() - std::min(bytes.size(), table_at)) / 8)
+        return "the tile offset table of " + std::to_string(nx * ny) + " tiles runs past the end of the file";
+    for (int64_t i = 0; i < nx * ny; ++i) {
+        uint64_t offset;
+        std::memcpy(&offset, bytes.data() + table_at + size_t(i) * 8, 8);
+        if (offset > bytes.size() || bytes.size() - offset < 20)
+            return "tile " + std::to_string(i) + " starts at offset " + std::to_string(offset) +
+                   ", outside the file of " + std::to_string(bytes.size()) + " bytes";
+        int32_t head[5];  // tile x, tile y, level x, level y, data size
+        std::memcpy(head, bytes.data() + offset, 20);
+        if (head[0] < 0 || head[0] >= nx || head[1] < 0 || head[1] >= ny || head[2] != 0 || head[3] != 0)
+            return "chunk at offset " + std::to_string(offset) + " names tile (" + std::to_string(head[0]) + ", " +
+                   std::to_string(head[1]) + ") of level (" + std::to_string(head[2]) + ", " +
+                   std::to_string(head[3]) + "), outside the " + std::to_string(nx) + "x" + std::to_string(ny) +
+                   " single-level grid";
+        const int64_t expected = std::min(tw, w - head[0] * tw) * std::min(th, h - head[1] * th) * pixel_bytes;
+        if (int64_t(head[4]) != expected || uint64_t(std::max(head[4], 0)) > bytes.size() - offset - 20)
+            return "uncompressed tile (" + std::to_string(head[0]) + ", " + std::to_string(head[1]) + ") declares " +
+                   std::to_string(head[4]) + " bytes of pixel data, its channels need " + std::to_string(expected);
+    }
+    return {};
+}
+
 // Number of integers x in [lo, hi] with x mod s == 0 (floor division: windows may be negative).
 int64_t multiples_in(int64_t lo, int64_t hi, int64_t s) {
     auto floor_div = [](int64_t a, int64_t b) { return a / b - ((a % b != 0) && ((a < 0) != (b < 0))); };
@@ -495,9 +529,12 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
                                   box_height(dw), " would need ", padding >> 20, " MiB of zero padding, above the ",
                                   kMaxExrPaddingBytes >> 20, " MiB limit"));
     }
-    if (!header.hasTileDescription() && header.compression() == Imf::NO_COMPRESSION) {
-        if (const std::string problem = check_uncompressed_chunks(bytes, header_end, dw, channels); !problem.empty())
-            return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR pixel data: " + problem);
+    if (header.compression() == Imf::NO_COMPRESSION) {
+        const std::string problem =
+            header.hasTileDescription()
+                ? check_uncompressed_tiles(bytes, header_end, dw, header.tileDescription(), channels)
+                : check_uncompressed_chunks(bytes, header_end, dw, channels);
+        if (!problem.empty()) return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR pixel data: " + problem);
     }
     if (grey && (has[5] || has_by)) {
         MemoryIStream chroma_stream(file.string(), bytes);

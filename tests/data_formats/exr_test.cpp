@@ -545,6 +545,20 @@ TEST(ExrReader, RefusesUncompressedChunksShorterThanTheirLine) {
     auto s = read_exr(dir / "short.exr");
     ASSERT_FALSE(s);
     EXPECT_NE(s.error().message.find("declares 12 bytes"), std::string::npos) << s.error().message;
+
+    // The same for a single-level tiled file: 4x2 pixels in one 4x4 tile, the tile's chunk
+    // declaring less than the 4x2 pixels it holds.
+    const std::string tiled = tiny_exr(rgb, {0, 0, 3, 1}, {0, 0, 3, 1}, pattern, 4);
+    write_bytes(dir / "tiled.exr", tiled);
+    ASSERT_TRUE(read_exr(dir / "tiled.exr"));
+    std::string short_tile = tiled;
+    const int32_t tile_declared = 8;  // the tile needs 4·2·3·2 = 48 bytes
+    std::memcpy(short_tile.data() + short_tile.size() - 48 - 4, &tile_declared, 4);
+    write_bytes(dir / "short_tile.exr", short_tile);
+    auto t = read_exr(dir / "short_tile.exr");
+    ASSERT_FALSE(t);
+    EXPECT_NE(t.error().message.find("declares 8 bytes of pixel data, its channels need 48"), std::string::npos)
+        << t.error().message;
 }
 
 // Regression: a byte-swapped (big-endian) magic is named as such.
