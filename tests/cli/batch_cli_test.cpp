@@ -7,6 +7,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "cli_run.h"
+#include "paint_samples.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -40,32 +41,8 @@ std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 // with 2 % Gaussian noise and their stated uncertainty, a fixed seed — the fit CLI test's recipe
 // with noise, since cli_tests link data_formats only (no acquisition simulator).
 SampleSet paint_samples(const char* paint_name, int n, uint64_t seed) {
-    auto paint = make_analytic_brdf(paint_name);
-    EXPECT_TRUE(paint) << paint_name;
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::normal_distribution<double> noise(0, 1);
-    SampleSet set;
-    set.bands = {Band{"r", 0}, Band{"g", 0}, Band{"b", 0}};
-    set.metadata = {{"source", "batch_cli_test"}, {"paint", paint_name}};
-    for (int i = 0; i < n; ++i) {
-        Sample s;
-        s.index = i;
-        s.theta_i_deg = 80 * u(rng);
-        s.phi_i_deg = 0;
-        s.theta_o_deg = 80 * u(rng);
-        s.phi_o_deg = 360 * u(rng) - 180;
-        fill_specular_coords(s);
-        const double k = std::numbers::pi / 180;
-        const Rgb f = (*paint)->eval(spherical_direction(s.theta_i_deg * k, 0.0),
-                                     spherical_direction(s.theta_o_deg * k, s.phi_o_deg * k));
-        for (double v : {f.r, f.g, f.b}) {
-            const double sd = 0.02 * v + 1e-4;
-            s.f.push_back(v + sd * noise(rng));
-            s.u.push_back(sd);
-        }
-        set.samples.push_back(s);
-    }
+    SampleSet set = test::analytic_samples(paint_name, n, seed, true, "batch_cli_test");
+    set.metadata["paint"] = paint_name;
     return set;
 }
 

@@ -5,6 +5,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "cli_run.h"
+#include "paint_samples.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -24,30 +25,7 @@ using test::run_cli;
 std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
 // A small noise-free sample set of a core preset, built here (cli_tests link data_formats only).
-SampleSet paint_samples(int n) {
-    auto paint = make_analytic_brdf("solid-red");
-    std::mt19937_64 rng(9);
-    std::uniform_real_distribution<double> u(0, 1);
-    SampleSet set;
-    set.bands = {Band{"r", 0}, Band{"g", 0}, Band{"b", 0}};
-    set.metadata = {{"source", "fit_cli_test"}};
-    for (int i = 0; i < n; ++i) {
-        Sample s;
-        s.index = i;
-        s.theta_i_deg = 80 * u(rng);
-        s.phi_i_deg = 0;
-        s.theta_o_deg = 80 * u(rng);
-        s.phi_o_deg = 360 * u(rng) - 180;
-        fill_specular_coords(s);
-        const double k = std::numbers::pi / 180;
-        const Rgb f = (*paint)->eval(spherical_direction(s.theta_i_deg * k, 0.0),
-                                     spherical_direction(s.theta_o_deg * k, s.phi_o_deg * k));
-        s.f = {f.r, f.g, f.b};
-        s.u = {0.02 * f.r + 1e-4, 0.02 * f.g + 1e-4, 0.02 * f.b + 1e-4};
-        set.samples.push_back(s);
-    }
-    return set;
-}
+SampleSet paint_samples(int n) { return test::analytic_samples("solid-red", n, 9, false, "fit_cli_test"); }
 
 TEST(FitCli, FitsASampleSetAndWritesTableAndReport) {
     test::TempDir dir;
