@@ -528,7 +528,11 @@ int run_demo(const DemoOptions& o) {
                         e.correction->found_ratio, e.correction->found_ratio * e.correction->factor,
                         e.correction->target_ratio);
     }
-    std::printf("renders: %zu images; total %.1f s\n", images.size(), total);
+    std::printf("renders: %zu images\n", images.size());
+    std::string stages;
+    for (const StageTiming& t : timer.stages)
+        stages += (stages.empty() ? "" : ", ") + t.stage + " " + format_number(t.seconds, 2) + " s";
+    std::printf("time: %.1f s in all (%s)\n", total, stages.c_str());
     for (const std::string& e : st.errors) std::fprintf(stderr, "brdfkit: error: demo stage %s\n", e.c_str());
     std::printf("report: %s\n", std::filesystem::absolute(dir / "index.html").string().c_str());
     return st.errors.empty() ? kExitOk : kExitRuntimeError;

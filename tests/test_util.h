@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -164,6 +165,20 @@ class QuietLog {
 /// A file of the shared reference data: BRDFKIT_SHARED_DATA_DIR / relative.
 inline std::filesystem::path shared_data(std::string_view relative) {
     return std::filesystem::path(BRDFKIT_SHARED_DATA_DIR) / relative;
+}
+
+/// Records a measured number as a property of the running test, with 6 significant digits
+/// (GoogleTest's own overloads take an int or a string; std::to_string would print 1e-16 as
+/// 0.000000). bench/run reads these from `--gtest_output=json:` to write docs/accuracy.md.
+inline void record_measurement(const std::string& key, double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", value);
+    ::testing::Test::RecordProperty(key, text);
+}
+
+/// Records a count exactly (GoogleTest's int overload would overflow past 2^31).
+inline void record_count(const std::string& key, unsigned long long count) {
+    ::testing::Test::RecordProperty(key, std::to_string(count));
 }
 
 }  // namespace brdfkit::test

@@ -40,11 +40,11 @@ RunResult run_bench_run(const test::TempDir& dir, const std::string& args) {
     return test::run_shell(dir, quoted(repo() / "bench" / "run") + " " + args);
 }
 
-// A build tree whose bench/lookup_bench is the given shell script.
-fs::path fake_build(const test::TempDir& dir, const std::string& script) {
+// A build tree whose bench/<bench> is the given shell script.
+fs::path fake_build(const test::TempDir& dir, const std::string& script, const std::string& bench = "lookup_bench") {
     const fs::path b = dir / "fake-build";
     fs::create_directories(b / "bench");
-    const fs::path exe = b / "bench" / "lookup_bench";
+    const fs::path exe = b / "bench" / bench;
     test::write_bytes(exe, "#!/bin/sh\n" + script + "\n");
     ::chmod(exe.c_str(), 0755);
     return b;
@@ -145,6 +145,77 @@ TEST(BenchRun, MissingMarkersFailNamingTheDoc) {
         << r.err;
     EXPECT_EQ(r.err.find("lookup: running"), std::string::npos) << "fails before running: " << r.err;
     EXPECT_EQ(test::read_bytes(docs / "performance.md"), "# Performance\n\nno markers here\n");
+}
+
+// The foundation's tables come from the tests themselves (RecordProperty): every row of the
+// coordinate and colour tables gets a number, none is left as "—" or 0.
+TEST(BenchRun, FoundationJobsWriteTheTestsMeasurements) {
+    if (!fs::exists(build_dir() / "tests" / "core_tests")) GTEST_SKIP() << "core_tests is not built";
+    test::TempDir dir;
+    const fs::path docs = copy_docs(dir);
+    const RunResult r = run_bench_run(dir, "--only coords,colour --no-build --build-dir " + quoted(build_dir()) +
+                                               " --docs-dir " + quoted(docs));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string doc = test::read_bytes(docs / "accuracy.md");
+    for (const std::string job : {"coords", "colour"}) {
+        const size_t b = doc.find("<!-- bench/run:" + job + " -->"), e = doc.find("<!-- /bench/run:" + job + " -->");
+        ASSERT_NE(b, std::string::npos);
+        ASSERT_NE(e, std::string::npos);
+        const std::string block = doc.substr(b, e - b);
+        SCOPED_TRACE(block);
+        EXPECT_NE(block.find("full run"), std::string::npos);
+        EXPECT_NE(block.find("build/tests/core_tests --gtest_filter="), std::string::npos);
+        EXPECT_EQ(block.find("—"), std::string::npos);
+        EXPECT_EQ(block.find("max 0 "), std::string::npos);  // a measured round-trip error is never exactly 0
+        // The measured magnitudes: round trips at double's rounding, CIEDE2000 at the paper's 4 decimals.
+        EXPECT_NE(block.find(job == "coords" ? "e-16 rad |" : "max error 4."), std::string::npos);
+    }
+    EXPECT_EQ(test::read_bytes(docs / "performance.md"), test::read_bytes(repo() / "docs" / "performance.md"));
+}
+
+// A fit_bench that answers a hue study with a minimal result and, when asked, a plot.
+std::string fake_hue_bench(bool writes_plot) {
+    const std::string json =
+        R"J({"bands":"xyz","colour":"D65","input":"cornell_mystique.brdf","samples":1439,"training_samples":1408,)J"
+        R"J("fits":[{"grid":"16x48x8 (sigma linear)","preset":"fast","heldout_dE00_median":{"single_lobe":3.6,"table":0.47},)J"
+        R"J("heldout_relative":{"single_lobe_median":0.55,"single_lobe_p95":5.0,"table_median":0.16,"table_p95":1.1},)J"
+        R"J("panels":[{"sigma_deg":40,"models":[{"model":"table","dE00_median":1.1,"dE00_mean":4.2,)J"
+        R"J("hue_range_deg":223,"reference_hue_range_deg":229,"mean_abs_hue_difference_deg":15}]}]}]})J";
+    return "for a in \"$@\"; do case $a in --json=*) j=${a#--json=};; --plot=*) p=${a#--plot=};; esac; done\n"
+           "printf '%s' '" + json + "' > \"$j\"\n" +
+           (writes_plot ? "[ -n \"$p\" ] && printf 'fake png' > \"$p\"\n" : "") + "exit 0";
+}
+
+// A full run puts the plot the doc shows into docs/images; a quick run's reduced figure never
+// replaces it; a full run whose plot is missing fails and leaves block and image alone.
+TEST(BenchRun, FullRunsReplaceTheDocsPlotQuickRunsAndFailuresDoNot) {
+    test::TempDir dir;
+    const fs::path docs = copy_docs(dir);
+    const fs::path image = docs / "images" / "fit_hue_mystique.png";
+    const fs::path b = fake_build(dir, fake_hue_bench(true), "fit_bench");
+    const std::string args = "--only fit-hue --build-dir " + quoted(b) + " --docs-dir " + quoted(docs);
+
+    RunResult r = run_bench_run(dir, "--quick " + args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_FALSE(fs::exists(image)) << "a quick run wrote the published plot";
+    EXPECT_NE(test::read_bytes(docs / "accuracy.md").find("quick run"), std::string::npos);
+
+    r = run_bench_run(dir, args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    ASSERT_TRUE(fs::exists(image));
+    EXPECT_EQ(test::read_bytes(image), "fake png");
+    const std::string after_full = test::read_bytes(docs / "accuracy.md");
+
+    fs::remove(b / "bench" / "fit_bench");
+    fake_build(dir, fake_hue_bench(false), "fit_bench");
+    r = run_bench_run(dir, args);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find("FAILED job fit-hue"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("wrote no image fit_hue_mystique.png"), std::string::npos) << r.err;
+    EXPECT_EQ(test::read_bytes(docs / "accuracy.md"), after_full);
+    EXPECT_EQ(test::read_bytes(image), "fake png");
+    for (const auto& entry : fs::directory_iterator(docs / "images"))
+        EXPECT_EQ(entry.path().filename(), "fit_hue_mystique.png") << "left behind: " << entry.path();
 }
 
 }  // namespace

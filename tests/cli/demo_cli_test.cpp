@@ -24,6 +24,12 @@ TEST(DemoCli, QuickRunWritesAReportChromiumCanOpen) {
     ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
     std::printf("%s", r.out.c_str());
     EXPECT_NE(r.out.find("report: " + std::filesystem::absolute(out / "index.html").string()), std::string::npos) << r.out;
+    // The time of the whole run and of every stage, on one line.
+    const size_t time_line = r.out.find("\ntime: ");
+    ASSERT_NE(time_line, std::string::npos) << r.out;
+    const std::string times = r.out.substr(time_line, r.out.find('\n', time_line + 1) - time_line);
+    for (const char* stage : {" s in all (plan ", "capture (simulated bench) ", "fit (fast) ", "render render_truth.png "})
+        EXPECT_NE(times.find(stage), std::string::npos) << stage << " missing in" << times;
 
     // Offline and portable: no URL, no machine path, every image beside index.html.
     const std::string html = test::read_offline_report(out);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -66,7 +68,7 @@ TEST(Ciede2000, MatchesSharma2005Pairs) {
         EXPECT_NEAR(de, r[7], 5e-5) << "pair " << r[0];
         max_err = std::max(max_err, std::abs(de - r[7]));
     }
-    RecordProperty("max_abs_error", std::to_string(max_err));
+    test::record_measurement("max_abs_error", max_err);
     std::cout << "CIEDE2000 max |error| over 34 Sharma pairs: " << max_err << "\n";
 }
 
@@ -149,6 +151,9 @@ TEST(Rec709, RoundTripsWithXyz) {
 TEST(Rec709, SpectralD65WhiteIsRgbOne) {
     const Rgb c = xyz_to_linear_rec709(d65_white());
     std::cout << "D65 white (2 deg, 5 nm tables) in Rec.709: " << c.to_string() << "\n";
+    test::record_measurement("r", c.r);
+    test::record_measurement("g", c.g);
+    test::record_measurement("b", c.b);
     EXPECT_NEAR(c.r, 1, 1e-3);
     EXPECT_NEAR(c.g, 1, 1e-3);
     EXPECT_NEAR(c.b, 1, 1e-3);
@@ -232,7 +237,7 @@ TEST(SpectralWeights, LinearSpectrumIsGridIndependent) {
 
 // Against an independent sum on the 1 nm CSV tables (CIE's 1 nm summation), for a smooth
 // reflectance on the Cornell grid. What separates the two is the 5 nm tables' resolution: z̄ is
-// curved between 5 nm nodes. CIE's own 5 nm summation of this spectrum is off by 4.0e-4 (in Z),
+// curved between 5 nm nodes. CIE's own 5 nm summation of this spectrum is off by 3.8e-4,
 // ours by 4.7e-4; 1e-3 allows for that and still catches a wrong weight or normalisation.
 TEST(SpectralWeights, AgreesWithOneNanometreSummation) {
     const auto cmf = read_by_nm("cie1931_2deg_xyz_cmf_1nm.csv");
@@ -247,19 +252,29 @@ TEST(SpectralWeights, AgreesWithOneNanometreSummation) {
         const double u = (l - nm[k]) / 10;
         return k + 1 < nm.size() ? v[k] + u * (v[k + 1] - v[k]) : v[k];
     };
-    Xyz ref;
-    double norm = 0;
-    for (int l = 380; l <= 780; ++l) {
-        const double s = d65.at(l)[1], r = reconstruct(l);
-        ref.x += r * s * cmf.at(l)[1];
-        ref.y += r * s * cmf.at(l)[2];
-        ref.z += r * s * cmf.at(l)[3];
-        norm += s * cmf.at(l)[2];
-    }
+    auto cie_summation = [&](int step_nm) {
+        Xyz sum;
+        double norm = 0;
+        for (int l = 380; l <= 780; l += step_nm) {
+            const double s = d65.at(l)[1], r = reconstruct(l);
+            sum.x += r * s * cmf.at(l)[1];
+            sum.y += r * s * cmf.at(l)[2];
+            sum.z += r * s * cmf.at(l)[3];
+            norm += s * cmf.at(l)[2];
+        }
+        return Xyz{sum.x / norm, sum.y / norm, sum.z / norm};
+    };
+    auto max_abs_difference = [](const Xyz& a, const Xyz& b) {
+        return std::max({std::abs(a.x - b.x), std::abs(a.y - b.y), std::abs(a.z - b.z)});
+    };
+    const Xyz ref = cie_summation(1);
     const Xyz c = apply(spectral_to_xyz_weights(nm).value(), v);
-    const double err = std::max({std::abs(c.x - ref.x / norm), std::abs(c.y - ref.y / norm),
-                                 std::abs(c.z - ref.z / norm)});
-    std::cout << "5 nm weights vs 1 nm summation, max |dXYZ|: " << err << "\n";
+    const double err = max_abs_difference(c, ref);
+    const double cie_5nm_err = max_abs_difference(cie_summation(5), ref);
+    std::cout << "5 nm weights vs 1 nm summation, max |dXYZ|: " << err << " (the CIE's 5 nm summation: "
+              << cie_5nm_err << ")\n";
+    test::record_measurement("max_abs_dxyz", err);
+    test::record_measurement("cie_5nm_summation_max_abs_dxyz", cie_5nm_err);
     EXPECT_LE(err, 1e-3);
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -42,8 +44,8 @@ TEST(SpecularCoords, RoundTripsMillionRandomPairsDouble) {
     }
     std::cout << "double round trip over 1e6 pairs: max direction error " << max_dir_err
               << " rad, max coordinate error " << max_coord_err << " rad\n";
-    RecordProperty("max_direction_error_rad", std::to_string(max_dir_err));
-    RecordProperty("max_coordinate_error_rad", std::to_string(max_coord_err));
+    test::record_measurement("max_direction_error_rad", max_dir_err);
+    test::record_measurement("max_coordinate_error_rad", max_coord_err);
     EXPECT_LE(max_dir_err, 1e-9);
     EXPECT_LE(max_coord_err, 1e-9);
 }
@@ -59,10 +61,21 @@ TEST(SpecularCoords, RoundTripsRandomPairsFloat) {
         max_err = std::max({max_err, angle_between(wi, back.wi), angle_between(wo, back.wo)});
     }
     std::cout << "float round trip over 1e5 pairs: max direction error " << max_err << " rad\n";
+    test::record_measurement("max_direction_error_rad", max_err);
     EXPECT_LE(max_err, 2e-6f);
 }
 
-void expect_round_trip(const SpecularCoordsd& c, double phi_i = 0.3) {
+// The largest coordinate error of the extreme cases of one test, recorded for docs/accuracy.md.
+struct ExtremeCases {
+    double max_error = 0;
+    int cases = 0;
+    ~ExtremeCases() {
+        test::record_measurement("max_round_trip_error_rad", max_error);
+        test::record_count("cases", unsigned(cases));
+    }
+};
+
+void expect_round_trip(const SpecularCoordsd& c, ExtremeCases& record, double phi_i = 0.3) {
     const DirectionPair<double> d = from_specular(c, phi_i);
     ASSERT_NEAR(length(d.wi), 1.0, 1e-15);
     ASSERT_NEAR(length(d.wo), 1.0, 1e-15);
@@ -70,16 +83,22 @@ void expect_round_trip(const SpecularCoordsd& c, double phi_i = 0.3) {
     EXPECT_NEAR(back.sigma, c.sigma, 1e-9) << c.to_string();
     EXPECT_NEAR(back.vartheta, c.vartheta, 1e-9) << c.to_string();
     // φ is ill-conditioned as ϑ → 0 and ϑ → π; the arc it sweeps, sin ϑ·Δφ, is not.
-    EXPECT_LE(angle_diff(back.phi, c.phi) * std::sin(c.vartheta), 1e-9) << c.to_string();
+    const double phi_arc = angle_diff(back.phi, c.phi) * std::sin(c.vartheta);
+    EXPECT_LE(phi_arc, 1e-9) << c.to_string();
     EXPECT_TRUE(std::isfinite(back.sigma) && std::isfinite(back.vartheta) && std::isfinite(back.phi));
+    // A NaN must not vanish from the maximum (std::max would drop it).
+    const double err = std::max({std::abs(back.sigma - c.sigma), std::abs(back.vartheta - c.vartheta), phi_arc});
+    record.max_error = std::isnan(err) ? err : std::max(record.max_error, err);
+    ++record.cases;
 }
 
 TEST(SpecularCoords, ExtremeTinySigma) {
+    ExtremeCases record;
     for (double sigma : {1e-300, 1e-12, 1e-9, 9e-8})
         for (double phi : {0.0, 1.0, -2.5, kPi})
-            expect_round_trip({sigma, 0.4, phi});
+            expect_round_trip({sigma, 0.4, phi}, record);
     // Exactly σ = 0: ωi = n carries no azimuth, so φ is measured from φi = 0 (the convention).
-    for (double phi : {0.0, 1.0, -2.5, kPi}) expect_round_trip({0.0, 0.4, phi}, 0.0);
+    for (double phi : {0.0, 1.0, -2.5, kPi}) expect_round_trip({0.0, 0.4, phi}, record, 0.0);
     // At σ = 0 the mapping needs no azimuth of its own: ωi = n gives φi = 0.
     const SpecularCoordsd c = to_specular(Vec3d{0, 0, 1}, normalize(Vec3d{0.3, 0.1, 1}));
     EXPECT_EQ(c.sigma, 0.0);
@@ -87,9 +106,10 @@ TEST(SpecularCoords, ExtremeTinySigma) {
 }
 
 TEST(SpecularCoords, ExtremeTinyVartheta) {
+    ExtremeCases record;
     for (double vartheta : {0.0, 1e-300, 1e-12, 1e-9, 9e-8})
         for (double sigma : {1e-8, 0.3, 1.2, kPi / 2 - 1e-7})
-            expect_round_trip({sigma, vartheta, 1.1});
+            expect_round_trip({sigma, vartheta, 1.1}, record);
     // Exactly the mirror direction: ϑ = 0 and φ reported as 0.
     const Vec3d wi = normalize(Vec3d{0.2, -0.4, 0.8});
     const SpecularCoordsd c = to_specular(wi, Vec3d{-wi.x, -wi.y, wi.z});
@@ -98,9 +118,10 @@ TEST(SpecularCoords, ExtremeTinyVartheta) {
 }
 
 TEST(SpecularCoords, ExtremeVarthetaNearPi) {
+    ExtremeCases record;
     for (double eps : {1e-7, 1e-9, 1e-12})
         for (double sigma : {0.2, 1.0})
-            expect_round_trip({sigma, kPi - eps, 2.0});
+            expect_round_trip({sigma, kPi - eps, 2.0}, record);
     // ωo = −r (below the horizon, but the mapping must stay finite).
     const Vec3d wi = normalize(Vec3d{0.5, 0.0, 0.5});
     const SpecularCoordsd c = to_specular(wi, Vec3d{wi.x, wi.y, -wi.z});
@@ -110,6 +131,7 @@ TEST(SpecularCoords, ExtremeVarthetaNearPi) {
 TEST(SpecularCoords, ExtremeGrazingView) {
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(0, 1);
+    double max_dir_err = 0, max_cos_err = 0;
     for (int k = 0; k < 1000; ++k) {
         const double theta_o = kPi / 2 - 1e-6 * u(rng);
         const Vec3d wo = spherical_direction(theta_o, 2 * kPi * u(rng));
@@ -118,7 +140,11 @@ TEST(SpecularCoords, ExtremeGrazingView) {
         const DirectionPair<double> back = from_specular(c, std::atan2(wi.y, wi.x));
         EXPECT_LE(angle_between(back.wo, wo), 1e-12);
         EXPECT_NEAR(cos_theta_o(c), wo.z, 1e-14);
+        max_dir_err = std::max(max_dir_err, angle_between(back.wo, wo));
+        max_cos_err = std::max(max_cos_err, std::abs(cos_theta_o(c) - wo.z));
     }
+    test::record_measurement("max_direction_error_rad", max_dir_err);
+    test::record_measurement("max_cos_theta_o_error", max_cos_err);
 }
 
 TEST(SpecularCoords, ExtremeNormalIncidenceAndView) {
@@ -143,6 +169,7 @@ TEST(SpecularCoords, VisibilityFormulaMatchesVectors) {
                                          std::normal_distribution<double>()(rng)});
         max_err = std::max(max_err, std::abs(cos_theta_o(to_specular(wi, wo)) - wo.z));
     }
+    test::record_measurement("max_abs_error", max_err);
     EXPECT_LE(max_err, 1e-14);
 }
 
@@ -156,13 +183,17 @@ TEST(SpecularCoords, PhiZeroTiltsTowardNormal) {
 // Swapping ωi and ωo keeps ϑ and maps σ to θo.
 TEST(SpecularCoords, ReciprocityKeepsVarthetaAndMapsSigmaToThetaO) {
     std::mt19937_64 rng(5);
+    double max_err = 0;
     for (int k = 0; k < 100'000; ++k) {
         const Vec3d wi = random_hemisphere(rng), wo = random_hemisphere(rng);
         const SpecularCoordsd a = to_specular(wi, wo), b = to_specular(wo, wi);
         ASSERT_NEAR(a.vartheta, b.vartheta, 1e-12);
         ASSERT_NEAR(b.sigma, spherical_theta(wo), 1e-12);
         ASSERT_NEAR(cos_theta_o(b), wi.z, 1e-12);
+        max_err = std::max({max_err, std::abs(a.vartheta - b.vartheta), std::abs(b.sigma - spherical_theta(wo)),
+                            std::abs(cos_theta_o(b) - wi.z)});
     }
+    test::record_measurement("max_abs_error", max_err);
 }
 
 TEST(SpecularCoords, FoldPhiIntoZeroPi) {

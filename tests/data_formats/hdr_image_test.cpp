@@ -51,6 +51,7 @@ TEST(Equirect, DirectionOfUvRoundTripsRandomDirections) {
         worst = std::max(worst, angle_between(equirect_direction(u, v), n));
     }
     std::printf("equirect direction(uv(d)) worst angle error %.3g rad\n", worst);
+    test::record_measurement("max_angle_error_rad", worst);
     EXPECT_LT(worst, 1e-12);
 }
 
@@ -107,6 +108,7 @@ TEST(Equirect, ZenithRowMapsNearPlusZ) {
 }
 
 TEST(Equirect, PixelSolidAnglesSumToFourPi) {
+    double worst = 0;
     for (const auto& [w, h] : {std::pair{1, 1}, std::pair{7, 3}, std::pair{1024, 512}, std::pair{8192, 4096},
                               std::pair{3, 65536}}) {
         double sum = 0;
@@ -116,6 +118,7 @@ TEST(Equirect, PixelSolidAnglesSumToFourPi) {
             sum += omega * w;
         }
         EXPECT_NEAR(sum, 4 * kPi, 1e-9) << w << "x" << h;
+        worst = std::max(worst, std::abs(sum - 4 * kPi));
         // Symmetric about the horizon, and equal to the exact band area.
         EXPECT_EQ(equirect_pixel_solid_angle(0, w, h), equirect_pixel_solid_angle(h - 1, w, h));
         const double half_row = std::sin(kPi / (2 * h));
@@ -127,6 +130,7 @@ TEST(Equirect, PixelSolidAnglesSumToFourPi) {
     const double dtheta = kPi / 32768;
     const double s = std::sin(dtheta / 2);
     EXPECT_NEAR(tiny / (2 * kPi / 65536 * 2 * s * s), 1.0, 1e-13);
+    test::record_measurement("max_abs_error_sr", worst);
 }
 
 TEST(LuminanceStats, KnownValuesNonFiniteAndNegative) {

@@ -167,10 +167,10 @@ TEST(MerlImport, AccuracyPerGridPreset) {
     std::cout << "MERL lookup read with the wrong (edge) positions: median " << wrong.median * 100
               << " %, p95 " << wrong.p95 * 100 << " %\n";
     // For bench/run's `merl` job (docs/accuracy.md), read from --gtest_output=json.
-    RecordProperty("direct_median_rel_error", std::to_string(direct.median));
-    RecordProperty("direct_p95_rel_error", std::to_string(direct.p95));
-    RecordProperty("wrong_convention_median_rel_error", std::to_string(wrong.median));
-    RecordProperty("wrong_convention_p95_rel_error", std::to_string(wrong.p95));
+    test::record_measurement("direct_median_rel_error", direct.median);
+    test::record_measurement("direct_p95_rel_error", direct.p95);
+    test::record_measurement("wrong_convention_median_rel_error", wrong.median);
+    test::record_measurement("wrong_convention_p95_rel_error", wrong.p95);
     EXPECT_LT(direct.median, 0.005);
     EXPECT_GT(wrong.median, 2 * direct.median) << "the position convention must matter";
 
@@ -189,8 +189,8 @@ TEST(MerlImport, AccuracyPerGridPreset) {
         std::cout << "MERL -> table " << preset << " (" << grid.to_string() << "): median "
                   << e.median * 100 << " %, p95 " << e.p95 * 100 << " %\n";
         RecordProperty(std::string(preset) + "_grid", grid.to_string());
-        RecordProperty(std::string(preset) + "_median_rel_error", std::to_string(e.median));
-        RecordProperty(std::string(preset) + "_p95_rel_error", std::to_string(e.p95));
+        test::record_measurement(std::string(preset) + "_median_rel_error", e.median);
+        test::record_measurement(std::string(preset) + "_p95_rel_error", e.p95);
         if (std::string(preset) == "accurate") {
             // libbsdf's specular table of such a file: 2.5 % median, 6.6 % p95. Do much better.
             EXPECT_LT(e.median, 0.01);
@@ -224,8 +224,8 @@ TEST(MerlImport, ExportBackMatchesOriginalBins) {
     }
     const ErrorStats e = summarise(errors);
     std::cout << "MERL -> table accurate -> MERL: median " << e.median * 100 << " %, p95 " << e.p95 * 100 << " %\n";
-    RecordProperty("export_median_rel_error", std::to_string(e.median));  // for bench/run (docs/accuracy.md)
-    RecordProperty("export_p95_rel_error", std::to_string(e.p95));
+    test::record_measurement("export_median_rel_error", e.median);  // for bench/run (docs/accuracy.md)
+    test::record_measurement("export_p95_rel_error", e.p95);
     EXPECT_LT(e.median, 0.01);
 }
 

@@ -107,6 +107,8 @@ TEST(RgbeSharedHdri, ReadsAndMatchesSourcesStatistics) {
 
 TEST(RgbeSharedHdri, RoundTripsThroughRgbeBitExactRleAndFlat) {
     TempDir dir;
+    size_t compared = 0, differing = 0;
+    double worst_rle_size_ratio = 0;
     for (const Hdri& h : kHdris) {
         SCOPED_TRACE(h.name);
         auto img = read_rgbe(hdri_path(h));
@@ -121,6 +123,8 @@ TEST(RgbeSharedHdri, RoundTripsThroughRgbeBitExactRleAndFlat) {
             size_t differ = 0;
             for (size_t i = 0; i < img->pixels.size(); ++i) differ += back->pixels[i] != img->pixels[i];
             EXPECT_EQ(differ, 0u);
+            compared += img->pixels.size();
+            differing += differ;
             const auto size = std::filesystem::file_size(file);
             if (enc == RgbeEncoding::Flat) {
                 EXPECT_GE(size, 1024u * 512u * 4u);
@@ -129,14 +133,23 @@ TEST(RgbeSharedHdri, RoundTripsThroughRgbeBitExactRleAndFlat) {
                 // Our RLE should be about as tight as the original (Photoshop's) encoder.
                 std::printf("%-28s rle %ju bytes (original %ju)\n", h.name, uintmax_t(size),
                             uintmax_t(std::filesystem::file_size(hdri_path(h))));
-                EXPECT_LT(double(size), 1.1 * double(std::filesystem::file_size(hdri_path(h))));
+                const double ratio = double(size) / double(std::filesystem::file_size(hdri_path(h)));
+                worst_rle_size_ratio = std::max(worst_rle_size_ratio, ratio);
+                EXPECT_LT(ratio, 1.1);
             }
         }
     }
+    test::record_count("files", std::size(kHdris));
+    test::record_count("values_compared", compared);
+    test::record_count("values_differing", differing);
+    test::record_measurement("worst_rle_size_ratio", worst_rle_size_ratio);
 }
 
 TEST(RgbeSharedHdri, ConvertsToExrFloatExactlyAndHalfWithinHalfPrecision) {
     TempDir dir;
+    size_t float_differing = 0, half_values = 0, above_half = 0;
+    double half_worst = 0, max_above_half = 0;
+    std::string promoted;  // the files the default writer stores as float
     for (const Hdri& h : kHdris) {
         SCOPED_TRACE(h.name);
         auto img = read_rgbe(hdri_path(h));
@@ -149,6 +162,8 @@ TEST(RgbeSharedHdri, ConvertsToExrFloatExactlyAndHalfWithinHalfPrecision) {
         EXPECT_EQ(f->source.pixel_type, "float");
         EXPECT_EQ(f->source.compression, "zip");
         EXPECT_EQ(f->pixels, img->pixels);
+        ASSERT_EQ(f->pixels.size(), img->pixels.size());
+        for (size_t i = 0; i < img->pixels.size(); ++i) float_differing += f->pixels[i] != img->pixels[i];
         const LuminanceStats sf = luminance_stats(*f);
         EXPECT_EQ(sf.max, s.max);
         EXPECT_EQ(sf.mean, s.mean);
@@ -178,6 +193,13 @@ TEST(RgbeSharedHdri, ConvertsToExrFloatExactlyAndHalfWithinHalfPrecision) {
         }
         std::printf("%-28s half: %zu normal values, worst rel err %.3g, %zu clamped (max channel %g)\n",
                     h.name, normal, worst, clamped, double(max_channel));
+        half_values += normal;
+        half_worst = std::max(half_worst, worst);
+        above_half += clamped;
+        if (clamped) {
+            max_above_half = std::max(max_above_half, double(max_channel));
+            promoted += (promoted.empty() ? "" : " ") + std::string(h.name);
+        }
         // Round to nearest with an 11-bit significand; RGBE values ((m + 0.5) · 2^k, 9 significant
         // bits) are in fact exact in half, so the measured error is 0 inside half's normal range.
         EXPECT_LE(worst, 1.0 / 2048 + 1e-9);
@@ -203,6 +225,12 @@ TEST(RgbeSharedHdri, ConvertsToExrFloatExactlyAndHalfWithinHalfPrecision) {
             EXPECT_EQ(err.error().code, ErrorCode::InvalidArgument);
         }
     }
+    test::record_count("float_values_differing", float_differing);
+    test::record_count("half_normal_values", half_values);
+    test::record_measurement("half_worst_relative_error", half_worst);
+    test::record_count("values_above_half_range", above_half);
+    test::record_measurement("max_value_above_half_range", max_above_half);
+    RecordProperty("promoted_to_float", promoted);
 }
 
 // ---- decoding convention and header ---------------------------------------------------------
