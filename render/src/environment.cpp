@@ -36,7 +36,6 @@ void free_large_table(void* p) noexcept { std::free(p); }
 
 namespace {
 constexpr double kPi = std::numbers::pi;
-double luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
 }  // namespace
 
 Rgb Environment::horizontal_irradiance() const {
@@ -78,69 +77,70 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
     e.rotation_ = rotation_rad;
     e.cos_rot_ = std::cos(rotation_rad);
     e.sin_rot_ = std::sin(rotation_rad);
-    std::vector<float> rgb(image.pixel_count() * 3);  // scaled
     e.row_solid_angle_.resize(size_t(image.height));
     for (int y = 0; y < image.height; ++y) e.row_solid_angle_[size_t(y)] = equirect_pixel_solid_angle(y, image.width, image.height);
     e.row_cos_.resize(size_t(image.height) + 1);
     for (int y = 0; y <= image.height; ++y) e.row_cos_[size_t(y)] = std::cos(kPi * y / image.height);
-    std::vector<double> w(image.pixel_count()), wc(image.pixel_count());
+    // No full-size temporaries: the texels are the only per-pixel copy (16 B), the weights are
+    // computed from them where needed, and each alias table is built in its own buckets — an
+    // 8k map (33 M pixels) took 3.3 GB with a float copy and two double weight arrays beside.
+    e.texels_.resize(image.pixel_count());
     double sum_omega_y = 0, sum[3] = {0, 0, 0};
     for (int y = 0; y < image.height; ++y)
         for (int x = 0; x < image.width; ++x) {
             const size_t p = size_t(y) * size_t(image.width) + size_t(x);
+            float scaled[3];
             for (int c = 0; c < 3; ++c) {
                 const float v = image.at(x, y, c);
                 if (!std::isfinite(v) || v < 0)
                     return unexpected(ErrorCode::InvalidArgument,
                                       str("environment pixel (", x, ", ", y, ") channel ", c, " is ", v,
                                           "; radiance must be finite and >= 0"));
-                rgb[3 * p + size_t(c)] = float(double(v) * scale);
+                scaled[c] = float(double(v) * scale);
                 sum[c] += double(v) * scale * e.row_solid_angle_[size_t(y)];
             }
-            const double Y = luminance(rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]);
-            w[p] = Y * e.row_solid_angle_[size_t(y)];
-            sum_omega_y += w[p];
+            e.texels_[p] = {scaled[0], scaled[1], scaled[2], 0};
+            sum_omega_y += texel_luminance(e.texels_[p]) * e.row_solid_angle_[size_t(y)];
         }
     const double mean_y = sum_omega_y / (4 * kPi);
     e.mean_ = {sum[0] / (4 * kPi), sum[1] / (4 * kPi), sum[2] / (4 * kPi)};
+    const size_t width = size_t(image.width);
+    // The weight of pixel p in row `row` under a mode that subtracts `offset` from its luminance.
+    auto weight = [&](size_t p, size_t row, double offset) {
+        return std::max(texel_luminance(e.texels_[p]) - offset, 0.0) * e.row_solid_angle_[row];
+    };
+    // The row of pixel p without a 64-bit division per call (the tables are built in a few
+    // passes over up to 33 M pixels): the reciprocal's guess, corrected by one either way.
+    const double inv_width = 1.0 / double(width);
+    auto row_of = [&](size_t p) {
+        size_t row = size_t(double(p) * inv_width);
+        if (row * width > p) --row;
+        else if ((row + 1) * width <= p) ++row;
+        return row;
+    };
     bool any = false;
-    for (int y = 0; y < image.height; ++y)
-        for (int x = 0; x < image.width; ++x) {
-            const size_t p = size_t(y) * size_t(image.width) + size_t(x);
-            const double Y = luminance(rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]);
-            wc[p] = std::max(Y - mean_y, 0.0) * e.row_solid_angle_[size_t(y)];
-            any = any || wc[p] > 0;
-        }
-    e.texels_.resize(image.pixel_count());
-    for (size_t p = 0; p < e.texels_.size(); ++p) {
-        e.texels_[p].r = rgb[3 * p];
-        e.texels_[p].g = rgb[3 * p + 1];
-        e.texels_[p].b = rgb[3 * p + 2];
-    }
+    for (size_t p = 0; p < e.texels_.size() && !any; ++p) any = weight(p, p / width, mean_y) > 0;
     // Each mode's alias table over its pixels of positive weight (the others can never be
     // picked); the pmf is the same as over all pixels (the sum of the same non-zero weights).
-    auto build = [&](const std::vector<double>& weights, double offset, int mode, BucketVector& out) {
-        std::vector<double> nz;
-        std::vector<uint32_t> pixel;
-        for (size_t p = 0; p < weights.size(); ++p)
-            if (weights[p] > 0) {
-                nz.push_back(weights[p]);
-                pixel.push_back(uint32_t(p));
-            }
-        const Distribution1D d(nz);
-        out.resize(nz.size());
-        for (size_t k = 0; k < nz.size(); ++k) {
-            out[k].threshold = d.threshold(int(k));
-            out[k].pixel = pixel[k];
-            out[k].alias = uint32_t(d.alias(int(k)));
-        }
+    auto build = [&](double offset, int mode, BucketVector& out) {
+        size_t count = 0;
+        for (size_t row = 0, p = 0; row < size_t(image.height); ++row)
+            for (size_t x = 0; x < width; ++x, ++p) count += weight(p, row, offset) > 0;
+        out.resize(count);
+        size_t k = 0;
+        for (size_t row = 0, p = 0; row < size_t(image.height); ++row)
+            for (size_t x = 0; x < width; ++x, ++p)
+                if (weight(p, row, offset) > 0) out[k++].pixel = uint32_t(p);
+        const double total = build_alias_table(
+            count, [&](size_t i) { return weight(out[i].pixel, row_of(out[i].pixel), offset); },
+            [&](size_t i) -> double& { return out[i].threshold; }, [&](size_t i, uint32_t a) { out[i].alias = a; });
         // texel_pdf() = max(Y − offset, 0) / Σw: the pmf w/Σw over Ω_row, with the same sum.
         e.pdf_offset_[mode] = offset;
-        e.pdf_scale_[mode] = d.total() > 0 ? 1 / d.total() : 0.0;
+        e.pdf_scale_[mode] = total > 0 ? 1 / total : 0.0;
     };
-    build(w, 0.0, mode_index(EnvSampling::Plain), e.plain_buckets_);
+    build(0.0, mode_index(EnvSampling::Plain), e.plain_buckets_);
     // A constant map has nothing above its mean: compensation would leave no distribution.
-    build(any ? wc : w, any ? mean_y : 0.0, mode_index(EnvSampling::Compensated), e.compensated_buckets_);
+    build(any ? mean_y : 0.0, mode_index(EnvSampling::Compensated), e.compensated_buckets_);
     if (sum_omega_y <= 0) e.kind_ = Kind::None;  // all black: nothing to sample or see
     return e;
 }

@@ -14,6 +14,7 @@
 #include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/merl.h>
+#include <brdfkit/render/distribution.h>
 #include <brdfkit/render/environment.h>
 #include <brdfkit/render/material.h>
 #include <brdfkit/render/rng.h>
@@ -27,6 +28,8 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <random>
+#include <vector>
 
 namespace brdfkit {
 namespace {
@@ -408,6 +411,55 @@ void check_environment(const Environment& env, int w, int h, double rotation, En
                 r.p_value, r.expected_total);
     EXPECT_GT(r.p_value, kSignificance) << label;
     EXPECT_NEAR(r.expected_total, 1.0, 1e-3) << label;
+}
+
+// The probability an alias table gives item j — its own bucket's threshold plus what every
+// bucket aliasing to j passes on, each bucket 1/n — equals its weight's share, for weights
+// over 300 decades, runs of zeros, a single item and all zeros (uniform).
+TEST(AliasTable, EveryItemGetsItsWeightsShareAndZerosNothing) {
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::vector<std::vector<double>> cases = {{1.0}, {0.0, 0.0, 0.0}, {0.0, 5.0, 0.0}, {1e-300, 1.0, 1e-200, 0.0}};
+    std::vector<double> wide, sparse;
+    for (int i = 0; i < 20000; ++i) {
+        wide.push_back(std::pow(10.0, -250 + 300 * u(rng)));  // 1e-250 … 1e50
+        sparse.push_back(u(rng) < 0.9 ? 0.0 : u(rng));
+    }
+    cases.push_back(wide);
+    cases.push_back(sparse);
+    for (const std::vector<double>& w : cases) {
+        const size_t n = w.size();
+        std::vector<double> threshold(n, -1);
+        std::vector<uint32_t> alias(n, UINT32_MAX);
+        const double total = build_alias_table(
+            n, [&](size_t i) { return w[i]; }, [&](size_t i) -> double& { return threshold[i]; },
+            [&](size_t i, uint32_t a) { alias[i] = a; });
+        double sum = 0;
+        for (double x : w) sum += x;
+        EXPECT_EQ(total, sum);
+        std::vector<double> implied(n, 0);  // n · P(item)
+        for (size_t i = 0; i < n; ++i) {
+            ASSERT_GE(threshold[i], 0) << i;
+            ASSERT_LE(threshold[i], 1) << i;
+            ASSERT_LT(alias[i], n) << i;
+            implied[i] += threshold[i];
+            implied[alias[i]] += 1 - threshold[i];
+        }
+        for (size_t i = 0; i < n; ++i) {
+            const double expected = sum > 0 ? double(n) * (w[i] / sum) : 1.0;
+            if (w[i] == 0 && sum > 0) {
+                EXPECT_EQ(implied[i], 0) << "item " << i << " of weight 0, n " << n;
+            } else {
+                EXPECT_NEAR(implied[i], expected, 1e-9 * std::max(1.0, expected)) << "item " << i << ", n " << n;
+            }
+        }
+        // Distribution1D is the same table.
+        const Distribution1D d(w);
+        for (size_t i = 0; i < n; ++i) {
+            EXPECT_EQ(d.threshold(int(i)), threshold[i]);
+            EXPECT_EQ(d.alias(int(i)), int(alias[i]));
+        }
+    }
 }
 
 TEST(EnvironmentSampling, ChiSquareAgainstItsPdf) {

@@ -45,6 +45,60 @@ class Distribution1D {
     double total_ = 0;
 };
 
+// The two ways build_alias_table() can be misused (caller bugs: they abort with the numbers).
+[[noreturn]] void alias_table_bad_weight(size_t i, double w);
+[[noreturn]] void alias_table_too_large(size_t n);
+
+// Vose's construction of an alias table over n items, for Distribution1D and for tables that
+// keep their buckets interleaved with their own data (the environment map, whose 8k map has
+// 33 M of them: every full-size temporary costs 0.25 GB per 8 bytes a pixel). weight(i) gives
+// item i's weight (finite, >= 0; read twice per item, so it may be computed); threshold(i) is a
+// double& to bucket i's threshold, which holds the scaled probability n·p while the table is
+// built; set_alias(i, a) stores bucket i's alias. Items of weight 0 get threshold 0 (never
+// kept); when the weights sum to 0 every item has probability 1/n. Scratch: one array of n
+// 32-bit indices (the under- and over-full stacks grow toward each other in it; together they
+// never hold more than n). Returns the sum of the weights.
+template <class Weight, class Threshold, class SetAlias>
+double build_alias_table(size_t n, Weight&& weight, Threshold&& threshold, SetAlias&& set_alias) {
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double w = weight(i);
+        if (!(std::isfinite(w) && w >= 0)) alias_table_bad_weight(i, w);
+        sum += w;
+    }
+    if (n == 0) return sum;
+    if (n > size_t(UINT32_MAX)) alias_table_too_large(n);
+    auto pmf = [&](size_t i) { return sum > 0 ? weight(i) / sum : 1.0 / double(n); };
+    std::vector<uint32_t> stacks(n);
+    size_t small = 0, large = 0;  // stacks[0, small) under-full, stacks[n − large, n) over-full
+    for (size_t i = 0; i < n; ++i) {
+        set_alias(i, uint32_t(i));
+        const double scaled = pmf(i) * double(n);
+        threshold(i) = scaled;
+        if (scaled < 1)
+            stacks[small++] = uint32_t(i);
+        else
+            stacks[n - ++large] = uint32_t(i);
+    }
+    // Each under-full item keeps its scaled probability as its threshold and is topped up by
+    // one over-full item, its alias, which loses what it gave.
+    while (small > 0 && large > 0) {
+        const uint32_t s = stacks[--small], l = stacks[n - large];
+        set_alias(s, l);
+        double& t = threshold(l);
+        t = (t + threshold(s)) - 1;
+        if (t < 1) {
+            --large;
+            stacks[small++] = l;
+        }
+    }
+    // Leftovers are full up to rounding. An item of probability 0 is never kept: it starts
+    // under-full with threshold n·0 = 0, which nothing changes (only over-full items are), and
+    // if it is left over it stays 0 here.
+    for (size_t k = n - large; k < n; ++k) threshold(stacks[k]) = 1;
+    for (size_t k = 0; k < small; ++k) threshold(stacks[k]) = pmf(stacks[k]) > 0 ? 1 : 0;
+    return sum;
+}
 // Walker's alias method on any table `t` of n buckets with t.threshold(i), t.alias(i) and
 // t.probability(i) (Distribution1D, or a copy interleaved with other data): bucket ⌊u·n⌋
 // keeps its own item when the fraction of u·n is below its threshold, else gives its alias.
