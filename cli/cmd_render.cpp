@@ -8,6 +8,7 @@
 #include "render_mpi.h"
 #include "report_sections.h"
 
+#include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_output.h>
@@ -121,6 +122,9 @@ int run_render(const RenderCliOptions& o) {
         return fail(message);
     };
     const bool root = !ranks || ranks->root();
+    // The other ranks load the same scene and would repeat every info line: they report
+    // warnings and errors only (an error names its rank through RenderRanks::fail).
+    if (!root && log_level() < LogLevel::Warning) set_log_level(LogLevel::Warning);
     auto desc = read_scene(o.scene);
     if (!desc) return failed(desc.error().message);
     auto scene = build_render_scene(*desc, root ? progress_bar() : ProgressCallback{});
@@ -180,6 +184,7 @@ int run_render(const RenderCliOptions& o) {
     meta.scene_hash = desc->hash;
     meta.scene_file = std::filesystem::path(o.scene).filename().string();
     meta.threads = result->stats.threads;
+    meta.ranks = ranks ? ranked.ranks : 1;
     meta.max_depth = ro.max_depth;
     meta.strategy = to_string(ro.strategy);
     if (auto w = write_render_exr(result->image, meta, o.out); !w) return failed(w.error().message);

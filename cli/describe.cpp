@@ -7,6 +7,7 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/data_formats/sample_set.h>
+#include <brdfkit/render/render_output.h>
 
 #include <algorithm>
 #include <cmath>
@@ -105,6 +106,13 @@ nlohmann::json describe_hdr(const HdrImage& img, const std::filesystem::path& fi
                          {"brightest_pixel_azimuth_deg", round_to(spherical_phi(d) * kRadToDeg, 4)},
                          {"pixel_size_deg", round_to(360.0 / img.width, 4)}};
     }
+    // How a brdfkit render was made (spp, seed, scene, threads, ranks, ...), as its EXR records it.
+    if (img.source.format == HdrFormat::OpenExr)
+        if (auto meta = read_render_exr_metadata(file); meta && !meta->empty()) {
+            nlohmann::json r = nlohmann::json::object();
+            for (const auto& [key, value] : *meta) r[key] = value;
+            j["render"] = r;
+        }
     return j;
 }
 

@@ -44,6 +44,7 @@ Result<void> write_render_exr(const HdrImage& image, const RenderMetadata& m, co
         put("scene_hash", m.scene_hash);
         put("scene", m.scene_file);
         put("threads", std::to_string(m.threads));
+        put("ranks", std::to_string(m.ranks));
         put("max_depth", std::to_string(m.max_depth));
         put("strategy", m.strategy);
         const char* const names[3] = {"R", "G", "B"};

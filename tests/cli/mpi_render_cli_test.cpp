@@ -92,8 +92,20 @@ TEST_F(MpiRenderCli, OneAndTwoRanksAreBitIdenticalToAPlainRender) {
     EXPECT_TRUE(same_bits(p, pixels_of(dir_ / "one.exr")));
     EXPECT_TRUE(same_bits(p, pixels_of(dir_ / "two.exr")));
     EXPECT_TRUE(same_bits(pixels_of(dir_ / "plain.exr.shadow.exr"), pixels_of(dir_ / "two.exr.shadow.exr")));
-    // Only rank 0 wrote, and printed one JSON document.
+    // Only rank 0 wrote, and printed one JSON document; the EXR says how it was made.
     EXPECT_EQ(two.out.find("}\n{"), std::string::npos);
+    RunResult info = test::run_cli(dir_, "info " + quoted(dir_ / "two.exr") + " --json");
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    const nlohmann::json made = nlohmann::json::parse(info.out)["render"];
+    EXPECT_EQ(made["ranks"], "2") << info.out;
+    EXPECT_EQ(made["threads"], "2") << info.out;
+    EXPECT_EQ(made["spp"], "6") << info.out;
+    // One scene summary for the run, not one per rank.
+    size_t summaries = 0;
+    for (size_t at = two.err.find("render: render scene{"); at != std::string::npos;
+         at = two.err.find("render: render scene{", at + 1))
+        ++summaries;
+    EXPECT_EQ(summaries, 1u) << two.err;
 }
 
 TEST_F(MpiRenderCli, AFailingRankFailsTheRunNamingIt) {

@@ -22,6 +22,7 @@ TEST(RenderOutput, ExrKeepsFloatPixelsAndMetadata) {
     m.scene_hash = "0123456789abcdef";
     m.scene_file = "scene.json";
     m.threads = 2;
+    m.ranks = 3;
     m.max_depth = 8;
     m.strategy = "mis";
     ASSERT_TRUE(write_render_exr(img, m, dir / "out.exr"));
@@ -37,6 +38,8 @@ TEST(RenderOutput, ExrKeepsFloatPixelsAndMetadata) {
     EXPECT_EQ(kv["seed"], "42");
     EXPECT_EQ(kv["scene_hash"], "0123456789abcdef");
     EXPECT_EQ(kv["strategy"], "mis");
+    EXPECT_EQ(kv["threads"], "2");
+    EXPECT_EQ(kv["ranks"], "3");
     // No temporary left behind.
     int files = 0;
     for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file() ? 1 : 0;

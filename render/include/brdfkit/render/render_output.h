@@ -24,13 +24,14 @@ struct RenderMetadata {
     uint64_t seed = 0;
     std::string scene_hash;  // SceneDescription::hash
     std::string scene_file;  // file name only (no machine paths)
-    int threads = 0;
+    int threads = 0;         // over MPI ranks: the sum of every rank's threads
+    int ranks = 1;           // MPI ranks the render was split over
     int max_depth = 0;
     std::string strategy;    // "mis", ...
 };
 
 // Float RGB EXR (zip), written atomically, with string attributes brdfkit:spp, brdfkit:time_s,
-// brdfkit:seed, brdfkit:scene_hash, brdfkit:scene, brdfkit:threads, brdfkit:max_depth,
+// brdfkit:seed, brdfkit:scene_hash, brdfkit:scene, brdfkit:threads, brdfkit:ranks, brdfkit:max_depth,
 // brdfkit:strategy and software = "brdfkit". Errors: InvalidArgument (invalid image), Io.
 [[nodiscard]] Result<void> write_render_exr(const HdrImage& image, const RenderMetadata& metadata,
                                             const std::filesystem::path& file);
