@@ -1,5 +1,7 @@
 brdfkit_test_suite(core_tests "${CMAKE_CURRENT_SOURCE_DIR}/core" brdfkit::core)
-brdfkit_test_suite(data_formats_tests "${CMAKE_CURRENT_SOURCE_DIR}/data_formats" brdfkit::data_formats ZLIB::ZLIB)
+# OpenEXR itself writes the mip- and rip-mapped files the EXR reader's tests read.
+brdfkit_test_suite(data_formats_tests "${CMAKE_CURRENT_SOURCE_DIR}/data_formats" brdfkit::data_formats ZLIB::ZLIB
+                   OpenEXR::OpenEXR)
 brdfkit_test_suite(acquisition_tests "${CMAKE_CURRENT_SOURCE_DIR}/acquisition" brdfkit::acquisition)
 brdfkit_test_suite(fitting_tests "${CMAKE_CURRENT_SOURCE_DIR}/fitting" brdfkit::fitting)
 brdfkit_test_suite(render_tests "${CMAKE_CURRENT_SOURCE_DIR}/render" brdfkit::render)

@@ -355,36 +355,94 @@ std::string check_exr_header_fits(std::string_view bytes, size_t& header_end) {
     return {};
 }
 
-// The tiled counterpart of check_uncompressed_chunks below, for single-level files (mip- and
-// rip-mapped uncompressed files rely on OpenEXR's own checks): every tile chunk must lie in the
-// file, name a tile of the grid and declare exactly that tile's size (edge tiles are smaller).
+// One level of a tiled file: its index (level x, level y), its size in pixels and its tile grid.
+struct TileLevel {
+    int lx, ly;
+    int64_t w, h, nx, ny;
+};
+
+// The levels of a tiled file in the order of its tile offset table, by OpenEXR's rules
+// (ImfTiledMisc): a mip-map has floor/ceil(log2 max(w, h)) + 1 levels of size
+// max(1, ⌊size / 2^l⌋) (rounded up with ROUND_UP), a rip-map every (lx, ly) pair with lx
+// fastest. Empty for an unknown level mode or a grid of more than `max_tiles` tiles.
+std::vector<TileLevel> tile_levels(int64_t w, int64_t h, const Imf::TileDescription& t, int64_t max_tiles) {
+    const bool up = t.roundingMode == Imf::ROUND_UP;
+    auto levels_of = [&](int64_t size) {
+        int n = 0;
+        while ((int64_t(1) << n) < size && n < 62) ++n;              // ceil(log2 size)
+        if (!up && n > 0 && (int64_t(1) << n) > size) --n;           // floor(log2 size)
+        return n + 1;
+    };
+    auto level_size = [&](int64_t size, int l) {
+        const int64_t b = int64_t(1) << l;
+        int64_t s = size / b;
+        if (up && s * b < size) ++s;
+        return std::max<int64_t>(s, 1);
+    };
+    std::vector<std::pair<int, int>> order;
+    switch (t.mode) {
+        case Imf::ONE_LEVEL: order = {{0, 0}}; break;
+        case Imf::MIPMAP_LEVELS:
+            for (int l = 0; l < levels_of(std::max(w, h)); ++l) order.push_back({l, l});
+            break;
+        case Imf::RIPMAP_LEVELS:
+            for (int ly = 0; ly < levels_of(h); ++ly)
+                for (int lx = 0; lx < levels_of(w); ++lx) order.push_back({lx, ly});
+            break;
+        default: return {};
+    }
+    std::vector<TileLevel> levels;
+    int64_t tiles = 0;
+    for (const auto& [lx, ly] : order) {
+        const int64_t lw = level_size(w, lx), lh = level_size(h, ly);
+        const TileLevel level{lx, ly, lw, lh, (lw + t.xSize - 1) / t.xSize, (lh + t.ySize - 1) / t.ySize};
+        tiles += level.nx * level.ny;
+        if (tiles > max_tiles) return {};
+        levels.push_back(level);
+    }
+    return levels;
+}
+
+// The tiled counterpart of check_uncompressed_chunks below, for single-part files of one level,
+// mip-mapped or rip-mapped: every tile chunk must lie in the file, name a tile of a level of the
+// file and declare exactly that tile's size (edge tiles are smaller).
 std::string check_uncompressed_tiles(std::string_view bytes, size_t table_at, const Imath::Box2i& dw,
                                      const Imf::TileDescription& tiles, const Imf::ChannelList& channels) {
-    if (table_at == 0 || tiles.mode != Imf::ONE_LEVEL || tiles.xSize < 1 || tiles.ySize < 1) return {};
-    const int64_t w = box_width(dw), h = box_height(dw), tw = tiles.xSize, th = tiles.ySize;
-    const int64_t nx = (w + tw - 1) / tw, ny = (h + th - 1) / th;
+    if (table_at == 0 || tiles.xSize < 1 || tiles.ySize < 1) return {};
+    if (tiles.mode != Imf::ONE_LEVEL && tiles.mode != Imf::MIPMAP_LEVELS && tiles.mode != Imf::RIPMAP_LEVELS)
+        return "unknown tile level mode " + std::to_string(int(tiles.mode));
+    const int64_t tw = tiles.xSize, th = tiles.ySize;
+    const int64_t table_room = int64_t((bytes.size() - std::min(bytes.size(), table_at)) / 8);
+    const std::vector<TileLevel> levels = tile_levels(box_width(dw), box_height(dw), tiles, table_room);
+    if (levels.empty()) return "the tile offset table runs past the end of the file";
     int64_t pixel_bytes = 0;
     for (auto c = channels.begin(); c != channels.end(); ++c) pixel_bytes += c.channel().type == Imf::HALF ? 2 : 4;
-    if (uint64_t(nx * ny) > (bytes.size() - std::min(bytes.size(), table_at)) / 8)
-        return "the tile offset table of " + std::to_string(nx * ny) + " tiles runs past the end of the file";
-    for (int64_t i = 0; i < nx * ny; ++i) {
-        uint64_t offset;
-        std::memcpy(&offset, bytes.data() + table_at + size_t(i) * 8, 8);
-        if (offset > bytes.size() || bytes.size() - offset < 20)
-            return "tile " + std::to_string(i) + " starts at offset " + std::to_string(offset) +
-                   ", outside the file of " + std::to_string(bytes.size()) + " bytes";
-        int32_t head[5];  // tile x, tile y, level x, level y, data size
-        std::memcpy(head, bytes.data() + offset, 20);
-        if (head[0] < 0 || head[0] >= nx || head[1] < 0 || head[1] >= ny || head[2] != 0 || head[3] != 0)
-            return "chunk at offset " + std::to_string(offset) + " names tile (" + std::to_string(head[0]) + ", " +
-                   std::to_string(head[1]) + ") of level (" + std::to_string(head[2]) + ", " +
-                   std::to_string(head[3]) + "), outside the " + std::to_string(nx) + "x" + std::to_string(ny) +
-                   " single-level grid";
-        const int64_t expected = std::min(tw, w - head[0] * tw) * std::min(th, h - head[1] * th) * pixel_bytes;
-        if (int64_t(head[4]) != expected || uint64_t(std::max(head[4], 0)) > bytes.size() - offset - 20)
-            return "uncompressed tile (" + std::to_string(head[0]) + ", " + std::to_string(head[1]) + ") declares " +
-                   std::to_string(head[4]) + " bytes of pixel data, its channels need " + std::to_string(expected);
-    }
+    size_t entry = 0;
+    for (size_t li = 0; li < levels.size(); ++li)
+        for (int64_t i = 0; i < levels[li].nx * levels[li].ny; ++i, ++entry) {
+            uint64_t offset;
+            std::memcpy(&offset, bytes.data() + table_at + entry * 8, 8);
+            if (offset > bytes.size() || bytes.size() - offset < 20)
+                return "tile " + std::to_string(entry) + " starts at offset " + std::to_string(offset) +
+                       ", outside the file of " + std::to_string(bytes.size()) + " bytes";
+            int32_t head[5];  // tile x, tile y, level x, level y, data size
+            std::memcpy(head, bytes.data() + offset, 20);
+            const auto named = std::find_if(levels.begin(), levels.end(), [&](const TileLevel& l) {
+                return l.lx == head[2] && l.ly == head[3];
+            });
+            if (named == levels.end() || head[0] < 0 || head[0] >= named->nx || head[1] < 0 || head[1] >= named->ny)
+                return "chunk at offset " + std::to_string(offset) + " names tile (" + std::to_string(head[0]) + ", " +
+                       std::to_string(head[1]) + ") of level (" + std::to_string(head[2]) + ", " +
+                       std::to_string(head[3]) + "), which the file's " + std::to_string(levels.size()) +
+                       "-level tile grid (level 0: " + std::to_string(levels[0].nx) + "x" +
+                       std::to_string(levels[0].ny) + " tiles) does not have";
+            const int64_t expected = std::min(tw, named->w - head[0] * tw) * std::min(th, named->h - head[1] * th) *
+                                     pixel_bytes;
+            if (int64_t(head[4]) != expected || uint64_t(std::max(head[4], 0)) > bytes.size() - offset - 20)
+                return "uncompressed tile (" + std::to_string(head[0]) + ", " + std::to_string(head[1]) + ") of level (" +
+                       std::to_string(head[2]) + ", " + std::to_string(head[3]) + ") declares " +
+                       std::to_string(head[4]) + " bytes of pixel data, its channels need " + std::to_string(expected);
+        }
     return {};
 }
 

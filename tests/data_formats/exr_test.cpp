@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <OpenEXR/ImfTiledRgbaFile.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace brdfkit {
@@ -559,6 +562,49 @@ TEST(ExrReader, RefusesUncompressedChunksShorterThanTheirLine) {
     ASSERT_FALSE(t);
     EXPECT_NE(t.error().message.find("declares 8 bytes of pixel data, its channels need 48"), std::string::npos)
         << t.error().message;
+}
+
+// Mip- and rip-mapped uncompressed files, as OpenEXR writes them, read (level 0); a tile chunk of
+// a lower level that declares less than its tile is refused like one of level 0.
+TEST(ExrReader, ChecksTheTilesOfEveryMipAndRipLevel) {
+    TempDir dir;
+    const int w = 37, h = 21;
+    std::vector<Imf::Rgba> px(size_t(w * h));
+    for (int i = 0; i < w * h; ++i) px[size_t(i)] = Imf::Rgba(float(i % w), float(i / w), 0.5f, 1.0f);
+    for (const auto& [mode, rounding, label] :
+         {std::tuple{Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN, "mip_down"}, std::tuple{Imf::MIPMAP_LEVELS, Imf::ROUND_UP, "mip_up"},
+          std::tuple{Imf::RIPMAP_LEVELS, Imf::ROUND_DOWN, "rip_down"}}) {
+        SCOPED_TRACE(label);
+        const std::filesystem::path file = dir / (std::string(label) + ".exr");
+        {
+            Imf::TiledRgbaOutputFile out(file.c_str(), w, h, 8, 8, mode, rounding, Imf::WRITE_RGB, 1.0f, Imath::V2f(0, 0), 1.0f,
+                                         Imf::INCREASING_Y, Imf::NO_COMPRESSION);
+            for (int ly = 0; ly < out.numYLevels(); ++ly)
+                for (int lx = 0; lx < out.numXLevels(); ++lx) {
+                    if (mode == Imf::MIPMAP_LEVELS && lx != ly) continue;
+                    // Every level shows the top-left corner of the image: the content does not matter here.
+                    out.setFrameBuffer(px.data(), 1, size_t(w));
+                    out.writeTiles(0, out.numXTiles(lx) - 1, 0, out.numYTiles(ly) - 1, lx, ly);
+                }
+        }
+        auto img = read_exr(file);
+        ASSERT_TRUE(img) << img.error().to_string();
+        EXPECT_EQ(img->width, w);
+        EXPECT_EQ(img->at(5, 3, 0), 5.0f);
+        EXPECT_EQ(img->at(5, 3, 1), 3.0f);
+        // The last chunk in the file is the last tile of the smallest level: 1x1 pixels (mip-map,
+        // or the rip-map's last level) of 3 half channels, 6 bytes after its 20-byte header.
+        std::string bytes = read_bytes(file);
+        const int32_t declared = 2;
+        std::memcpy(bytes.data() + bytes.size() - 6 - 4, &declared, 4);
+        write_bytes(dir / "short.exr", bytes);
+        auto r = read_exr(dir / "short.exr");
+        ASSERT_FALSE(r);
+        EXPECT_EQ(r.error().code, ErrorCode::Malformed);
+        EXPECT_NE(r.error().message.find("declares 2 bytes of pixel data, its channels need 6"), std::string::npos)
+            << r.error().message;
+        EXPECT_EQ(r.error().message.find("of level (0, 0)"), std::string::npos) << r.error().message;
+    }
 }
 
 // Regression: a byte-swapped (big-endian) magic is named as such.
