@@ -1,8 +1,10 @@
 // brdfkit plan --kind uniform|multiangle|mirror-dense|file [...] --out PLAN — a measurement plan:
 // the geometries, the gonio pose for each, ordered to minimise motor time on the simulator's
 // kinematics; prints the estimated motor time (given order, ordered, lower bound), the coverage,
-// and every unreachable geometry with the reason.
+// and every unreachable geometry with the reason. --report DIR|R.json writes the plan's part of
+// the lab report (counts, motor times, coverage of the planned geometries, unreachable ones).
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/acquisition/gonio_kinematics.h>
 #include <brdfkit/acquisition/gonio_sim.h>
@@ -19,9 +21,12 @@ struct PlanCliOptions {
     std::string out;
     int n_sigma = 10, n_vartheta = 12, n_phi = 8;
     bool keep_order = false;
+    std::string report;
 };
 
 int run_plan(const PlanCliOptions& o) {
+    auto opened = open_report_target(o.report);
+    if (!opened) return fail(opened.error());
     const GonioKinematics kinematics;
     const PlanMotion motion = plan_motion_from(GonioSimOptions{});
     Result<MeasurementPlan> plan = Error{};
@@ -48,6 +53,13 @@ int run_plan(const PlanCliOptions& o) {
     for (const UnreachableGeometry& u : plan->unreachable)
         std::printf("unreachable %s: %s\n", u.label.c_str(), u.reason.c_str());
     std::printf("wrote %s\n", o.out.c_str());
+    if (const std::optional<ReportTarget>& target = *opened) {
+        HtmlReport report("brdfkit plan: " + std::filesystem::path(o.out).filename().string());
+        report.set_subtitle(command_report_subtitle("plan --kind " + o.kind));
+        write_plan_section(report, *plan, "the simulated gonioreflectometer's kinematics and motion");
+        if (auto w = write_report(*target, report, "plan_report.json", plan_numbers(*plan)); !w) return fail(w.error());
+        std::printf("wrote %s\n", target->main_file().c_str());
+    }
     return kExitOk;
 }
 
@@ -64,6 +76,8 @@ void add_plan_command(CLI::App& root, CommandList& commands) {
     app->add_option("--n-vartheta", o->n_vartheta, "Uniform/mirror-dense: vartheta nodes (default 12)")->check(CLI::Range(1, 512));
     app->add_option("--n-phi", o->n_phi, "Uniform/mirror-dense: phi nodes (default 8)")->check(CLI::Range(1, 512));
     app->add_flag("--keep-order", o->keep_order, "Do not reorder the positions");
+    app->add_option("--report", o->report,
+                    "Also write the plan's report: a folder DIR (DIR/index.html, DIR/plan_report.json) or R.json");
     commands.push_back({app, [o] { return run_plan(*o); }});
 }
 

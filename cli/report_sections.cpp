@@ -214,9 +214,12 @@ Lab reflectance_lab(const Rgb& f) {
     return xyz_to_lab(linear_rec709_to_xyz({pi * f.r, pi * f.g, pi * f.b}), d65_white());
 }
 
-void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const CaptureSummary* summary,
-                           const SampleSet& samples, const std::string& instruments) {
-    r.section("Capture");
+namespace {
+
+constexpr double kRadToDeg = 180 / std::numbers::pi;
+
+// The plan's geometry counts and motor times (the capture and the plan sections open with them).
+void plan_paragraphs(HtmlReport& r, const MeasurementPlan& plan, const std::string& instruments) {
     const size_t requested = plan.positions.size() + plan.unreachable.size();
     r.paragraph("Plan '" + plan.kind + "': " + std::to_string(requested) + " geometries requested, " +
                 std::to_string(plan.positions.size()) + " reachable, " + std::to_string(plan.unreachable.size()) +
@@ -225,6 +228,64 @@ void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const Cap
                 format_number(plan.motor_time_given_order_s, 4) + " s in the order the geometries were generated; " +
                 "no order can take less than " + format_number(plan.motor_time_lower_bound_s, 4) +
                 " s (minimum spanning tree over the poses).");
+}
+
+// Histograms of σ, ϑ and |φ| (degrees) of `what` ("captured samples", "planned geometries").
+void coverage_plots(HtmlReport& r, const std::vector<double>& sig, const std::vector<double>& var,
+                    const std::vector<double>& phi, const std::string& what) {
+    r.section("Coverage in σ, ϑ, φ", 3);
+    r.plot(histogram_plot("σ of the " + what, sig, 18, {"σ, mirror direction from the normal", "deg"}, 0.0, 90.0)
+               .set_size(400, 280),
+           "σ: the incidence of the mirror direction.");
+    r.plot(histogram_plot("ϑ of the " + what, var, 18, {"ϑ, aspecular angle", "deg"}, 0.0, 180.0).set_size(400, 280),
+           "ϑ: the view's angle from the mirror direction (square-warped grid: dense near 0).");
+    r.plot(histogram_plot("|φ| of the " + what, phi, 18, {"|φ|, rotation about the mirror direction", "deg"}, 0.0, 180.0)
+               .set_size(400, 280),
+           "φ: 0 toward the normal, 180° away from it.");
+}
+
+// The unreachable geometries counted by the kind of reason (separation zone, travel limit, ...).
+std::map<std::string, int64_t> unreachable_by_reason(const MeasurementPlan& plan) {
+    std::map<std::string, int64_t> by_reason;
+    for (const UnreachableGeometry& u : plan.unreachable) ++by_reason["not reachable — " + reason_kind(u.reason)];
+    return by_reason;
+}
+
+}  // namespace
+
+void write_plan_section(HtmlReport& r, const MeasurementPlan& plan, const std::string& instruments) {
+    r.section("Plan");
+    plan_paragraphs(r, plan, instruments);
+    std::vector<double> sig, var, phi;
+    for (const PlannedGeometry& g : plan.positions) {
+        sig.push_back(g.coords.sigma * kRadToDeg);
+        var.push_back(g.coords.vartheta * kRadToDeg);
+        phi.push_back(std::abs(g.coords.phi) * kRadToDeg);
+    }
+    coverage_plots(r, sig, var, phi, "planned geometries");
+    r.section("Unreachable geometries", 3);
+    ReportTable counts{"Why requested geometries cannot be measured", {"reason", "count"}, {}};
+    for (const auto& [why, n] : unreachable_by_reason(plan)) counts.rows.push_back({why, (long long)n});
+    r.table(counts);
+    ReportTable each{"Every unreachable geometry", {"geometry", "reason"}, {}};
+    for (const UnreachableGeometry& u : plan.unreachable) each.rows.push_back({u.label, u.reason});
+    if (!each.rows.empty()) r.table(each);
+}
+
+nlohmann::json plan_numbers(const MeasurementPlan& plan) {
+    return {{"plan_kind", plan.kind},
+            {"positions", plan.positions.size()},
+            {"unreachable", plan.unreachable.size()},
+            {"coverage", plan.coverage()},
+            {"motor_time_s", plan.motor_time_s},
+            {"motor_time_given_order_s", plan.motor_time_given_order_s},
+            {"motor_time_lower_bound_s", plan.motor_time_lower_bound_s}};
+}
+
+void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const CaptureSummary* summary,
+                           const SampleSet& samples, const std::string& instruments) {
+    r.section("Capture");
+    plan_paragraphs(r, plan, instruments);
     if (summary)
         r.paragraph("Captured " + std::to_string(summary->measured) + " of " + std::to_string(summary->planned) +
                     " plan rows" + (summary->complete ? " (complete)" : " (INCOMPLETE)") + " in " +
@@ -232,28 +293,17 @@ void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const Cap
                     format_number(summary->motor_s, 4) + " s, the rest exposures, filter wheel and " +
                     std::to_string(summary->epochs) + " calibration epoch(s)).");
 
-    r.section("Coverage in σ, ϑ, φ", 3);
     std::vector<double> sig, var, phi;
     for (const Sample& s : samples.samples) {
         sig.push_back(s.sigma_deg);
         var.push_back(s.vartheta_deg);
         phi.push_back(std::abs(s.phi_deg));  // isotropic: φ and −φ are the same geometry
     }
-    r.plot(histogram_plot("σ of the captured samples", sig, 18, {"σ, mirror direction from the normal", "deg"}, 0.0, 90.0)
-               .set_size(400, 280),
-           "σ: the incidence of the mirror direction.");
-    r.plot(histogram_plot("ϑ of the captured samples", var, 18, {"ϑ, aspecular angle", "deg"}, 0.0, 180.0).set_size(400, 280),
-           "ϑ: the view's angle from the mirror direction (square-warped grid: dense near 0).");
-    r.plot(histogram_plot("|φ| of the captured samples", phi, 18, {"|φ|, rotation about the mirror direction", "deg"}, 0.0,
-                          180.0)
-               .set_size(400, 280),
-           "φ: 0 toward the normal, 180° away from it.");
+    coverage_plots(r, sig, var, phi, "captured samples");
 
     r.section("Samples rejected or flagged", 3);
     ReportTable t{"Why geometries were not measured or are not trusted", {"reason", "count"}, {}};
-    std::map<std::string, int64_t> by_reason;
-    for (const UnreachableGeometry& u : plan.unreachable) ++by_reason["not reachable — " + reason_kind(u.reason)];
-    for (const auto& [why, n] : by_reason) t.rows.push_back({why, (long long)n});
+    for (const auto& [why, n] : unreachable_by_reason(plan)) t.rows.push_back({why, (long long)n});
     int64_t saturated = 0;
     for (const Sample& s : samples.samples) saturated += s.saturated ? 1 : 0;
     t.rows.push_back({"saturated even at the shortest exposure (value is a lower bound, kept flagged)", (long long)saturated});
@@ -269,15 +319,9 @@ void write_capture_section(HtmlReport& r, const MeasurementPlan& plan, const Cap
 nlohmann::json capture_numbers(const MeasurementPlan& plan, const CaptureSummary* summary, const SampleSet& samples) {
     int64_t saturated = 0;
     for (const Sample& s : samples.samples) saturated += s.saturated ? 1 : 0;
-    nlohmann::json j{{"plan_kind", plan.kind},
-                     {"positions", plan.positions.size()},
-                     {"unreachable", plan.unreachable.size()},
-                     {"coverage", plan.coverage()},
-                     {"motor_time_s", plan.motor_time_s},
-                     {"motor_time_given_order_s", plan.motor_time_given_order_s},
-                     {"motor_time_lower_bound_s", plan.motor_time_lower_bound_s},
-                     {"samples", samples.samples.size()},
-                     {"saturated_samples", saturated}};
+    nlohmann::json j = plan_numbers(plan);
+    j["samples"] = samples.samples.size();
+    j["saturated_samples"] = saturated;
     if (summary) {
         j["planned"] = summary->planned;
         j["measured"] = summary->measured;

@@ -40,6 +40,12 @@ Lab reflectance_lab(const Rgb& f);
 void write_capture_section(HtmlReport& report, const MeasurementPlan& plan, const CaptureSummary* summary,
                            const SampleSet& samples, const std::string& instruments);
 
+// Plan (`brdfkit plan --report`): the plan's counts and motor times as above, the coverage of
+// the planned geometries in σ, ϑ, |φ|, and every unreachable geometry with its reason.
+void write_plan_section(HtmlReport& report, const MeasurementPlan& plan, const std::string& instruments);
+// The plan's numbers (kind, positions, unreachable, coverage, motor times) as JSON.
+nlohmann::json plan_numbers(const MeasurementPlan& plan);
+
 // The capture section's numbers as JSON (plan, motor times, the summary's counts when given,
 // samples and saturated samples), for DIR/capture_report.json and the demo's report.json.
 nlohmann::json capture_numbers(const MeasurementPlan& plan, const CaptureSummary* summary, const SampleSet& samples);

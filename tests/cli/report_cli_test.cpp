@@ -61,6 +61,38 @@ TEST(ReportCli, CaptureWritesItsSection) {
     EXPECT_FALSE(std::filesystem::is_directory(dir / "cap.json"));
 }
 
+// The plan's part alone: counts, motor times, the planned geometries' coverage and every
+// unreachable geometry with its reason, the same numbers in plan_report.json.
+TEST(ReportCli, PlanWritesItsSection) {
+    test::TempDir dir;
+    const std::filesystem::path rep = dir / "plan-report";
+    RunResult r = test::run_cli(dir, "plan --out " + quoted(dir / "plan.csv") + " --report " + quoted(rep));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("wrote " + (rep / "index.html").string()), std::string::npos) << r.out;
+    const std::string html = test::read_offline_report(rep);
+    EXPECT_TRUE(has_anchor(html, "plan"));
+    EXPECT_TRUE(has_anchor(html, "unreachable-geometries"));
+    EXPECT_FALSE(has_anchor(html, "capture")) << "the plan's part alone";
+    EXPECT_NE(html.find("σ of the planned geometries"), std::string::npos);
+    EXPECT_NE(html.find("ϑ, aspecular angle [deg]"), std::string::npos) << "coverage plot with its unit";
+    const nlohmann::json j = read_json(rep / "plan_report.json");
+    ASSERT_FALSE(j.is_discarded());
+    EXPECT_EQ(j["positions"], 479);  // the default uniform plan, as `brdfkit plan` prints it
+    EXPECT_EQ(j["unreachable"], 8);
+    EXPECT_GE(j["motor_time_s"].get<double>(), j["motor_time_lower_bound_s"].get<double>());
+    // Every unreachable geometry is listed with the kinematics' reason.
+    size_t listed = 0;
+    for (size_t at = html.find("<td>not reachable"); at != std::string::npos; at = html.find("<td>not reachable", at + 1))
+        ++listed;
+    EXPECT_GE(listed, 1u);
+    // The first geometry the command prints as "unreachable LABEL: reason" is in the table.
+    const size_t line = r.out.find("\nunreachable ");
+    ASSERT_NE(line, std::string::npos) << r.out;
+    const size_t label_at = line + std::string("\nunreachable ").size();
+    const std::string label = r.out.substr(label_at, r.out.find(':', label_at) - label_at);
+    EXPECT_NE(html.find("<td>" + label + "</td>"), std::string::npos) << label;
+}
+
 TEST(ReportCli, HdriAnalyzeWritesItsSectionWithPlotsAndOpensInChromium) {
     test::TempDir dir;
     const std::filesystem::path rep = dir / "hdri-report";
@@ -167,6 +199,7 @@ TEST(ReportCli, AFolderThatCannotBeMadeFailsAtOnceNamingIt) {
                                               test::shared_data("hdri/syferfontein_18d_clear_1k.hdr").string() +
                                               R"("}, "render": {"spp": 1}})");
     const std::vector<std::string> commands = {
+        "plan --out " + quoted(dir / "plan2.csv"),
         "capture --device sim --plan " + quoted(dir / "plan.csv") + " --out " + quoted(dir / "session"),
         "hdri analyze " + syferfontein(),
         "hdri extract " + syferfontein() + " --out-hdri " + quoted(dir / "c.exr") + " --out-lights " + quoted(dir / "l.json"),
@@ -178,7 +211,7 @@ TEST(ReportCli, AFolderThatCannotBeMadeFailsAtOnceNamingIt) {
         EXPECT_NE(r.err.find(bad.string()), std::string::npos) << c << ": the message names the folder: " << r.err;
         EXPECT_NE(r.err.find("cannot create the report folder"), std::string::npos) << r.err;
     }
-    std::printf("e.g. %s", test::run_cli(dir, commands[1] + " --report " + quoted(bad)).err.c_str());
+    std::printf("e.g. %s", test::run_cli(dir, commands[2] + " --report " + quoted(bad)).err.c_str());
     // A folder that exists but takes no files (even root cannot create one in /proc/self): the
     // probe file finds it.
     RunResult ro = test::run_cli(dir, "hdri analyze " + syferfontein() + " --report /proc/self");
