@@ -2,12 +2,16 @@
 // --lat L --lon L [--utc-offset H]) [--zenith-luminance CD | --turbidity T] [--sun-illuminance LX]
 // [--ground-albedo A] --width W --out FILE(.exr|.hdr) — a CIE standard general sky in absolute
 // units (render/cie_sky.h), the sun placed by angles or by date, time and place
-// (render/solar_position.h). Prints where the sun is and what the file holds.
+// (render/solar_position.h). Prints where the sun is and what the file holds. --report DIR|R.json
+// analyses the sky it made as `brdfkit hdri analyze` would and writes that HDRI section, with
+// the sky's true E_sun : E_sky beside what the analysis found.
 #include "cli_util.h"
+#include "report_sections.h"
 
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/render/cie_sky.h>
+#include <brdfkit/render/hdri_analysis.h>
 #include <brdfkit/render/solar_position.h>
 
 #include <nlohmann/json.hpp>
@@ -36,11 +40,38 @@ struct SkyCliOptions {
     int width = 0;
     std::string out;
     bool json = false;
+    std::string report;
 };
 
 int usage(const std::string& message) {
     std::fprintf(stderr, "brdfkit sky: %s (see brdfkit sky --help)\n", message.c_str());
     return kExitUsage;
+}
+
+// The HDRI section for the sky just made: its analysis (the same as `hdri analyze` of the file),
+// the overlay, and a note with how it was made and its true E_sun : E_sky.
+Result<void> write_sky_report(const ReportTarget& target, const SkyCliOptions& o, const CieSkyOptions& sky,
+                              const CieSkyImage& made, double true_ratio, nlohmann::json numbers) {
+    HdriAnalysisOptions ao;
+    ao.nits_scale = o.efficacy;  // the pixels are luminance / efficacy
+    ao.day_of_year = sky.day_of_year;
+    auto analysis = analyze_hdri(made.image, ao);
+    if (!analysis) return unexpected(analysis.error().code, o.out + ": " + analysis.error().message);
+    numbers["analysis"] = nlohmann::json::parse(analysis->to_json());
+    const std::string name = std::filesystem::path(o.out).filename().string();
+    HtmlReport report("brdfkit sky: " + name);
+    if (!target.json_only) {
+        report.set_subtitle(command_report_subtitle("sky --type " + std::to_string(o.type)));
+        const std::string overlay = "sky_overlay.png";
+        BRDFKIT_TRY(write_analysis_overlay(made.image, *analysis, target.file(overlay), std::min(2048, made.image.width)));
+        const std::string note =
+            "Generated: CIE type " + std::to_string(o.type) + " (" + cie_sky_description(o.type) + "), sun at " +
+            format_number(sky.sun_elevation_rad / kDeg, 4) + "° elevation, " + format_number(sky.sun_azimuth_rad / kDeg, 4) +
+            "° azimuth; zenith " + format_number(made.zenith_luminance_cd_m2, 4) + " cd/m². Its true E_sun : E_sky is " +
+            format_number(true_ratio, 4) + (made.has_sun_disc ? "" : " (no sun disc)") + ", which the analysis should find.";
+        write_hdri_section(report, {HdriReportEntry{name, std::move(*analysis), overlay, std::nullopt, note}});
+    }
+    return write_report(target, report, "sky_report.json", numbers);
 }
 
 // "2003-10-17" and "12:30" / "12:30:30.5"; false on anything else (the ranges are checked by
@@ -71,6 +102,8 @@ int run_sky(const SkyCliOptions& o) {
         return usage("--date, --time, --lat and --lon go together");
     const std::string ext = std::filesystem::path(o.out).extension().string();
     if (ext != ".exr" && ext != ".hdr") return usage("--out must end in .exr or .hdr, not '" + o.out + "'");
+    auto report_target = open_report_target(o.report);  // made (and checked) before the work
+    if (!report_target) return fail(report_target.error());
 
     CieSkyOptions sky;
     sky.type = o.type;
@@ -118,7 +151,7 @@ int run_sky(const SkyCliOptions& o) {
     const HorizonAngles a = horizon_angles(made->sun_dir);
     const auto [u, v] = equirect_uv(made->sun_dir);
     const double ratio = made->sky_horizontal_lux > 0 ? made->sun_horizontal_lux / made->sky_horizontal_lux : 0;
-    if (o.json) {
+    {
         nlohmann::json j{{"out", o.out},
                          {"type", o.type},
                          {"class", to_string(cie_sky_class(o.type))},
@@ -146,8 +179,13 @@ int run_sky(const SkyCliOptions& o) {
                                    {"declination_deg", solar->declination_deg},
                                    {"equation_of_time_min", solar->equation_of_time_min}};
         }
-        std::printf("%s\n", j.dump(2).c_str());
-        return kExitOk;
+        if (*report_target)
+            if (auto w = write_sky_report(**report_target, o, sky, *made, ratio, j); !w) return fail(w.error());
+        if (o.json) {
+            std::printf("%s\n", j.dump(2).c_str());
+            if (*report_target) std::fprintf(stderr, "wrote %s\n", (*report_target)->main_file().c_str());
+            return kExitOk;
+        }
     }
     std::printf("wrote %s: %dx%d, CIE type %d (%s; %s)\n", o.out.c_str(), made->image.width, made->image.height,
                 o.type, to_string(cie_sky_class(o.type)), cie_sky_description(o.type));
@@ -166,6 +204,7 @@ int run_sky(const SkyCliOptions& o) {
     std::printf("luminance: min %.6g, max %.6g cd/m2; dynamic range %.6g (values below 1 cd/m2 count as 1)\n",
                 made->min_luminance_cd_m2, made->max_luminance_cd_m2, made->dynamic_range);
     std::printf("pixels: luminance / %.6g lm/W (R = G = B)\n", o.efficacy);
+    if (*report_target) std::printf("wrote %s\n", (*report_target)->main_file().c_str());
     return kExitOk;
 }
 
@@ -196,6 +235,9 @@ void add_sky_command(CLI::App& root, CommandList& commands) {
     app->add_option("--width", o->width, "Image width (even); height = width / 2")->required();
     app->add_option("--out", o->out, "Output file, .exr (float) or .hdr (RGBE)")->required();
     app->add_flag("--json", o->json, "Print JSON instead of text");
+    app->add_option("--report", o->report,
+                    "Also analyse the sky and write its HDRI report: a folder DIR (DIR/index.html with the overlay, "
+                    "DIR/sky_report.json) or R.json");
     commands.push_back({app, [o] { return run_sky(*o); }});
 }
 

@@ -93,6 +93,34 @@ TEST(ReportCli, PlanWritesItsSection) {
     EXPECT_NE(html.find("<td>" + label + "</td>"), std::string::npos) << label;
 }
 
+// The generated sky's part: its HDRI analysis, which must find what the sky was made with —
+// its CIE type and its true E_sun : E_sky.
+TEST(ReportCli, SkyWritesTheAnalysisOfTheSkyItMade) {
+    test::TempDir dir;
+    const std::filesystem::path rep = dir / "sky-report";
+    RunResult r = test::run_cli(dir, "sky --type 12 --sun-elevation 35 --sun-azimuth 200 --width 512 --out " +
+                                         quoted(dir / "clear.exr") + " --report " + quoted(rep));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("wrote " + (rep / "index.html").string()), std::string::npos) << r.out;
+    const std::string html = test::read_offline_report(rep);
+    EXPECT_TRUE(has_anchor(html, "hdri-analysis"));
+    EXPECT_NE(html.find("Its true E_sun : E_sky is"), std::string::npos);
+    EXPECT_TRUE(std::filesystem::is_regular_file(rep / "sky_overlay.png"));
+    const nlohmann::json j = read_json(rep / "sky_report.json");
+    ASSERT_FALSE(j.is_discarded());
+    const double truth = j["sun_to_sky_ratio"].get<double>(), found = j["analysis"]["found_ratio"].get<double>();
+    std::printf("sky report: true E_sun:E_sky %.4f, found %.4f, best CIE type %d\n", truth, found,
+                j["analysis"]["sky"]["best_type"].get<int>());
+    EXPECT_NEAR(found / truth, 1.0, 0.02);
+    EXPECT_EQ(j["analysis"]["sky"]["best_type"], 12);
+    // --json keeps stdout for the JSON alone.
+    RunResult js = test::run_cli(dir, "sky --type 12 --sun-elevation 35 --sun-azimuth 200 --width 64 --out " +
+                                          quoted(dir / "small.exr") + " --json --report " + quoted(dir / "sky.json"));
+    ASSERT_EQ(js.exit_code, 0) << js.err;
+    EXPECT_FALSE(nlohmann::json::parse(js.out, nullptr, false).is_discarded()) << js.out;
+    EXPECT_TRUE(read_json(dir / "sky.json").contains("analysis"));
+}
+
 TEST(ReportCli, HdriAnalyzeWritesItsSectionWithPlotsAndOpensInChromium) {
     test::TempDir dir;
     const std::filesystem::path rep = dir / "hdri-report";
@@ -200,6 +228,7 @@ TEST(ReportCli, AFolderThatCannotBeMadeFailsAtOnceNamingIt) {
                                               R"("}, "render": {"spp": 1}})");
     const std::vector<std::string> commands = {
         "plan --out " + quoted(dir / "plan2.csv"),
+        "sky --type 12 --sun-elevation 35 --sun-azimuth 200 --width 64 --out " + quoted(dir / "sky.exr"),
         "capture --device sim --plan " + quoted(dir / "plan.csv") + " --out " + quoted(dir / "session"),
         "hdri analyze " + syferfontein(),
         "hdri extract " + syferfontein() + " --out-hdri " + quoted(dir / "c.exr") + " --out-lights " + quoted(dir / "l.json"),
@@ -211,7 +240,7 @@ TEST(ReportCli, AFolderThatCannotBeMadeFailsAtOnceNamingIt) {
         EXPECT_NE(r.err.find(bad.string()), std::string::npos) << c << ": the message names the folder: " << r.err;
         EXPECT_NE(r.err.find("cannot create the report folder"), std::string::npos) << r.err;
     }
-    std::printf("e.g. %s", test::run_cli(dir, commands[2] + " --report " + quoted(bad)).err.c_str());
+    std::printf("e.g. %s", test::run_cli(dir, commands[3] + " --report " + quoted(bad)).err.c_str());
     // A folder that exists but takes no files (even root cannot create one in /proc/self): the
     // probe file finds it.
     RunResult ro = test::run_cli(dir, "hdri analyze " + syferfontein() + " --report /proc/self");
