@@ -99,6 +99,7 @@ double build_alias_table(size_t n, Weight&& weight, Threshold&& threshold, SetAl
     for (size_t k = 0; k < small; ++k) threshold(stacks[k]) = pmf(stacks[k]) > 0 ? 1 : 0;
     return sum;
 }
+
 // Walker's alias method on any table `t` of n buckets with t.threshold(i), t.alias(i) and
 // t.probability(i) (Distribution1D, or a copy interleaved with other data): bucket ⌊u·n⌋
 // keeps its own item when the fraction of u·n is below its threshold, else gives its alias.
