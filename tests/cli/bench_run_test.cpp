@@ -164,7 +164,8 @@ TEST(BenchRun, FoundationJobsWriteTheTestsMeasurements) {
         const std::string block = doc.substr(b, e - b);
         SCOPED_TRACE(block);
         EXPECT_NE(block.find("full run"), std::string::npos);
-        EXPECT_NE(block.find("build/tests/core_tests --gtest_filter="), std::string::npos);
+        // The command as run, in its portable form (this build may be build/, build-asan/, ...).
+        EXPECT_NE(block.find("/tests/core_tests --gtest_filter="), std::string::npos);
         EXPECT_EQ(block.find("—"), std::string::npos);
         EXPECT_EQ(block.find("max 0 "), std::string::npos);  // a measured round-trip error is never exactly 0
         // The measured magnitudes: round trips at double's rounding, CIEDE2000 at the paper's 4 decimals.
