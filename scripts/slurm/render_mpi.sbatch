@@ -39,7 +39,7 @@ BRDFKIT="${BRDFKIT:-brdfkit}"
 CHECKPOINT="${CHECKPOINT:-$OUT.checkpoint}"
 
 # srun starts one rank per task (PMI_SIZE tells brdfkit it runs under MPI; --mpi makes it
-# explicit). With Open MPI's own launcher instead: mpirun -np "$SLURM_NTASKS" ...
+# explicit). With Open MPI's own launcher instead: mpirun -np "$SLURM_NTASKS" --bind-to none ... (Open MPI binds a rank to one core by default: docs/scaling.md)
 # shellcheck disable=SC2086  # RENDER_ARGS is a list of options, split on purpose
 srun "$BRDFKIT" render "$SCENE" --mpi --out "$OUT" --png "${OUT%.exr}.png" --spp "$SPP" \
     --threads 0 --checkpoint "$CHECKPOINT" ${RENDER_ARGS:-}
