@@ -109,8 +109,9 @@ Result<Environment> Environment::from_image(const HdrImage& image, double rotati
     auto weight = [&](size_t p, size_t row, double offset) {
         return std::max(texel_luminance(e.texels_[p]) - offset, 0.0) * e.row_solid_angle_[row];
     };
-    // The row of pixel p without a 64-bit division per call (the tables are built in a few
-    // passes over up to 33 M pixels): the reciprocal's guess, corrected by one either way.
+    // The row of pixel p without a division per call: the reciprocal's guess, corrected by one
+    // either way. For an 8k map's 33 M buckets `p / width` cost ~0.5 s more user time of ~4.5 s
+    // (2026-12-14, 8192 × 4096 sky, 96 × 72 px at 8 spp; docs/scaling.md).
     const double inv_width = 1.0 / double(width);
     auto row_of = [&](size_t p) {
         size_t row = size_t(double(p) * inv_width);
