@@ -1,4 +1,4 @@
-// The renders of issue 7's "Must show" (docs/daylight.md): a layered paint (pearl-colorshift)
+// The daylight renders of docs/daylight.md ("Renders"): a layered paint (pearl-colorshift)
 // on a sphere standing on a plane and on the car-like body, lit by
 //   (a) the HDRI only, (b) the HDRI with bright-source extraction (the sun becomes a disc
 //   light, its pixels are clipped), (c) extraction and the model sun correction,

@@ -1,4 +1,4 @@
-// fault_campaign.h — the device-fault campaign of issue 10 (header-only; bench/ is not a
+// fault_campaign.h — the device-fault campaign of docs/reliability.md (header-only; bench/ is not a
 // library): each fault kind of the simulators' menu (sim_faults.h) at several rates or schedules
 // over a long simulated capture, and what became of every plan row. Shared by
 // bench/fault_campaign_bench.cpp (the long campaign, the table in docs/reliability.md) and

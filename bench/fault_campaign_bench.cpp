@@ -1,4 +1,4 @@
-// The device-fault campaign (issue 10): every fault kind of the simulators' menu at several rates
+// The fault campaign (docs/reliability.md): every fault kind of the simulators' menu at several rates
 // or schedules over a long simulated capture (the default uniform plan, 479 positions), each
 // stop resumed on a healthy bench, every plan row accounted for (bench/fault_campaign.h says what
 // "lost" means; it must be 0). A plain main, not Google Benchmark: it measures outcomes, not speed.

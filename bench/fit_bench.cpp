@@ -1,4 +1,4 @@
-// The fit's speed/accuracy trade (issue 5): preset × sample count × noise level on simulated
+// The fit's speed/accuracy trade (docs/fitting.md): preset × sample count × noise level on simulated
 // measurements of a layered paint with colour travel (core's `pearl-colorshift`), each fit in a
 // child process so its wall time and peak memory are its own (getrusage of the child, not of the
 // bench), with a per-fit time limit so one slow configuration cannot stall the sweep.
@@ -343,7 +343,7 @@ void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
                 cv::putText(img, cv::format("%g", r), {left - 50, py(r) + 5}, font, 0.5, black);
         }
     cv::rectangle(img, {left, top}, {width - right, height - bottom}, black);
-    // Target lines of issue 5 (ratio 1.5 balanced, 1.25 accurate).
+    // Target lines of docs/fitting.md (ratio 1.5 balanced, 1.25 accurate).
     for (double target : {1.25, 1.5})
         if (std::log10(target) > ly0 && std::log10(target) < ly1)
             cv::line(img, {left, py(target)}, {width - right, py(target)}, cv::Scalar(120, 120, 255), 1, cv::LINE_AA);

@@ -1,5 +1,5 @@
 // cli_util.h — what the subcommands share: the command registry, error reporting with the exit
-// codes of CONVENTIONS (0 ok, 1 runtime error, 2 usage), a progress bar on stderr, and BRDF
+// codes of docs/design.md (0 ok, 1 runtime error, 2 usage), a progress bar on stderr, and BRDF
 // sources named on the command line (a table, a MERL file, or analytic:NAME).
 #pragma once
 #include <brdfkit/core/color.h>
@@ -36,13 +36,13 @@ void add_eval_command(CLI::App& root, CommandList& commands);
 void add_demo_command(CLI::App& root, CommandList& commands);
 void add_devices_command(CLI::App& root, CommandList& commands);
 void add_plan_command(CLI::App& root, CommandList& commands);
-void add_capture_command(CLI::App& root, CommandList& commands);  // cmd_capture.cpp (issue 4)
-void add_fit_command(CLI::App& root, CommandList& commands);      // cmd_fit.cpp (issue 5)
-void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.cpp (issue 6)
-void add_sky_command(CLI::App& root, CommandList& commands);      // cmd_sky.cpp (issue 7)
-void add_hdri_command(CLI::App& root, CommandList& commands);     // cmd_hdri.cpp (issue 7)
-void add_backplate_command(CLI::App& root, CommandList& commands); // cmd_backplate.cpp (issue 8)
-void add_batch_command(CLI::App& root, CommandList& commands);     // cmd_batch.cpp (issue 11)
+void add_capture_command(CLI::App& root, CommandList& commands);  // cmd_capture.cpp (docs/capture.md)
+void add_fit_command(CLI::App& root, CommandList& commands);      // cmd_fit.cpp (docs/fitting.md)
+void add_render_command(CLI::App& root, CommandList& commands);   // cmd_render.cpp (docs/rendering.md)
+void add_sky_command(CLI::App& root, CommandList& commands);      // cmd_sky.cpp (docs/sky.md)
+void add_hdri_command(CLI::App& root, CommandList& commands);     // cmd_hdri.cpp (docs/daylight.md)
+void add_backplate_command(CLI::App& root, CommandList& commands); // cmd_backplate.cpp (docs/compositing.md)
+void add_batch_command(CLI::App& root, CommandList& commands);     // cmd_batch.cpp (docs/scaling.md)
 
 // Prints "brdfkit: error: <message>" on stderr and returns kExitRuntimeError.
 int fail(const Error& error);

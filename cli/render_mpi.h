@@ -1,4 +1,4 @@
-// render_mpi.h — `brdfkit render` over MPI ranks and with checkpoints (issue 11,
+// render_mpi.h — `brdfkit render` over MPI ranks and with checkpoints (design:
 // docs/scaling.md). The only interface to MPI in brdfkit: render_mpi.cpp is the one file
 // compiled with mpi.h (BRDFKIT_HAVE_MPI, cli/CMakeLists.txt); nothing here names an MPI type.
 //

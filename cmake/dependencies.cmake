@@ -10,11 +10,11 @@ find_package(ZLIB REQUIRED)
 find_package(TBB REQUIRED)
 find_package(GTest REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
-# fitting/ (issue 5) and render/ (issue 6).
+# fitting/ (Ceres) and render/ (Embree, tinyobjloader, OpenCV).
 find_package(Ceres 2.1 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
-# Optional (issue 11): Open MPI for `brdfkit render --mpi`. Only cli/render_mpi.cpp sees mpi.h
+# Optional (docs/scaling.md): Open MPI for `brdfkit render --mpi`. Only cli/render_mpi.cpp sees mpi.h
 # and links it (cli/CMakeLists.txt); without it, --mpi says how to get it.
 find_package(MPI COMPONENTS CXX)

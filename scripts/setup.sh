@@ -25,7 +25,7 @@ if [ -z "$build_dir" ]; then
   if [ "$sanitize" = ON ]; then build_dir="$repo/build-asan"; else build_dir="$repo/build"; fi
 fi
 
-# DESIGN.md §3 system dependencies, plus the build tools.
+# The system dependencies (cmake/dependencies.cmake finds them), plus the build tools.
 packages=(
   build-essential cmake ninja-build ccache pkg-config git python3   # python3: bench/run
   libceres-dev libopencv-dev libopenexr-dev libusb-1.0-0-dev libembree-dev

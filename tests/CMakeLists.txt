@@ -18,7 +18,7 @@ if(TARGET cli_tests)
   target_link_libraries(cli_tests PRIVATE opencv_imgcodecs opencv_core)
 endif()
 
-# ---- umockdev integration tests: the real libusb path (issue 3) ------------------------------
+# ---- umockdev integration tests: the real libusb path (docs/usb_testing.md) ------------------
 # tests/acquisition/umockdev/*_test.cpp form their own executable, acquisition_umockdev_tests:
 # they link libumockdev and must run under libumockdev-preload, so they are taken out of
 # acquisition_tests' recursive glob here. Every test process builds its own testbed.

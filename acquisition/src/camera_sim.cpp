@@ -1,5 +1,5 @@
 // camera_sim.cpp — the simulated U3V-style camera (camera_sim.h). Wire formats in
-// u3v_protocol.h; the sensor model is EMVA 1288 as in ACQUISITION.md §4.
+// u3v_protocol.h; the sensor model is EMVA 1288 as in docs/camera.md ("Sensor model").
 #include <brdfkit/acquisition/camera_sim.h>
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/core/check.h>

@@ -210,7 +210,7 @@ Result<void> Gonio::abort_bulk_in(uint8_t tag) {
         return unexpected(ErrorCode::Protocol, describe() + ": INITIATE_ABORT_BULK_IN answered status " + hex(st[0], 2));
 
     // Drain until a short packet: skipping this leaves the aborted reply's tail in the pipe
-    // (python-usbtmc issue #49).
+    // (python-usbtmc's GitHub issue #49; docs/gonio.md#usbtmc-framing).
     const size_t mps = std::max<size_t>(1, transport_->max_packet_size(ep));
     std::vector<uint8_t> buf(mps);
     auto drain = [&]() -> Result<void> {

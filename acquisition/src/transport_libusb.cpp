@@ -50,7 +50,7 @@ std::string libusb_error_text(int code) {
 
 int clamp_timeout_ms(int timeout_ms) { return std::max(1, timeout_ms); }
 
-// The usbfs memory limit in bytes (0 = unlimited), ACQUISITION.md §5: Linux refuses usbfs
+// The usbfs memory limit in bytes (0 = unlimited; docs/usb_testing.md): Linux refuses usbfs
 // transfers beyond usbcore.usbfs_memory_mb (16 MB by default) with ENOMEM, which libusb reports
 // as LIBUSB_ERROR_NO_MEM — a whole 12-bit 5 MP frame in one transfer does not fit.
 long usbfs_memory_limit_bytes() {
@@ -202,7 +202,7 @@ class LibusbTransport final : public Transport {
             }
             claimed_.push_back(number);
         }
-        // ACQUISITION.md §2: a replugged device may keep a halted endpoint or a stale data
+        // docs/usb_testing.md: a replugged device may keep a halted endpoint or a stale data
         // toggle (Aravis issue #301); clearing the halt resets both.
         for (uint8_t ep : bulk_endpoints) {
             r = libusb_clear_halt(handle_, ep);

@@ -1,5 +1,5 @@
 // u3v_protocol.h — private: the USB3 Vision-style wire formats shared by the camera driver
-// (camera.cpp) and the camera simulator (camera_sim.cpp), from ACQUISITION.md §2 (Aravis
+// (camera.cpp) and the camera simulator (camera_sim.cpp), as docs/camera.md describes them (Aravis
 // src/arvuvcpprivate.h, src/arvuvspprivate.h; GenCP and U3V status codes). All multi-byte fields
 // are little-endian. Nothing here allocates from an untrusted size: decoders take the bytes
 // received and report what is wrong.
@@ -34,7 +34,7 @@ inline void put_u64(uint8_t* p, uint64_t v) {
     put_u32(p + 4, uint32_t(v >> 32));
 }
 
-// --- endpoints (device_ids.h / ACQUISITION brief) ---------------------------------------------
+// --- endpoints (device_ids.h / docs/camera.md) ------------------------------------------------
 inline constexpr uint8_t kControlOut = 0x01;  // interface 0, bulk OUT: commands
 inline constexpr uint8_t kControlIn = 0x81;   // interface 0, bulk IN: acknowledgements
 inline constexpr uint8_t kEventIn = 0x82;     // interface 1 (unused by brdfkit)

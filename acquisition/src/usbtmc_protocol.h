@@ -56,7 +56,7 @@ inline constexpr uint16_t kInitiateClearLength = 1;   // {status}
 inline constexpr uint16_t kCheckClearLength = 2;      // {status, bmClear}
 inline constexpr uint16_t kGetCapabilitiesLength = 0x18;
 
-// USBTMC_status values. SUCCESS/PENDING/FAILED as in ACQUISITION §1; TRANSFER_NOT_IN_PROGRESS
+// USBTMC_status values (docs/gonio.md#usbtmc-framing): SUCCESS/PENDING/FAILED; TRANSFER_NOT_IN_PROGRESS
 // (USBTMC 1.0 table 16) is what a device answers to an abort whose bTag is not the active one.
 inline constexpr uint8_t kStatusSuccess = 0x01;
 inline constexpr uint8_t kStatusPending = 0x02;

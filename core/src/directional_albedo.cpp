@@ -1,5 +1,5 @@
 // directional_albedo.cpp — ρ(ωi) = ∫ f cos θo dωo by nested adaptive Gauss–Kronrod quadrature in
-// the mirror-aligned (ϑ, φ) coordinates of DESIGN §4 (see analytic_brdf.h for the method).
+// the mirror-aligned (ϑ, φ) coordinates of coords.h (see analytic_brdf.h for the method).
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/core/check.h>
 
@@ -123,7 +123,7 @@ AlbedoResult integrate_directional_albedo(const AnalyticBrdf& brdf, double theta
     BRDFKIT_CHECK_MSG(tolerance > 0 && std::isfinite(tolerance), "tolerance = " << tolerance);
 
     const double cs = std::cos(theta_i), ss = std::sin(theta_i);
-    // DESIGN §4 basis with φi = 0: ωi in the +x half of the xz plane.
+    // coords.h's basis with φi = 0: ωi in the +x half of the xz plane.
     const Vec3d wi{ss, 0, cs};
     const Vec3d r{-ss, 0, cs};
     const Vec3d t1{cs, 0, ss};

@@ -1,6 +1,6 @@
 // ceres_util.h — private to fitting/src: the Ceres pieces both stages share (robust loss
 // objects, a progress-reporting iteration callback, one place that silences glog's console
-// output). Ceres headers stay in fitting/src (CONVENTIONS: third-party headers only in src/).
+// output). Ceres headers stay in fitting/src (docs/design.md: third-party headers only in src/).
 #pragma once
 #include <brdfkit/core/progress.h>
 #include <brdfkit/fitting/fit_samples.h>

@@ -25,7 +25,7 @@ constexpr double kMinF = 1e-9, kMaxF = 1e7;
 constexpr int64_t kMaxFitNodes = int64_t(1) << 21;  // unknowns per band (keys of the dedupe set)
 constexpr double kPi = std::numbers::pi;
 
-// Node → unknown: nodes on σ = 0 and on ϑ = 0 share one unknown across φ (DESIGN §4: an
+// Node → unknown: nodes on σ = 0 and on ϑ = 0 share one unknown across φ (docs/design.md: an
 // isotropic f cannot depend on φ there). Representative node: the one with iφ = 0.
 struct Unknowns {
     std::vector<int> of_node;          // unknown index per node

@@ -22,7 +22,7 @@ constexpr Logger kLog("render");
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
-// ISO 15469:2004 / CIE S 011/E:2003, Table 1 (DESIGN §9): a, b, c, d, e per type.
+// ISO 15469:2004 / CIE S 011/E:2003, Table 1 (docs/sky.md, "The skies"): a, b, c, d, e per type.
 constexpr CieSkyCoefficients kCoefficients[kCieSkyTypes] = {
     {4.0, -0.70, 0, -1.0, 0.00},   {4.0, -0.70, 2, -1.5, 0.15},  {1.1, -0.8, 0, -1.0, 0.00},
     {1.1, -0.8, 2, -1.5, 0.15},    {0, -1.0, 0, -1.0, 0.00},     {0, -1.0, 2, -1.5, 0.15},

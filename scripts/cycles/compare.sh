@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# compare.sh — issue 6's comparison against Blender Cycles 3.4 (Debian `blender`, CPU) on the
+# compare.sh — the comparison against Blender Cycles 3.4 (Debian `blender`, CPU) on the
 # scene of scenes/cycles_comparison.json, rebuilt in Blender by comparison_scene.py.
 #   scripts/cycles/compare.sh [OUT_DIR (default build/cycles)] [REF_SPP (default 1024)]
 # 1. converged references: Cycles at REF_SPP (seed 1), brdfkit at REF_SPP (seed 7);

@@ -1,4 +1,4 @@
-# comparison_scene.py — builds issue 6's comparison scene in Blender and renders it with Cycles.
+# comparison_scene.py — builds docs/cycles_comparison.md's scene in Blender and renders it with Cycles.
 # Run through scripts/cycles/compare.sh, or directly:
 #   blender -b --factory-startup -noaudio --python-exit-code 1 -P comparison_scene.py -- \
 #       --hdri FILE.hdr --samples N --seed S --threads T --out OUT.exr [--catcher]

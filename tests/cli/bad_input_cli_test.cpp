@@ -1,4 +1,4 @@
-// Bad input through the brdfkit binary (issue 10, docs/fuzzing.md): `info FILE`, `convert IN OUT`,
+// Bad input through the brdfkit binary (docs/fuzzing.md): `info FILE`, `convert IN OUT`,
 // `render SCENE` and `plan --kind file --from PLAN` on truncated, oversized, NaN-laden and garbage
 // files must exit with code 1 (a runtime error, never a crash or a usage error), print one line
 // that names the file, write no output file, and stay below a peak-RSS bound: a header that

@@ -364,7 +364,7 @@ TEST(BatchCli, KilledAndResumedEqualsCleanRun) {
     kill_and_resume(entries);
 }
 
-// The "must show": the real measured paints of ../shared/data/brdf (Cornell, ALTA) and
+// docs/scaling.md's kill and resume: the real measured paints of ../shared/data/brdf (Cornell, ALTA) and
 // generated ones in one manifest, SIGKILLed and resumed. Slow (the Cornell fits take ~10 s each).
 TEST(BatchCliSlow, RealAndGeneratedPaintsKilledAndResumed) {
     test::TempDir data;

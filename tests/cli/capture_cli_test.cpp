@@ -270,7 +270,7 @@ TEST(CaptureCli, SigkillAtTwentyRandomMomentsThenResumeEqualsTheUninterruptedRun
     EXPECT_GE(r.kills, 20);
 }
 
-// The ≥ 50-kill campaign of issue 10 (label slow). BRDFKIT_SIGKILL_RUNS sets the count; the
+// The ≥ 50-kill campaign of docs/reliability.md (label slow). BRDFKIT_SIGKILL_RUNS sets the count; the
 // default is 50, 20 in a sanitizer build (each leg of an ASan binary starts ~10× slower, and the
 // 20-kill test above runs there too). The same 479-row plan: 50 legs journal ~150 rows, so work
 // is left for the last resume. Every fifth kill is followed by tearing the last row, and a third

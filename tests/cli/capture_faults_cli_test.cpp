@@ -1,4 +1,4 @@
-// Storage faults through the brdfkit binary (issue 10): a capture whose files cannot grow (a full
+// Storage faults through the binary (docs/reliability.md): a capture whose files cannot grow (a full
 // disk, emulated by a file-size rlimit: RLIMIT_FSIZE set in the child before exec and SIGXFSZ
 // ignored, so write(2) fails with EFBIG the way it fails with ENOSPC on a full disk) stops with
 // exit code 1 and an error naming the file, leaves a journal whose every row is complete, and

@@ -102,7 +102,7 @@ TEST(RenderCli, ErrorsAndUsage) {
     EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
 }
 
-// environment.extract_sources (issue 7): the renderer extracts the HDRI's sun as a directional
+// environment.extract_sources (docs/daylight.md): the renderer extracts the HDRI's sun as a directional
 // light (and corrects it when asked); the image stays close to the HDRI-only render, whose
 // energy it conserves (the sun's light is moved from the map into the light, not added).
 TEST(RenderCli, SceneAsksForSunExtraction) {

@@ -23,7 +23,7 @@ using test::RunResult;
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
-// cli_tests links data_formats only, so the CIE clear sky (type 12, DESIGN §9) is written out
+// cli_tests links data_formats only, so the CIE clear sky (type 12, docs/sky.md) is written out
 // here: L / Lz for unit element and sun directions, z up.
 double clear_sky_relative(const Vec3d& d, const Vec3d& s) {
     auto f = [](double chi) { return 1 + 10 * (std::exp(-3 * chi) - std::exp(-3 * kPi / 2)) + 0.45 * std::cos(chi) * std::cos(chi); };

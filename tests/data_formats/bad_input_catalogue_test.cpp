@@ -1,4 +1,4 @@
-// The bad-input catalogue (issue 10, docs/fuzzing.md): every data_formats reader × every class of
+// The bad-input catalogue (docs/fuzzing.md): every data_formats reader × every class of
 // bad input, in one table. Each case is written to a file and read through the reader's real
 // path entry point, as a user's file would be; the answer must be an error with an expected code,
 // a message that names the file and says what is wrong (a keyword of the problem), and no crash.

@@ -149,7 +149,7 @@ TEST(Merl, ExtremeAndByteSwappedDimensions) {
     EXPECT_NE(r.error().message.find("big-endian"), std::string::npos) << r.error().message;
 }
 
-// The measured-accuracy test of the issue: a MERL file synthesised from an analytic glossy
+// The measured-accuracy test (docs/accuracy.md): a MERL file synthesised from an analytic glossy
 // paint, imported into tables of each preset size, against the analytic BRDF at 10^5 random
 // geometries (both directions within 80° of the normal, where MERL data is dense).
 TEST(MerlImport, AccuracyPerGridPreset) {

@@ -1,4 +1,4 @@
-// Scene file: the shadow catcher and backplate blocks (issue 8).
+// Scene file: the shadow catcher and backplate blocks (docs/compositing.md).
 #include <brdfkit/data_formats/scene.h>
 
 #include "test_util.h"

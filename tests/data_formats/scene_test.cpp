@@ -152,7 +152,7 @@ TEST(Scene, ShippedComparisonSceneParses) {
 namespace brdfkit {
 namespace {
 
-// environment.extract_sources (issue 7): off by default, a bool or an object of settings,
+// environment.extract_sources (docs/daylight.md): off by default, a bool or an object of settings,
 // strict like the rest, and only with an HDRI.
 TEST(Scene, EnvironmentSourceExtraction) {
     const std::string hdri = test::shared_data("hdri/syferfontein_18d_clear_1k.hdr").string();

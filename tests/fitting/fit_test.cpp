@@ -1,6 +1,6 @@
 // Tests of fitting/fit.h end to end: simulated captures with known truth, degenerate and extreme
 // inputs, outliers, and the real Cornell paints. Tests named *Slow* carry the heavy must-show
-// numbers of issue 5 (ctest label slow).
+// numbers of docs/fitting.md (ctest label slow).
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/measured_import.h>
@@ -114,7 +114,7 @@ TEST(Fit, FastPresetEndToEndBeatsThePriorAndCarriesItsReport) {
     EXPECT_EQ(back->metadata()["fit_report"]["preset"], "fast");
 }
 
-// The peer comparison of issue 5: "the closest public peer (libbsdf) fits single analytic lobes
+// The peer comparison (docs/fitting.md): "the closest public peer (libbsdf) fits single analytic lobes
 // only; on a layered paint its best fit is off by 47 % median (77 % at p95) ... a tabulated fit
 // must be an order of magnitude better". The baseline is our own stage 1 restricted to one lobe
 // (FitOptions::single_lobe_baseline), on the same training samples, judged on the same held-out
@@ -312,7 +312,7 @@ TEST(FitGrids, PresetGridsRepresentTheLayeredPaintUnderTheTargets) {
 
 // ---- must-show numbers (slow) ---------------------------------------------------------------
 
-// Process CPU time (user + system, every thread) in seconds. The time targets of issue 5 are
+// Process CPU time (user + system, every thread) in seconds. The time targets of docs/fitting.md are
 // wall times on this 2-core machine; asserting CPU time ≤ 2 × the target keeps the assertion
 // meaningful when other jobs share the cores (wall time is printed beside it).
 double process_cpu_seconds() {
@@ -333,7 +333,7 @@ SyntheticSampleOptions uniform_plan(int n_sigma, int n_vartheta, int n_phi) {
     return so;
 }
 
-// Issue 5's targets for a simulated layered-paint capture, asserted: held-out log-RMSE ≤
+// docs/fitting.md's targets for a simulated layered-paint capture, asserted: held-out log-RMSE ≤
 // `ratio` × the noise floor, ΔE00 ≤ 1 at every multi-angle geometry, max albedo ≤ 1, and the
 // time (as process CPU time ≤ 2 cores × `wall_target_s`).
 void check_layered_paint(const std::string& preset, SyntheticSampleOptions so, double ratio, double wall_target_s) {
@@ -356,7 +356,7 @@ void check_layered_paint(const std::string& preset, SyntheticSampleOptions so, d
 TEST(FitSlow, LayeredPaintSimulatedCapture) {
     if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
         GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
-    // 20 × 40 × 32 lattice: 16.5k visible samples (the issue's "20k").
+    // 20 × 40 × 32 lattice: 16.5k visible samples (the target's ~20k).
     check_layered_paint("balanced", uniform_plan(20, 40, 32), 1.5, 10);
 }
 
@@ -375,7 +375,7 @@ TEST(FitSlow, LayeredPaintTableVsSingleLobePeer) {
     const FitReport& r = run.fit.report;
     print_peer("pearl-colorshift uniform plan", r);
     ASSERT_TRUE(r.single_lobe.fitted);
-    // Issue 5: an order of magnitude better than a single lobe, median and p95, on the same
+    // The target: an order of magnitude better than a single lobe, median and p95, on the same
     // held-out geometries against the truth, and at p95 against the noisy samples too (their
     // median is noise-limited: see Fit.TableIsAnOrderOfMagnitudeBetterThanTheBestSingleLobe); in
     // absolute terms an order of magnitude better than the peer's published 47 % / 77 %.
@@ -437,7 +437,7 @@ TEST(FitSlow, ClearcoatRoughness0005KeepsItsEnergy) {
         const double exact = directional_albedo(truth, s_deg * kDeg, 1e-5).g;
         std::printf("clearcoat alpha 0.005, sigma %.0f deg: albedo table %.4f, truth %.4f (%.2f %%)\n", s_deg, table,
                     exact, 100 * (table / exact - 1));
-        // Issue target 2 %: measured −0.9 %, −1.0 %, −1.95 % at σ = 10°, 30°, 50° with `balanced`
+        // Target 2 %: measured −0.9 %, −1.0 %, −1.95 % at σ = 10°, 30°, 50° with `balanced`
         // (its 64 square-warped ϑ nodes put 4 nodes inside the lobe's first degree).
         EXPECT_NEAR(table / exact, 1, 0.02);
     }

@@ -148,7 +148,7 @@ TEST(HueTravel, MystiqueMeasurementsTravelInHueGarnetRedDoesNot) {
 }
 
 
-// Issue 5: "the hue travel of the colour-shifting Mystic lacquer reproduced", where the peer's
+// docs/fitting.md: the hue travel of the colour-shifting Mystic lacquer reproduced, where the peer's
 // single lobe "loses the hue travel entirely". The in-plane samples at σ = 40° and 50° (the
 // measured incidences around the multi-angle 45°) are taken out of the input, so the fit never
 // sees them; the table and the single-lobe baseline, fitted on the rest, predict their colours.

@@ -1,7 +1,7 @@
-// CIE standard general skies: the relative luminance against the DESIGN §9 formula written out
+// CIE standard general skies: the relative luminance against docs/sky.md's formula written out
 // again here (own coefficient table, acos-based angles), the sun disc's horizontal illuminance
 // and centroid as measured on the generated image, the sky's E_h against an independent
-// numerical integral, the ground, the IES model's table in DESIGN §9, bad options.
+// numerical integral, the ground, the IES model's table in docs/sky.md, bad options.
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/render/cie_sky.h>
 #include <brdfkit/render/solar_position.h>
@@ -18,7 +18,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
-// DESIGN §9's table, typed in again independently of the library's.
+// docs/sky.md's coefficient table, typed in again independently of the library's.
 struct Abcde {
     double a, b, c, d, e;
 };
@@ -82,7 +82,7 @@ TEST(CieSky, ClassesAndVisibleSun) {
 }
 
 TEST(CieSky, IesModelReproducesDesignTable) {
-    // DESIGN §9: clear-day E_sun : E_sky at J = 172.
+    // docs/sky.md: clear-day E_sun : E_sky at J = 172.
     const double h[] = {5, 10, 20, 30, 40, 45, 60, 80};
     const double ratio[] = {0.18, 0.88, 2.31, 3.44, 4.32, 4.68, 5.50, 6.06};
     for (int i = 0; i < 8; ++i)

@@ -593,7 +593,7 @@ TEST(EnvironmentSampling, LookupPicksTheExactPixelAtPixelEdges) {
 TEST(EnvironmentSampling, DirectionalDiscIsUniformOverItsSolidAngle) {
     const double r = 0.265 * kPi / 180;
     DirectionalLight sun(direction_from_elevation_azimuth(0.4, 1.0), {1000, 1000, 1000}, r);
-    EXPECT_NEAR(sun.solid_angle(), 6.72e-5, 0.01e-5);  // DESIGN §9
+    EXPECT_NEAR(sun.solid_angle(), 6.72e-5, 0.01e-5);  // docs/design.md#numbers
     Pcg32 rng(1, 2);
     for (int i = 0; i < 10000; ++i) {
         const LightSample s = sun.sample(rng.uniform(), rng.uniform());

@@ -1,4 +1,4 @@
-// Sun correction: the IES clear-day ratio table of DESIGN §9, the sun-ratio parser, and generated
+// Sun correction: the IES clear-day ratio table of docs/sky.md, the sun-ratio parser, and generated
 // clear skies whose sun was clipped to a camera-like saturation (E_sun : E_sky about 1:1 and
 // 1:5, the source paper's two cases) restored to the model ratio.
 #include <brdfkit/render/cie_sky.h>

@@ -19,7 +19,7 @@
 namespace brdfkit::test {
 namespace {
 
-// USBTMC class requests (ACQUISITION.md §1).
+// USBTMC class requests (docs/gonio.md#usbtmc-framing).
 constexpr uint8_t kInitiateAbortBulkOut = 1, kCheckAbortBulkOutStatus = 2, kInitiateAbortBulkIn = 3,
                   kCheckAbortBulkInStatus = 4;
 

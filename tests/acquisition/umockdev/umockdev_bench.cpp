@@ -159,7 +159,7 @@ std::vector<uint8_t> usb_descriptor_blob(const UsbDescriptors& d) {
 
 std::string umockdev_unavailable_reason() {
     // umockdev_in_mock_environment() returned false under umockdev-wrapper here
-    // (ACQUISITION.md §3), so look for the preload library directly.
+    // (docs/usb_testing.md), so look for the preload library directly.
     const char* preload = std::getenv("LD_PRELOAD");
     if (!preload || !std::strstr(preload, "umockdev-preload"))
         return "not running under umockdev-wrapper (libumockdev-preload is not in LD_PRELOAD); "
@@ -307,7 +307,7 @@ void UmockdevPlug::retry_pending_in() {
 }
 
 void UmockdevPlug::submit(UMockdevIoctlClient* client, UMockdevIoctlData* arg) {
-    // Resolve the urb, then its buffer (ACQUISITION.md §3).
+    // Resolve the urb, then its buffer (docs/usb_testing.md).
     DataRef urb_data(umockdev_ioctl_data_resolve(arg, 0, sizeof(struct usbdevfs_urb), nullptr));
     if (!urb_data) {
         umockdev_ioctl_client_complete(client, -1, EFAULT);
@@ -503,7 +503,7 @@ gboolean UmockdevPlug::handle(UMockdevIoctlClient* client) {
             return TRUE;
         }
         case USBDEVFS_DISCARDURB: {
-            // The argument is the client's urb pointer itself (ACQUISITION.md §3).
+            // The argument is the client's urb pointer itself (docs/usb_testing.md).
             const gulong addr = reinterpret_cast<gulong>(*reinterpret_cast<void**>(arg->data));
             for (auto it = pending.begin(); it != pending.end(); ++it) {
                 if (it->urb.p->client_addr != addr) continue;
@@ -587,7 +587,7 @@ void UmockdevBench::plug_in(Device& d) {
     std::snprintf(pid, sizeof pid, "%04x", desc.product_id);
     const std::string num = std::to_string(plug->devnum);
     // Only the device's own record: the root hub is already there (re-adding parents breaks
-    // a replug, ACQUISITION.md §3).
+    // a replug, docs/usb_testing.md).
     std::string record = "P: " + d.sysfs_rel() + "\n" + "N: bus/usb/001/" + three_digits(plug->devnum) + "\n" +
                          "E: SUBSYSTEM=usb\nE: DEVTYPE=usb_device\nE: DRIVER=usb\nE: BUSNUM=001\n"
                          "E: DEVNUM=" + three_digits(plug->devnum) + "\nE: DEVNAME=" + plug->devnode + "\n" +

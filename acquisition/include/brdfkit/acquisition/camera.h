@@ -1,4 +1,4 @@
-// camera.h — driver for brdfkit's USB3 Vision-style machine-vision camera (ACQUISITION.md §2):
+// camera.h — driver for brdfkit's USB3 Vision-style machine-vision camera (docs/camera.md):
 // GenCP register access over the control bulk pipe (U3VC READMEM/WRITEMEM with request ids,
 // PENDING_ACK and bounded retries), the ABRM/SBRM/SIRM bootstrap, and frame streaming (leader,
 // payload, trailer, with block ids) on the stream pipe. It only talks to a Transport, so the same

@@ -1,4 +1,4 @@
-// camera_sim.h — a simulated USB3 Vision-style camera (ACQUISITION.md §2, §4): the device side
+// camera_sim.h — a simulated USB3 Vision-style camera (docs/camera.md): the device side
 // of GenCP over bulk (strict parsing, PENDING_ACK for slow operations), the ABRM/SBRM/SIRM
 // bootstrap and the feature registers of docs/camera.md, and a stream interface that sends
 // leader/payload/trailer transfers split to the host's SIRM transfer sizes.
@@ -43,7 +43,7 @@
 namespace brdfkit {
 
 // EMVA 1288 sensor parameters (defaults: a Sony IMX250-class 12-bit global-shutter sensor,
-// ACQUISITION §4). Filters index: 0 clear, 1 red, 2 green, 3 blue.
+// docs/camera.md, "Sensor model"). Filters index: 0 clear, 1 red, 2 green, 3 blue.
 struct SensorModel {
     int width = 640, height = 480;         // pixels
     double pixel_pitch_um = 3.45;
@@ -141,7 +141,7 @@ class CameraSimulator final : public UsbDeviceModel {
     // --- test hooks ----------------------------------------------------------------------------
     // The device disappears (every transfer answers NoDevice) until replug(). replug() is a power
     // cycle: registers back to defaults, acquisition stopped, the stream endpoint halted until
-    // the host clears it (Aravis issue #301), block ids from 0.
+    // the host clears it (Aravis issue #301; docs/camera.md, "Streaming"), block ids from 0.
     void unplug();
     void replug();
     // Control-channel faults, one opportunity per command (or per ack read): StallOut, StallIn,

@@ -29,7 +29,7 @@
 // stay below 80 % of the usable range at 4× steps it up (to max_exposure_us); the unsaturated
 // frames are merged (merge_brackets). f = (S / S_white) · (ρ / π) · (cos θ_white / cos θi).
 //
-// Faults (ACQUISITION §5). Each geometry is one unit of work, redone from the move on failure:
+// Faults (docs/capture.md#faults). Each geometry is one unit of work, redone from the move on failure:
 // Timeout / Protocol / Transfer errors (stalls that would not clear, garbled or short replies,
 // partial frames) are retried after a backoff that doubles from `backoff_s`; NotConnected
 // (unplugged) drops both handles, re-enumerates, re-applies every setting, re-homes and

@@ -1,4 +1,4 @@
-// gonio.h — the gonioreflectometer driver: SCPI text over USBTMC bulk framing (ACQUISITION §1)
+// gonio.h — the gonioreflectometer driver: SCPI text over USBTMC bulk framing (docs/gonio.md)
 // on any Transport — libusb (real hardware, umockdev) or the in-process simulator — plus the
 // high-level moves a capture needs (home, move to a pose, move to a sample-frame geometry).
 //

@@ -1,6 +1,6 @@
 // gonio_sim.h — a simulated gonioreflectometer motion controller: a USB device (USBTMC
 // interface, VID:PID 1209:b0a1) that speaks SCPI, moves four axes with acceleration-limited
-// profiles on a virtual clock, and injects the faults of ACQUISITION §5. It implements
+// profiles on a virtual clock, and injects the faults of docs/gonio.md's fault menu. It implements
 // UsbDeviceModel, so the same driver (gonio.h) talks to it through open_simulated_transport()
 // in process or through the real libusb path under umockdev; and GeometrySource, so the camera
 // simulator can ask where the arms are.

@@ -1,6 +1,6 @@
 // radiometry.h — from raw camera codes to absolute BRDF values with uncertainties: dark frames,
 // the photon-transfer noise model, the linear HDR merge of exposure brackets, and the white
-// reference ratio (ACQUISITION.md §4–§5). Pure functions on pixel arrays; the capture runner
+// reference ratio (docs/capture.md, docs/camera.md). Pure functions on pixel arrays; the capture runner
 // (capture.h) decides which frames to take.
 //
 // Conventions: codes are Mono12 DN (black offset included); a "signal" is code − dark mean, DN;
@@ -114,7 +114,7 @@ struct BrdfValue {
     double u = 0;  // standard uncertainty, 1/sr
 };
 
-// Absolute BRDF from the white reference (ACQUISITION §5):
+// Absolute BRDF from the white reference (docs/capture.md, "Brackets, merge, absolute BRDF"):
 //     f = (S / S_ref) · (ρ_ref / π) · (cos θ_ref / cos θi),
 // S, S_ref rates of the same band and window, u from both rates' uncertainties (independent).
 BrdfValue absolute_brdf(double rate, double u_rate, double white_rate, double u_white_rate, double white_reflectance,

@@ -1,4 +1,4 @@
-// sim_faults.h — fault injection for the device simulators (ACQUISITION.md §5's menu), by rate
+// sim_faults.h — fault injection for the device simulators (menus: docs/gonio.md, camera.md), by rate
 // (each opportunity fires with probability `rate`, from a seeded stream) and by schedule (at
 // given opportunity counts). One injector per simulated device; deterministic for a seed.
 #pragma once

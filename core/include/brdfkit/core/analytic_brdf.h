@@ -2,7 +2,7 @@
 // Fresnel, and a layered car-paint model (clearcoat over metallic flakes and pigment). They are the
 // ground truth of the acquisition simulator, the fits, the MERL import tests and the renderer.
 //
-// Conventions (DESIGN §4): local frame with the normal n = +z; ωi points from the surface to the
+// Conventions (coords.h): local frame with the normal n = +z; ωi points from the surface to the
 // light, ωo from the surface to the viewer; both are unit vectors (a precondition, not checked in
 // eval for speed). eval() returns the BRDF f in 1/sr per linear Rec.709 RGB channel, WITHOUT the
 // cosine factor, and 0 when either direction is at or below the horizon (z <= 0). Every model is
@@ -160,7 +160,7 @@ class LayeredPaintBrdf : public AnalyticBrdf {
 // ---------------------------------------------------------------------------------------------
 // Presets. `analytic:NAME` on the CLI maps to these:
 //   lambert-grey      Lambert, albedo 0.5
-//   white-reference   Lambert, albedo 0.99 (the lab's white standard, DESIGN §9)
+//   white-reference   Lambert, albedo 0.99 (the lab's white standard, docs/capture.md)
 //   ggx-glossy        bare GGX dielectric lobe, α = 0.1, η = 1.5
 //   solid-red         layered, no flakes, red pigment
 //   metallic-silver   layered, neutral flakes
@@ -177,7 +177,7 @@ std::vector<std::string> analytic_brdf_names();
 // ---------------------------------------------------------------------------------------------
 // Directional albedo ρ(ωi) = ∫ f(ωi, ωo) cos θo dωo per channel (dimensionless).
 //
-// Integrated in the (ϑ, φ) coordinates about the mirror direction (DESIGN §4) with the sin ϑ
+// Integrated in the (ϑ, φ) coordinates about the mirror direction (coords.h) with the sin ϑ
 // Jacobian; for each φ the ϑ range is cut exactly at the horizon (cos θo = 0), so the integrand is
 // smooth on its domain. Both axes use logarithmic variables (ϑ = e^t; φ = e^s near 0 and
 // π − e^s near π) so that lobes from 1e-7 rad to π wide — GGX α = 1e-4 seen at 89.9°, where the

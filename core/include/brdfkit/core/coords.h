@@ -1,4 +1,4 @@
-// coords.h — the (σ, ϑ, φ) coordinates of DESIGN §4 and the Rusinkiewicz half/difference angles
+// coords.h — the (σ, ϑ, φ) coordinates of docs/design.md and the Rusinkiewicz half/difference angles
 // used by MERL files.
 //
 // Local frame: normal n = +z; ωi points from the surface to the light, ωo to the viewer.

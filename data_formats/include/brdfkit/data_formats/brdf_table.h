@@ -47,7 +47,7 @@ struct TableGrid {
     std::string to_string() const;  // "45x32x16 (vartheta warp square)"
 };
 
-// The named sizes of DESIGN §4: fast 23×16×8, balanced 45×32×16, accurate 90×64×32, all with
+// Named sizes (docs/formats.md#brdf-table): fast 23×16×8, balanced 45×32×16, accurate 90×64×32, all with
 // the square ϑ warp. `spec` is a preset name or "NσxNϑxNφ" (e.g. "60x48x24").
 // Errors: InvalidArgument naming the spec and what is wrong.
 [[nodiscard]] Result<TableGrid> parse_table_grid(std::string_view spec);

@@ -1,4 +1,4 @@
-// sample_set.h — measured BRDF samples: the `*.samples.csv` sample set / journal of DESIGN §5,
+// sample_set.h — measured BRDF samples: the `*.samples.csv` sample set / journal (docs/formats.md),
 // its reader and writer, the append-only journal a capture run writes, and band reduction
 // (spectral → linear Rec.709 RGB or CIE XYZ).
 //

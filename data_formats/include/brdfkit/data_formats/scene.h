@@ -1,4 +1,4 @@
-// scene.h — the scene file (JSON) of DESIGN §5: camera, materials, objects, environment,
+// scene.h — the scene file (JSON, docs/formats.md#scene-files): camera, materials, objects, environment,
 // directional lights and render settings. This is the *description* only: it names files and
 // parameters and checks them strictly (unknown keys, wrong types, out-of-range values and
 // missing files are errors naming the file, the JSON path and the problem). render/ turns it

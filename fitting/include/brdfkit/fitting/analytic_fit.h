@@ -1,4 +1,4 @@
-// analytic_fit.h — stage 1 of the fit (DESIGN §7): a small analytic model fitted to the samples
+// analytic_fit.h — stage 1 of the fit (docs/fitting.md): a small analytic model fitted to the samples
 // with Ceres, the prior that stage 2's table is pulled toward where data are absent.
 //
 // Model, per band b (f in 1/sr, no cosine):

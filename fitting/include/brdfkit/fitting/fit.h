@@ -1,5 +1,5 @@
 // fit.h — the whole fit: samples → held-out split → stage 1 analytic prior → stage 2 table →
-// validation, with the presets `fast`, `balanced`, `accurate` (DESIGN §7, issue 5). The result is
+// validation, with the presets `fast`, `balanced`, `accurate` (docs/fitting.md). The result is
 // a BrdfTable whose header ("provenance") carries the input's metadata, the options and the fit
 // report, plus the report itself.
 //
@@ -58,7 +58,7 @@ struct FitOptions {
     double max_albedo = 1.0;
     const AnalyticBrdf* ground_truth = nullptr;  // simulations: the true BRDF (RGB bands only)
     // Also fit the single-lobe baseline (FitReport::single_lobe) on the same training samples and
-    // validate it on the same held-out ones: the comparison issue 5 sets as the bar.
+    // validate it on the same held-out ones: the comparison docs/fitting.md ("Targets") sets as the bar.
     bool single_lobe_baseline = false;
     ProgressCallback progress;                   // per solver iteration
     int threads = 2;

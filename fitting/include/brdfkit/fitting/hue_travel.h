@@ -1,6 +1,6 @@
 // hue_travel.h — the colour travel of a goniochromatic (colour-shifting) paint along the in-plane
-// aspecular path, and how well a model follows it (issue 5: "the hue travel of the Mystic lacquer
-// reproduced").
+// aspecular path, and how well a model follows it (a target of docs/fitting.md: the hue travel of
+// the Mystic lacquer reproduced).
 //
 // The path: the plane of incidence at a fixed incidence σ, parameterised by the signed aspecular
 // angle γ of the car-paint industry (coords.h's aspecular_coords): γ > 0 turns the view from the

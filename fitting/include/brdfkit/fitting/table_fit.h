@@ -1,4 +1,4 @@
-// table_fit.h — stage 2 of the fit (DESIGN §7): the table itself.
+// table_fit.h — stage 2 of the fit (docs/fitting.md): the table itself.
 //
 // Unknowns: x = log f at every node of a data_formats TableGrid, per band; bands are independent
 // problems, solved in parallel (TBB), each with Ceres (Levenberg–Marquardt). Residuals:

@@ -92,7 +92,7 @@ class BandColor {
     Xyz white_;
 };
 
-// The six multi-angle geometries of the issue (45as-15, 45as15, 45as25, 45as45, 45as75, 45as110).
+// The six car-paint multi-angle geometries (45as-15, 45as15, 45as25, 45as45, 45as75, 45as110).
 struct MultiAngleGeometry {
     std::string name;
     SpecularCoordsd coords;

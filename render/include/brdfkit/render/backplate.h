@@ -1,4 +1,4 @@
-// backplate.h — the double frame's second frame (DESIGN §8, issue 8): an ordinary photograph
+// backplate.h — the double frame's second frame (docs/compositing.md): an ordinary photograph
 // taken from where the HDRI was shot, shown as the render's visible background while the HDRI
 // lights the scene. Its camera (orientation and field of view) is the render camera's.
 //

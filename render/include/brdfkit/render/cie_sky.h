@@ -2,7 +2,7 @@
 // 0.53° sun disc, in absolute units, as equirectangular HDR images; and the IES daylight-
 // availability model that sets their default absolute levels.
 //
-// Relative luminance (DESIGN §9). Z = zenith angle of the sky element, Zs = of the sun,
+// Relative luminance (docs/sky.md). Z = zenith angle of the sky element, Zs = of the sun,
 // chi = angle between element and sun:
 //   gradation  phi(Z) = 1 + a exp(b / cos Z)        (phi(pi/2) = 1: the limit, no division by 0)
 //   indicatrix f(chi) = 1 + c (exp(d chi) − exp(d pi/2)) + e cos² chi
@@ -51,7 +51,7 @@
 namespace brdfkit {
 
 inline constexpr int kCieSkyTypes = 15;
-inline constexpr double kSunAngularRadiusDeg = 0.265;       // DESIGN §9: 0.53° diameter
+inline constexpr double kSunAngularRadiusDeg = 0.265;       // 0.53° diameter (docs/design.md#numbers)
 inline constexpr double kRadianceEfficacyLmPerW = 179.0;    // Radiance's luminous efficacy
 
 // Gradation (a, b) and indicatrix (c, d, e) parameters of one standard sky type.
@@ -87,7 +87,7 @@ double cie_relative_luminance(const CieSkyCoefficients& k, const Vec3d& element_
 // indicatrix's cusp at the sun limits it). About 40 ms.
 double cie_sky_horizontal_illuminance_ratio(const CieSkyCoefficients& k, const Vec3d& sun_dir);
 
-// Zenith luminance models (cd/m²) of DESIGN §9, sun elevation h in radians (> 0):
+// Zenith luminance models (cd/m², docs/sky.md), sun elevation h in radians (> 0):
 //  clear (Karayel et al. 1984, as Radiance's gensky): (1.376 T − 1.81) tan h + 0.38 kcd/m².
 //    tan h grows without bound toward the zenith, so h is capped at 80° (documented choice).
 //  overcast (gensky): 8.6 sin h + 0.123 kcd/m².
@@ -100,7 +100,7 @@ double overcast_sky_zenith_luminance(double sun_elevation_rad);
 //   direct horiz.  E_sun = E_dn sin h
 //   diffuse horiz. E_sky = A + B sin^C h klx: clear 0.8 + 15.5 sin^0.5 h, partly cloudy
 //                  0.3 + 45.0 sin h, overcast 0.3 + 21.0 sin h.
-// h <= 0 gives zero direct light and E_sky = A. These are the clear-day numbers of DESIGN §9's
+// h <= 0 gives zero direct light and E_sky = A. These are the clear-day numbers of docs/sky.md's
 // E_sun : E_sky table (there J = 172).
 struct DaylightAvailability {
     double direct_normal_lux = 0;
@@ -146,7 +146,7 @@ struct CieSkyImage {
     double sky_horizontal_lux = 0;       // the sky layer alone
     double ground_luminance_cd_m2 = 0;   // albedo · (sun + sky E_h) / pi
     double min_luminance_cd_m2 = 0, max_luminance_cd_m2 = 0;  // over all pixels
-    // max / min with values below 1 cd/m² counted as 1 (DESIGN §8's dynamic range).
+    // max / min with values below 1 cd/m² counted as 1 (hdri_analysis.h's dynamic range).
     double dynamic_range = 0;
     std::string to_string() const;
 };

@@ -8,7 +8,7 @@
 // (ies_daylight_availability), which also sets the CIE skies' default levels:
 //   E_xt  = 127.5 klx · [1 + 0.034 cos(2π (J − 2) / 365)]
 //   E_dn  = E_xt · exp(−c / sin h),   E_sun = E_dn · sin h,   E_sky = A + B · sin^C h klx
-//   clear          c = 0.21, A = 0.8, B = 15.5, C = 0.5   (DESIGN §9's table: 0.18 … 6.06)
+//   clear          c = 0.21, A = 0.8, B = 15.5, C = 0.5   (docs/sky.md's table: 0.18 … 6.06)
 //   partly cloudy  c = 0.80, A = 0.3, B = 45.0, C = 1.0
 //   overcast       no direct sun                          → no correction
 // The model gives *mean design values* for the sky condition (the IES warns that a moment may

@@ -1,14 +1,14 @@
 // hdri_analysis.h — is an HDRI fit to light a scene with sunlight? Dynamic range, the sun and
 // other bright sources (sun_extraction.h), E_sun : E_sky against the daylight model
 // (daylight_model.h), the sky's CIE class (sky_classify.h), whether the resolution suffices for
-// a background view, and one verdict line with its reasons (DESIGN §8 "HDRI analysis").
+// a background view, and one verdict line with its reasons (docs/daylight.md).
 //
 // Luminance rule. L (cd/m²) = nits_scale × Y, Y = 0.2126 R + 0.7152 G + 0.0722 B of the stored
 // linear values. brdfkit reads every HDRI's pixels as radiance in W/(sr·m²) (environment.h), so
 // the default nits_scale is 179 lm/W, the efficacy Radiance uses to read its own files back
-// (DESIGN §9) — for Radiance and OpenEXR files alike; give nits_scale = 1 for an EXR that
+// (docs/design.md#units) — for Radiance and OpenEXR files alike; give nits_scale = 1 for an EXR that
 // already stores cd/m², or the camera's calibration factor. Values below 1 cd/m² count as
-// 1 cd/m² (DESIGN §8), so dynamic range = max(L_max, 1) / max(L_min, 1), over every finite
+// 1 cd/m² (docs/daylight.md), so dynamic range = max(L_max, 1) / max(L_min, 1), over every finite
 // pixel of the whole map.
 // Needed dynamic range (source paper): ≥ 1e6 for a clear sky with sun, ≥ 1e5 partly cloudy.
 // Illuminances: E_sun = E_⊥ sin h of the extracted sun and E_sky = the rest of the upper

@@ -40,7 +40,7 @@ class PinholeCamera {
     int width_ = 320, height_ = 240;
 };
 
-// The shadow catcher (DESIGN §8, issue 8): a horizontal square at z = height, `size` metres on a
+// The shadow catcher (docs/compositing.md): a horizontal square at z = height, `size` metres on a
 // side, centred on the z axis, fully transparent. It is not in the Embree scene: rays test it
 // analytically, so it never occludes a light for the objects and nothing can hit it from below.
 struct ShadowCatcher {

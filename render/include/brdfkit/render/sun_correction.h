@@ -1,5 +1,5 @@
 // sun_correction.h — scales an extracted sun (never the sky) so that its horizontal
-// illuminance stands in the right ratio to the sky's (DESIGN §8 "Sun correction").
+// illuminance stands in the right ratio to the sky's (docs/daylight.md, "Sun correction").
 //
 // The sun is the strongest extracted source above the horizon (sources[0] when its elevation
 // is > 0; sun_extraction.h). Horizontal illuminances, both in the image's units × sr (the

@@ -1,5 +1,5 @@
 // sun_extraction.h — finds the sun and other small bright sources in an equirect HDRI, turns
-// each into a directional light and clips its pixels, keeping the energy exact (DESIGN §8, the
+// each into a directional light and clips its pixels, keeping the energy exact (docs/daylight.md, the
 // source paper's three-coefficient method).
 //
 // Segments. The upper hemisphere is split into 16 segments of 45° × 45°: 8 in azimuth by image

@@ -2,7 +2,7 @@
 // histograms, linear and logarithmic axes with "nice" ticks, axis labels with units, a title
 // and a legend.
 //
-// Why generated SVG (issue 9 asks to choose and say why): it needs no library (nothing to
+// Why generated SVG (docs/report.md says it too): it needs no library (nothing to
 // install, nothing to break between Debian releases), it is vector (sharp at any zoom, small
 // files), its text stays text (a browser's find and a test's string search see tick labels and
 // titles), and every browser renders it offline, inline in the HTML report, without JavaScript.
