@@ -38,6 +38,7 @@
 
 #include <brdfkit/core/color.h>
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/cie_sky.h>
 #include <brdfkit/render/integrator.h>

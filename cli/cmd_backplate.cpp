@@ -4,8 +4,8 @@
 // found camera, blended half and half with the backplate: a good fit shows no double edges.
 #include "cli_util.h"
 
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/render/backplate.h>
-#include <brdfkit/render/render_output.h>
 
 #include <nlohmann/json.hpp>
 

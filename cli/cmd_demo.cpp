@@ -19,6 +19,7 @@
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/sample_set.h>
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/render/backplate.h>

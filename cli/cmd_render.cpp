@@ -9,6 +9,7 @@
 #include "report_sections.h"
 
 #include <brdfkit/core/log.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_output.h>

@@ -4,11 +4,6 @@ if(_render_type STREQUAL "INTERFACE_LIBRARY")
   target_link_libraries(render INTERFACE brdfkit::data_formats)
 else()
   target_link_libraries(render PUBLIC brdfkit::data_formats
-                        PRIVATE embree tinyobjloader::tinyobjloader TBB::tbb opencv_core opencv_imgproc opencv_imgcodecs
+                        PRIVATE embree tinyobjloader::tinyobjloader TBB::tbb opencv_core opencv_imgproc
                                 opencv_features2d)
-endif()
-# The render's EXR carries metadata attributes (render_output.cpp), which hdr_image.h's writer
-# does not: OpenEXR directly.
-if(NOT _render_type STREQUAL "INTERFACE_LIBRARY")
-  target_link_libraries(render PRIVATE OpenEXR::OpenEXR)
 endif()

@@ -527,8 +527,11 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
     HdrSourceInfo& info = image.source;
     info.format = HdrFormat::OpenExr;
     info.compression = compression_name(header.compression());
-    for (auto it = header.begin(); it != header.end(); ++it)
+    for (auto it = header.begin(); it != header.end(); ++it) {
         info.header_lines.push_back(attribute_line(it.name(), it.attribute()));
+        if (const auto* text = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+            info.string_attributes.emplace_back(it.name(), text->value());
+    }
 
     const Imf::ChannelList& channels = header.channels();
     bool has[6] = {};
@@ -679,6 +682,7 @@ Result<void> write_exr(const HdrImage& image, const std::filesystem::path& file,
         Imf::Header header(image.width, image.height);
         header.compression() = compression->value;
         header.insert("software", Imf::StringAttribute("brdfkit"));
+        for (const auto& [key, value] : options.string_attributes) header.insert(key, Imf::StringAttribute(value));
         const Imf::PixelType type = pixel_type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
         for (int c = 0; c < nch; ++c) header.channels().insert(names[c], Imf::Channel(type));
 

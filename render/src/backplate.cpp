@@ -4,7 +4,6 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -260,51 +259,6 @@ HdrImage reproject_equirect(const HdrImage& env, const ViewCamera& view) {
                 out.at(x, y, c) = float((1 - ty) * top + ty * bottom);
             }
         }
-    return out;
-}
-
-// ---- reading --------------------------------------------------------------------------------
-
-Result<HdrImage> read_backplate(const std::filesystem::path& file) {
-    std::string ext = file.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
-    if (ext == ".exr" || ext == ".hdr" || ext == ".pic") return read_hdr_image(file);
-    if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-        return unexpected(ErrorCode::Unsupported,
-                          file.string() + ": a backplate must be PNG, JPEG, EXR or Radiance HDR (got '" + ext + "')");
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec)) return unexpected(ErrorCode::NotFound, file.string() + ": no such file");
-    // OpenCV refuses headers above its own cap (CV_IO_MAX_IMAGE_PIXELS, 2^30 pixels by default)
-    // before allocating; ours (kMaxHdrPixels) is checked on what it decoded.
-    cv::Mat img;
-    try {
-        img = cv::imread(file.string(), cv::IMREAD_COLOR | cv::IMREAD_ANYDEPTH);
-    } catch (const cv::Exception& e) {
-        return unexpected(ErrorCode::Malformed, file.string() + ": " + e.what());
-    }
-    if (img.empty()) return unexpected(ErrorCode::Malformed, file.string() + ": not a readable PNG or JPEG image");
-    if (double(img.total()) > double(kMaxHdrPixels))
-        return unexpected(ErrorCode::LimitExceeded, file.string() + ": " + std::to_string(img.cols) + "x" +
-                                                        std::to_string(img.rows) + " is above the image size cap");
-    const double full = img.depth() == CV_16U ? 65535.0 : 255.0;
-    HdrImage out(img.cols, img.rows, 3);
-    float lut[256];
-    for (int i = 0; i < 256; ++i) {
-        const double s = i / 255.0;
-        lut[i] = float(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
-    }
-    for (int y = 0; y < img.rows; ++y)
-        for (int x = 0; x < img.cols; ++x)
-            for (int c = 0; c < 3; ++c) {
-                // OpenCV's channel order is BGR; the sRGB transfer curve is undone (IEC 61966-2-1).
-                const int ch = 2 - c;
-                if (img.depth() == CV_16U) {
-                    const double s = img.at<cv::Vec3w>(y, x)[ch] / full;
-                    out.at(x, y, c) = float(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
-                } else {
-                    out.at(x, y, c) = lut[img.at<cv::Vec3b>(y, x)[ch]];
-                }
-            }
     return out;
 }
 

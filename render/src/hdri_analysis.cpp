@@ -2,13 +2,11 @@
 #include <brdfkit/render/hdri_analysis.h>
 
 #include <brdfkit/core/log.h>
-#include <brdfkit/data_formats/file_io.h>
-#include <brdfkit/render/render_output.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/render/sun_correction.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -349,9 +347,14 @@ Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a
             cv::putText(mat, sun ? "sun" : "#" + std::to_string(i), {c.x + r + 2, c.y - r}, cv::FONT_HERSHEY_SIMPLEX, font,
                         sun ? yellow : red, 1, cv::LINE_AA);
         }
-        std::vector<uchar> bytes;
-        if (!cv::imencode(".png", mat, bytes)) return unexpected(ErrorCode::Io, "cannot encode " + file.string() + " as PNG");
-        return write_file_atomic(file, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+        std::vector<uint8_t> drawn(rgb.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const cv::Vec3b& bgr = mat.at<cv::Vec3b>(y, x);
+                uint8_t* p = &drawn[(size_t(y) * size_t(w) + size_t(x)) * 3];
+                p[0] = bgr[2], p[1] = bgr[1], p[2] = bgr[0];
+            }
+        return write_png(drawn, w, h, file);
     } catch (const cv::Exception& e) {
         return unexpected(ErrorCode::Io, "cannot write the overlay " + file.string() + ": OpenCV: " + e.what());
     }

@@ -1,4 +1,5 @@
 // render_scene.cpp — camera, scene assembly and loading from a scene description.
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/render/render_scene.h>
 
 #include <brdfkit/core/check.h>

@@ -1,6 +1,6 @@
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/render/backplate.h>
-#include <brdfkit/render/render_output.h>
 
 #include "test_util.h"
 
@@ -8,7 +8,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <numbers>
 #include <random>
 #include <string>
@@ -78,24 +77,6 @@ TEST(Backplate, ReprojectionSamplesTheEquirectAtTheViewDirections) {
                 worst = std::max(worst, std::abs(view.at(x, y, 1) - f(cam.direction(x + 0.5, y + 0.5))));
         EXPECT_LT(worst, 2e-3) << o.to_string();  // bilinear on a 0.7°-pixel grid
     }
-}
-
-TEST(Backplate, ReadBackplateErrorsNameTheFile) {
-    test::TempDir dir;
-    auto missing = read_backplate(dir / "none.png");
-    ASSERT_FALSE(missing.has_value());
-    EXPECT_NE(missing.error().message.find("none.png"), std::string::npos);
-    auto bad_ext = read_backplate(dir / "plate.tiff");
-    ASSERT_FALSE(bad_ext.has_value());
-    EXPECT_EQ(bad_ext.error().code, ErrorCode::Unsupported);
-    {
-        std::ofstream junk_file(dir / "junk.jpg", std::ios::binary);
-        junk_file << "not a jpeg at all";
-    }
-    auto junk = read_backplate(dir / "junk.jpg");
-    ASSERT_FALSE(junk.has_value());
-    EXPECT_EQ(junk.error().code, ErrorCode::Malformed);
-    EXPECT_NE(junk.error().message.find("junk.jpg"), std::string::npos);
 }
 
 // Separable Gaussian blur, edges clamped: the lens and the demosaic a real backplate has.

@@ -68,6 +68,9 @@ struct HdrSourceInfo {
     std::vector<std::string> header_lines;
     // Channels found in the file, in file order (EXR: "R", "G", "B", "A", "Y", ...).
     std::vector<std::string> file_channels;
+    // EXR: every string attribute of the header (name → whole value), in header order; a
+    // brdfkit render's metadata is among them (render/render_output.h). Empty for Radiance.
+    std::vector<std::pair<std::string, std::string>> string_attributes;
 
     std::string to_string() const;
 };
@@ -115,6 +118,8 @@ struct ExrWriteOptions {
     // (case-insensitive); pxr24, b44(a) and dwa(a/b) are lossy.
     std::string compression = "zip";
     HalfOverflow half_overflow = HalfOverflow::PromoteToFloat;
+    // String attributes (name → value) written into the header after software = "brdfkit".
+    std::vector<std::pair<std::string, std::string>> string_attributes;
 };
 
 // Reads part 0 of a scanline or tiled OpenEXR file: channels R, G, B (+ A if present), or a
@@ -130,8 +135,9 @@ struct ExrWriteOptions {
 // `name` stands for the file in messages.
 [[nodiscard]] Result<HdrImage> parse_exr(std::string bytes, std::string_view name);
 
-// Writes a single-part scanline EXR with channels R, G, B (+ A), display = data window, written
-// atomically (write_file_atomic). Non-finite values are written as they are (EXR can hold them).
+// Writes a single-part scanline EXR with channels R, G, B (+ A), display = data window, the
+// attribute software = "brdfkit" and options.string_attributes, written atomically
+// (write_file_atomic). Non-finite values are written as they are (EXR can hold them).
 // Errors: InvalidArgument (invalid image, unknown compression name, half overflow with
 // HalfOverflow::Error), Io.
 [[nodiscard]] Result<void> write_exr(const HdrImage& image, const std::filesystem::path& file,

@@ -68,11 +68,6 @@ struct ViewCamera {
 // the poles). Aborts (BRDFKIT_CHECK) on an invalid camera (sizes < 1, hfov outside (0, 179]).
 HdrImage reproject_equirect(const HdrImage& equirect, const ViewCamera& view);
 
-// A backplate from disk: PNG or JPEG (8/16-bit, sRGB decoded to linear) through OpenCV, or
-// EXR/HDR through data_formats. Errors: NotFound, Malformed (unreadable), Unsupported
-// (extension), LimitExceeded (above kMaxHdrPixels), each naming the file.
-[[nodiscard]] Result<HdrImage> read_backplate(const std::filesystem::path& file);
-
 struct AlignOptions {
     double hfov_deg = 60;        // the backplate's horizontal field of view (known from its lens)
     double coarse_yaw_step_deg = 30;
