@@ -6,7 +6,7 @@ if(benchmark_FOUND)
   foreach(src IN LISTS bench_sources)
     get_filename_component(name "${src}" NAME_WE)
     add_executable(${name} "${src}")
-    target_link_libraries(${name} PRIVATE brdfkit::acquisition brdfkit::fitting brdfkit::render brdfkit::data_formats
+    target_link_libraries(${name} PRIVATE brdfkit::acquisition brdfkit::fitting brdfkit::daylight brdfkit::render brdfkit::data_formats
                           benchmark::benchmark)
     target_compile_definitions(${name} PRIVATE BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}")
     brdfkit_warnings(${name})

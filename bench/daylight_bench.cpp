@@ -40,12 +40,12 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/scene.h>
-#include <brdfkit/render/cie_sky.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/sun_correction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_output.h>
 #include <brdfkit/render/render_scene.h>
-#include <brdfkit/render/sun_correction.h>
-#include <brdfkit/render/sun_extraction.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

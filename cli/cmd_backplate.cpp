@@ -1,11 +1,11 @@
 // brdfkit backplate align HDRI PLATE --hfov DEG [--json] [--check OUT.png] — the orientation of
-// a backplate's camera in the HDRI's frame, found by feature matching (render/backplate.h), ready
+// a backplate's camera in the HDRI's frame, found by feature matching (daylight/backplate_alignment.h), ready
 // to paste into a scene file's "backplate" block. The check image is the HDRI seen through the
 // found camera, blended half and half with the backplate: a good fit shows no double edges.
 #include "cli_util.h"
 
 #include <brdfkit/data_formats/ldr_image.h>
-#include <brdfkit/render/backplate.h>
+#include <brdfkit/daylight/backplate_alignment.h>
 
 #include <nlohmann/json.hpp>
 

@@ -21,17 +21,17 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/sample_set.h>
+#include <brdfkit/daylight/backplate_alignment.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/hdri_analysis.h>
+#include <brdfkit/daylight/sun_correction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 #include <brdfkit/fitting/fit.h>
-#include <brdfkit/render/backplate.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/hdri_analysis.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/material.h>
 #include <brdfkit/render/mesh.h>
 #include <brdfkit/render/render_output.h>
 #include <brdfkit/render/render_scene.h>
-#include <brdfkit/render/sun_correction.h>
-#include <brdfkit/render/sun_extraction.h>
 #include <brdfkit/report/html_report.h>
 
 #include <algorithm>

@@ -2,18 +2,18 @@
 //                           [--overlay OUT.png] [--report DIR|R.json] [extraction options]
 // brdfkit hdri extract FILE --out-hdri CLIPPED.exr --out-lights LIGHTS.json [--sun-ratio SPEC]
 //                           [--json] [--report DIR|R.json] [extraction options]
-// Analyses an equirect HDRI for sunlight simulation (render/hdri_analysis.h), or extracts its
+// Analyses an equirect HDRI for sunlight simulation (daylight/hdri_analysis.h), or extracts its
 // sun and bright sources as directional lights with the sun corrected against the daylight model
-// (render/sun_extraction.h, sun_correction.h). docs/daylight.md explains the numbers. --report
+// (daylight/sun_extraction.h, sun_correction.h). docs/daylight.md explains the numbers. --report
 // writes the HDRI section of the lab report for the map (report_sections.h), its overlay PNG
 // beside DIR/index.html, and the numbers as DIR/hdri_report.json.
 #include "cli_util.h"
 #include "report_sections.h"
 
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/hdri_analysis.h>
-#include <brdfkit/render/sun_correction.h>
-#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/daylight/hdri_analysis.h>
+#include <brdfkit/daylight/sun_correction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 
 #include <nlohmann/json.hpp>
 

@@ -1,8 +1,8 @@
 // brdfkit sky --type N (--sun-elevation E --sun-azimuth A | --date YYYY-MM-DD --time HH:MM[:SS]
 // --lat L --lon L [--utc-offset H]) [--zenith-luminance CD | --turbidity T] [--sun-illuminance LX]
 // [--ground-albedo A] --width W --out FILE(.exr|.hdr) — a CIE standard general sky in absolute
-// units (render/cie_sky.h), the sun placed by angles or by date, time and place
-// (render/solar_position.h). Prints where the sun is and what the file holds. --report DIR|R.json
+// units (daylight/cie_sky.h), the sun placed by angles or by date, time and place
+// (daylight/solar_position.h). Prints where the sun is and what the file holds. --report DIR|R.json
 // analyses the sky it made as `brdfkit hdri analyze` would and writes that HDRI section, with
 // the sky's true E_sun : E_sky beside what the analysis found.
 #include "cli_util.h"
@@ -10,9 +10,9 @@
 
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/hdri_analysis.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/hdri_analysis.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include <nlohmann/json.hpp>
 

@@ -10,11 +10,11 @@
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/core/color.h>
 #include <brdfkit/data_formats/sample_set.h>
+#include <brdfkit/daylight/hdri_analysis.h>
+#include <brdfkit/daylight/sun_correction.h>
 #include <brdfkit/fitting/fit.h>
-#include <brdfkit/render/hdri_analysis.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_scene.h>
-#include <brdfkit/render/sun_correction.h>
 #include <brdfkit/report/html_report.h>
 
 #include <nlohmann/json.hpp>

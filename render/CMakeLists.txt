@@ -1,9 +1,5 @@
+# The path tracer (docs/rendering.md). A scene that asks for sun extraction or a backplate runs
+# the daylight pipeline while it is built, hence daylight; rendering itself is Embree and TBB.
 brdfkit_library(render)
-get_target_property(_render_type render TYPE)
-if(_render_type STREQUAL "INTERFACE_LIBRARY")
-  target_link_libraries(render INTERFACE brdfkit::data_formats)
-else()
-  target_link_libraries(render PUBLIC brdfkit::data_formats
-                        PRIVATE embree tinyobjloader::tinyobjloader TBB::tbb opencv_core opencv_imgproc
-                                opencv_features2d)
-endif()
+target_link_libraries(render PUBLIC brdfkit::data_formats brdfkit::daylight
+                      PRIVATE embree tinyobjloader::tinyobjloader TBB::tbb)

@@ -4,6 +4,7 @@ brdfkit_test_suite(data_formats_tests "${CMAKE_CURRENT_SOURCE_DIR}/data_formats"
                    OpenEXR::OpenEXR)
 brdfkit_test_suite(acquisition_tests "${CMAKE_CURRENT_SOURCE_DIR}/acquisition" brdfkit::acquisition)
 brdfkit_test_suite(fitting_tests "${CMAKE_CURRENT_SOURCE_DIR}/fitting" brdfkit::fitting)
+brdfkit_test_suite(daylight_tests "${CMAKE_CURRENT_SOURCE_DIR}/daylight" brdfkit::daylight)
 brdfkit_test_suite(render_tests "${CMAKE_CURRENT_SOURCE_DIR}/render" brdfkit::render)
 # The report tests decode Chromium's screenshot (OpenCV) and read its net log (JSON); the demo's
 # CLI test (tests/cli/demo_cli_test.cpp) shares that browser check, so cli_tests links them too.

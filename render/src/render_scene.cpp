@@ -5,7 +5,7 @@
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/sun_correction.h>
+#include <brdfkit/daylight/sun_correction.h>
 
 #include <algorithm>
 #include <optional>

@@ -9,12 +9,13 @@
 //    unclipped sky's.
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
-#include <brdfkit/render/cie_sky.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/sun_correction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/render_scene.h>
-#include <brdfkit/render/sun_correction.h>
-#include <brdfkit/render/sun_extraction.h>
 
+#include "daylight/cie_sky_fixture.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -159,6 +160,33 @@ TEST(DaylightRender, CorrectionRestoresTheRenderOfAClippedSky) {
     EXPECT_GT(eb, 0.4);
     EXPECT_LT(ec, 0.25 * eb);
     EXPECT_NEAR(mean_luminance(c.image) / mt, 1.0, 0.03);
+}
+
+// A scene that asks for extraction: the renderer's lights are the extracted sun, turned and
+// scaled with the map, and the map it renders with is the clipped one.
+TEST(DaylightScene, EnvironmentGetsTheExtractedSunAsALight) {
+    test::TempDir dir;
+    const CieSkyImage s = test::cie_sky(12, 35, 120, 512);
+    ASSERT_TRUE(write_exr(s.image, dir / "sky.exr", {ExrPixelType::Float}));
+    const std::string text = R"({"materials": {"w": {"type": "lambert"}},
+        "objects": [{"type": "sphere", "material": "w"}],
+        "environment": {"hdri": "sky.exr", "rotation_deg": 90, "scale": 2, "extract_sources": true}})";
+    auto desc = parse_scene(text, dir.path(), "scene.json");
+    ASSERT_TRUE(desc) << desc.error().to_string();
+    auto scene = build_render_scene(*desc);
+    ASSERT_TRUE(scene) << scene.error().to_string();
+    ASSERT_EQ(scene->lights().size(), 1u);
+    auto x = extract_bright_sources(s.image);
+    ASSERT_TRUE(x);
+    const Vec3d d = x->sources[0].direction;
+    const Vec3d turned{-d.y, d.x, d.z};  // +90° about z
+    const DirectionalLight& l = scene->lights()[0];
+    EXPECT_LT(angle_between(l.direction(), turned) / kDeg, 1e-9);
+    EXPECT_NEAR(l.irradiance().g, 2 * x->sources[0].irradiance.g, 1e-9 * l.irradiance().g);
+    // The map seen along the sun's world direction is the clipped fill, not the sun.
+    const double seen = rec709_luminance(scene->environment().eval(turned));
+    EXPECT_LT(seen, 2 * 10 * rec709_luminance(x->sources[0].fill));
+    EXPECT_GT(x->sources[0].peak_y_value, 1000 * rec709_luminance(x->sources[0].fill));
 }
 
 }  // namespace

@@ -36,9 +36,9 @@
 //                        "day_of_year": 172, "nits_scale": 179}}
 //                  | {"uniform": [r,g,b]},
 //       extract_sources (hdri only): the renderer finds the sun and other bright sources in the
-//       HDRI (render/sun_extraction.h), clips them in the map and adds them as directional
+//       HDRI (daylight/sun_extraction.h), clips them in the map and adds them as directional
 //       lights, rotated and scaled with the map; sun_ratio other than "none" also corrects the
-//       sun (render/sun_correction.h). Unset coefficients take render's defaults; sun_ratio is
+//       sun (daylight/sun_correction.h). Unset coefficients take render's defaults; sun_ratio is
 //       checked when the scene is built.
 //     "lights": [ {"type": "directional", "direction": [x,y,z] (toward the light)
 //                  | "elevation_deg": e, "azimuth_deg": a (from +x toward +y),
@@ -50,7 +50,7 @@
 //     "backplate": {"file": "plate.jpg", "hfov_deg": 60,
 //                   "yaw_deg": y, "pitch_deg": p, "roll_deg": r  |  "align": true,
 //                   "scale": "auto" | K}
-//       the visible background photograph (render/backplate.h). The render camera looks through
+//       the visible background photograph (daylight/backplate_alignment.h). The render camera looks through
 //       it: camera.position stays, its aim, up and field of view come from the backplate, and
 //       camera.resolution keeps its width (the height follows the plate's aspect). "align"
 //       finds yaw/pitch/roll by feature matching against the HDRI (needs environment.hdri).

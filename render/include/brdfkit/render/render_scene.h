@@ -7,7 +7,7 @@
 #include <brdfkit/core/result.h>
 #include <brdfkit/core/vec.h>
 #include <brdfkit/data_formats/scene.h>
-#include <brdfkit/render/backplate.h>
+#include <brdfkit/daylight/backplate_alignment.h>
 #include <brdfkit/render/embree_scene.h>
 #include <brdfkit/render/environment.h>
 #include <brdfkit/render/material.h>

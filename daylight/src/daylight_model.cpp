@@ -1,5 +1,5 @@
 // daylight_model.cpp — which daylight model applies to a sky class (daylight_model.h).
-#include <brdfkit/render/daylight_model.h>
+#include <brdfkit/daylight/daylight_model.h>
 
 #include <brdfkit/core/log.h>
 

@@ -3,9 +3,9 @@
 // the same class — with the sun given (as sun extraction provides it) and with the sun searched;
 // the real HDRIs of the shared data; bad input.
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/sky_classify.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/sky_classify.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include "test_util.h"
 

@@ -44,7 +44,7 @@
 #include <brdfkit/core/result.h>
 #include <brdfkit/core/vec.h>
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/cie_sky.h>  // kSunAngularRadiusDeg
+#include <brdfkit/daylight/cie_sky.h>  // kSunAngularRadiusDeg
 
 #include <cstdint>
 #include <filesystem>

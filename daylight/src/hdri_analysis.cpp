@@ -1,9 +1,9 @@
 // hdri_analysis.cpp — the HDRI fitness report of hdri_analysis.h and its overlay image.
-#include <brdfkit/render/hdri_analysis.h>
+#include <brdfkit/daylight/hdri_analysis.h>
 
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/ldr_image.h>
-#include <brdfkit/render/sun_correction.h>
+#include <brdfkit/daylight/sun_correction.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -19,7 +19,7 @@ namespace brdfkit {
 
 namespace {
 
-const Logger kLog("render");
+const Logger kLog("daylight");
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::string fmt(double v, const char* f = "%.3g") {

@@ -2,7 +2,7 @@
 // sky_classify.h for the method and its error measure).
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
-#include <brdfkit/render/sky_classify.h>
+#include <brdfkit/daylight/sky_classify.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -18,7 +18,7 @@
 namespace brdfkit {
 namespace {
 
-constexpr Logger kLog("render");
+constexpr Logger kLog("daylight");
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 constexpr int kMinCells = 30;

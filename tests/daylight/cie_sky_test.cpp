@@ -3,8 +3,8 @@
 // and centroid as measured on the generated image, the sky's E_h against an independent
 // numerical integral, the ground, the IES model's table in docs/sky.md, bad options.
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // Andreas, NREL/TP-560-34302, Table A5.1) and Meeus's example 25.a; the compass convention and
 // its mapping to the equirect image; bad input.
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include <gtest/gtest.h>
 

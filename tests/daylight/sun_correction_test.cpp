@@ -1,10 +1,10 @@
 // Sun correction: the IES clear-day ratio table of docs/sky.md, the sun-ratio parser, and generated
 // clear skies whose sun was clipped to a camera-like saturation (E_sun : E_sky about 1:1 and
 // 1:5, the source paper's two cases) restored to the model ratio.
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/daylight_model.h>
-#include <brdfkit/render/sun_correction.h>
-#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/daylight_model.h>
+#include <brdfkit/daylight/sun_correction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 
 #include "test_util.h"
 

@@ -2,7 +2,7 @@
 // refraction; see solar_position.h for the sources, the accuracy and the frame.
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include <cmath>
 #include <cstdio>

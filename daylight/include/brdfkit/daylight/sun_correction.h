@@ -19,10 +19,10 @@
 // probably a low-dynamic-range photo.
 #pragma once
 #include <brdfkit/core/result.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/daylight_model.h>
-#include <brdfkit/render/sky_classify.h>
-#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/daylight_model.h>
+#include <brdfkit/daylight/sky_classify.h>
+#include <brdfkit/daylight/sun_extraction.h>
 
 #include <optional>
 #include <string>

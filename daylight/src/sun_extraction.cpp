@@ -1,5 +1,5 @@
 // sun_extraction.cpp — the three-coefficient bright-source extraction of sun_extraction.h.
-#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/daylight/sun_extraction.h>
 
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
@@ -15,7 +15,7 @@ namespace brdfkit {
 
 namespace {
 
-const Logger kLog("render");
+const Logger kLog("daylight");
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 

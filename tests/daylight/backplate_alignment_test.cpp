@@ -1,6 +1,6 @@
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/ldr_image.h>
-#include <brdfkit/render/backplate.h>
+#include <brdfkit/daylight/backplate_alignment.h>
 
 #include "test_util.h"
 

@@ -1,6 +1,6 @@
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
-#include <brdfkit/render/backplate.h>
+#include <brdfkit/daylight/backplate_alignment.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -18,7 +18,7 @@ namespace brdfkit {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-const Logger kLog("render");
+const Logger kLog("daylight");
 
 // The orientation's axes as the columns of a proper rotation: (−right, up, forward) is
 // right-handed (right × up = −forward, since image y grows downward but `up` points up).

@@ -15,7 +15,7 @@
 // be twice or half the model); that is the right target for a sun an HDRI clipped, not a
 // measurement — for one, use the measured ratio (DNI and DHI recorded at the shoot).
 #pragma once
-#include <brdfkit/render/cie_sky.h>
+#include <brdfkit/daylight/cie_sky.h>
 
 #include <string>
 

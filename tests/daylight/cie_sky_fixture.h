@@ -1,6 +1,6 @@
 // A generated CIE sky for the daylight tests (hdri_analysis_test, sun_extraction_test).
 #pragma once
-#include <brdfkit/render/cie_sky.h>
+#include <brdfkit/daylight/cie_sky.h>
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 // cie_sky.h for the formulas, the units and how the sun disc is put into pixels).
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/solar_position.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/solar_position.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -18,7 +18,7 @@
 namespace brdfkit {
 namespace {
 
-constexpr Logger kLog("render");
+constexpr Logger kLog("daylight");
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 

@@ -1,5 +1,5 @@
 // sun_correction.cpp — scaling the extracted sun to a target sun : sky ratio (sun_correction.h).
-#include <brdfkit/render/sun_correction.h>
+#include <brdfkit/daylight/sun_correction.h>
 
 #include <brdfkit/core/log.h>
 
@@ -14,7 +14,7 @@ namespace brdfkit {
 
 namespace {
 
-const Logger kLog("render");
+const Logger kLog("daylight");
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 bool parse_positive(std::string_view s, double& out) {

@@ -23,9 +23,9 @@
 #pragma once
 #include <brdfkit/core/result.h>
 #include <brdfkit/data_formats/hdr_image.h>
-#include <brdfkit/render/daylight_model.h>
-#include <brdfkit/render/sky_classify.h>
-#include <brdfkit/render/sun_extraction.h>
+#include <brdfkit/daylight/daylight_model.h>
+#include <brdfkit/daylight/sky_classify.h>
+#include <brdfkit/daylight/sun_extraction.h>
 
 #include <filesystem>
 #include <optional>

@@ -1,8 +1,8 @@
 // HDRI analysis: the resolution rule, dynamic range with the 1 cd/m² floor, sun and E_sun:E_sky
 // against the model on generated CIE skies (clear, clipped, overcast), the verdict, the JSON and
 // text reports and the overlay; and what it finds on the shared real HDRIs.
-#include <brdfkit/render/cie_sky.h>
-#include <brdfkit/render/hdri_analysis.h>
+#include <brdfkit/daylight/cie_sky.h>
+#include <brdfkit/daylight/hdri_analysis.h>
 
 #include "test_util.h"
 
