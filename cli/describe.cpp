@@ -98,7 +98,7 @@ nlohmann::json describe_hdr(const HdrImage& img, const std::filesystem::path& fi
     j["dynamic_range"] = {{"max_over_min", round_to(dr, 4)},
                           {"log10", round_to(std::log10(dr), 4)},
                           {"assumption", "cd/m2 = " + std::to_string(nits_per_unit) +
-                                             " x Y; values below 1 cd/m2 count as 1 (DESIGN 9)"}};
+                                             " x Y; values below 1 cd/m2 count as 1 (docs/daylight.md)"}};
     if (img.width == 2 * img.height && s.max_x >= 0) {
         const Vec3d d = equirect_direction((s.max_x + 0.5) / img.width, (s.max_y + 0.5) / img.height);
         j["equirect"] = {{"layout", "2:1 lat-long (docs/equirect.md)"},

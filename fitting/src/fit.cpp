@@ -525,7 +525,7 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     meta["software"] = "brdfkit fit";
     meta["input_metadata"] = set->metadata;
     meta["fit_report"] = rep.to_json();
-    meta["values"] = "log f per node fitted by Ceres (stage 2 of DESIGN 7), trilinear in f";
+    meta["values"] = "log f per node fitted by Ceres (stage 2, docs/fitting.md), trilinear in f";
     auto out = BrdfTable::create(to.grid, tbands, std::move(*values), std::move(meta));
     if (!out) return out.error();
     return FitResult{std::move(*out), std::move(*prior), std::move(rep), std::move(hold), std::move(single)};
