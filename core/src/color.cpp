@@ -241,7 +241,7 @@ Xyz linear_rec709_to_xyz(const Rgb& c) {
             m[2][0] * c.r + m[2][1] * c.g + m[2][2] * c.b};
 }
 
-double rec709_luminance(const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+double rec709_luminance(const Rgb& c) { return rec709_luminance(c.r, c.g, c.b); }
 
 Lab xyz_to_lab(const Xyz& c, const Xyz& white) {
     BRDFKIT_CHECK_MSG(white.x > 0 && white.y > 0 && white.z > 0, "white " << white.to_string());

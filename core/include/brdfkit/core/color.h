@@ -83,7 +83,9 @@ Xyz d65_white(Observer observer = Observer::Cie1931_2deg);
 // the 5 nm tables. d65_white() matches to ~3e-4 (rounded chromaticities in the standard).
 Rgb xyz_to_linear_rec709(const Xyz& c);
 Xyz linear_rec709_to_xyz(const Rgb& c);
-// Y of linear Rec.709 RGB: 0.2126 R + 0.7152 G + 0.0722 B.
+// Y of linear Rec.709 RGB: 0.2126 R + 0.7152 G + 0.0722 B (the Y row of the matrix above).
+inline constexpr double kRec709LuminanceWeights[3] = {0.2126, 0.7152, 0.0722};
+constexpr double rec709_luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
 double rec709_luminance(const Rgb& c);
 
 // CIELAB relative to `white` (Y of white = 1, inputs on the same scale), with the CIE constants
