@@ -38,11 +38,15 @@ TEST(CaptureCli, NoUsbDeviceFailsAtOnceNamingTheVidPid) {
     if (r.exit_code == 0) GTEST_SKIP() << "a real gonio and camera are connected";
     std::printf("capture --device usb without a device: exit %d after %.2f s: %s", r.exit_code, seconds, r.err.c_str());
     EXPECT_EQ(r.exit_code, 1);
-#if defined(__SANITIZE_ADDRESS__)
-    EXPECT_LT(seconds, 5.0);  // an ASan binary starts slowly; the 1 s bound is for real builds
-#else
-    EXPECT_LT(seconds, 1.0);
-#endif
+    // "At once" is the capture's own time, which it prints; the process's wall time also counts
+    // starting the binary, several seconds on a loaded 2-core machine, so it only guards a hang
+    // (a retry loop would wait out the device timeouts, tens of seconds).
+    const size_t at = r.err.find("incomplete; ");
+    ASSERT_NE(at, std::string::npos) << r.err;
+    const size_t epochs = r.err.find("epoch(s); ", at);
+    ASSERT_NE(epochs, std::string::npos) << r.err;
+    EXPECT_LT(std::stod(r.err.substr(epochs + 10)), 1.0) << r.err;
+    EXPECT_LT(seconds, 15.0);
     EXPECT_NE(r.err.find("1209:b0a1"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "s")) << "no session folder for a run that never started";
 }
