@@ -1,4 +1,7 @@
-// brdfkit info FILE [--json] — what a file is: dimensions, bands, units, value statistics.
+// brdfkit info FILE [--json] — what a file (or a session or report folder) is, for every kind
+// brdfkit writes or reads (docs/formats.md): dimensions, bands, units, value statistics, and for
+// plans, sessions, scenes, lights files and checkpoints what they hold. Detection by content
+// where the format has a signature (file_kind.h); the facts come from describe.h.
 #include "cli_util.h"
 #include "describe.h"
 
@@ -14,8 +17,9 @@ void add_info_command(CLI::App& root, CommandList& commands) {
         double nits_per_unit = 179.0;
     };
     auto opt = std::make_shared<Options>();
-    CLI::App* app = root.add_subcommand("info", "Describe a BRDF table, MERL file, HDR image or sample set");
-    app->add_option("file", opt->file, "The file to describe")->required();
+    CLI::App* app = root.add_subcommand("info", "Describe any file brdfkit writes or reads: table, MERL, image, sample set, "
+                                                "plan, session, scene, lights, checkpoint, manifest");
+    app->add_option("file", opt->file, "The file (or session or report folder) to describe")->required();
     app->add_flag("--json", opt->json, "Print JSON instead of text");
     app->add_option("--merl-positions", opt->merl_positions, "MERL bin positions: center (default) or edge")
         ->check(CLI::IsMember({"center", "edge"}));

@@ -1,30 +1,34 @@
+// describe.cpp — describe_file: the dispatch by file kind, the describers of the data files
+// (tables, MERL files, images, sample sets and imports) and the text rendering of the facts.
 #include "describe.h"
 
+#include "describe_kinds.h"
 #include "file_kind.h"
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
+#include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/data_formats/sample_set.h>
 #include <brdfkit/render/render_output.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <set>
 #include <sstream>
 
 namespace brdfkit::cli {
-namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 double round_to(double v, int digits) {
     if (!std::isfinite(v) || v == 0) return v;
     const double scale = std::pow(10.0, digits - 1 - int(std::floor(std::log10(std::abs(v)))));
     return std::round(v * scale) / scale;
 }
+
+namespace {
 
 nlohmann::json describe_table(const BrdfTable& t, const std::filesystem::path& file) {
     nlohmann::json j;
@@ -33,9 +37,9 @@ nlohmann::json describe_table(const BrdfTable& t, const std::filesystem::path& f
     const TableGrid& g = t.grid();
     auto axis = [](const TableAxis& a) {
         return nlohmann::json{{"nodes", a.count},
-                              {"max_deg", round_to(a.max_rad * kRadToDeg, 6)},
+                              {"max_deg", round_to(a.max_rad * kDegPerRad, 6)},
                               {"warp", a.warp == AxisWarp::Square ? "square (angle = max*u^2)" : "linear"},
-                              {"first_step_deg", round_to(a.node(1) * kRadToDeg, 4)}};
+                              {"first_step_deg", round_to(a.node(1) * kDegPerRad, 4)}};
     };
     j["grid"] = {{"sigma", axis(g.sigma)}, {"vartheta", axis(g.vartheta)}, {"phi", axis(g.phi)}};
     j["units"] = "1/sr (BRDF, no cosine factor)";
@@ -102,8 +106,8 @@ nlohmann::json describe_hdr(const HdrImage& img, const std::filesystem::path& fi
     if (img.width == 2 * img.height && s.max_x >= 0) {
         const Vec3d d = equirect_direction((s.max_x + 0.5) / img.width, (s.max_y + 0.5) / img.height);
         j["equirect"] = {{"layout", "2:1 lat-long (docs/equirect.md)"},
-                         {"brightest_pixel_elevation_deg", round_to(90 - spherical_theta(d) * kRadToDeg, 4)},
-                         {"brightest_pixel_azimuth_deg", round_to(spherical_phi(d) * kRadToDeg, 4)},
+                         {"brightest_pixel_elevation_deg", round_to(90 - spherical_theta(d) * kDegPerRad, 4)},
+                         {"brightest_pixel_azimuth_deg", round_to(spherical_phi(d) * kDegPerRad, 4)},
                          {"pixel_size_deg", round_to(360.0 / img.width, 4)}};
     }
     // How a brdfkit render was made (spp, seed, scene, threads, ranks, ...), as its EXR records it.
@@ -115,6 +119,8 @@ nlohmann::json describe_hdr(const HdrImage& img, const std::filesystem::path& fi
         }
     return j;
 }
+
+}  // namespace
 
 nlohmann::json describe_samples(const SampleSet& set, const std::filesystem::path& file, const std::string& kind) {
     nlohmann::json j;
@@ -156,46 +162,95 @@ nlohmann::json describe_samples(const SampleSet& set, const std::filesystem::pat
     return j;
 }
 
+namespace {
+
+Result<nlohmann::json> describe_table_file(const std::filesystem::path& file) {
+    auto table = read_brdf_table(file);
+    if (!table) return table.error();
+    return describe_table(*table, file);
+}
+
+Result<nlohmann::json> describe_merl_file(const std::filesystem::path& file, MerlPositions positions) {
+    auto merl = read_merl(file);
+    if (!merl) return merl.error();
+    return describe_merl(*merl, file, positions);
+}
+
+Result<nlohmann::json> describe_hdr_file(const std::filesystem::path& file, double nits_per_unit) {
+    auto img = read_hdr_image(file);
+    if (!img) return img.error();
+    return describe_hdr(*img, file, nits_per_unit);
+}
+
+// A PNG or JPEG (a render's --png, an overlay, a backplate): its size and, decoded to linear
+// light, the luminance the pixels stand for relative to the display's white.
+Result<nlohmann::json> describe_ldr_file(const std::filesystem::path& file) {
+    auto img = read_ldr_image(file);
+    if (!img) return img.error();
+    const LuminanceStats s = luminance_stats(*img);
+    nlohmann::json j;
+    j["file"] = file.string();
+    j["kind"] = lower_extension(file) == "png" ? "PNG image (8-bit sRGB)" : "JPEG image (8-bit sRGB)";
+    j["width"] = img->width;
+    j["height"] = img->height;
+    j["luminance"] = {{"definition", "Rec.709 Y of the sRGB-decoded linear values, display white = 1"},
+                      {"min", round_to(s.min, 5)},
+                      {"max", round_to(s.max, 5)},
+                      {"mean", round_to(s.mean, 5)},
+                      {"median", round_to(s.median, 5)}};
+    return j;
+}
+
+Result<nlohmann::json> describe_sample_file(const std::filesystem::path& file) {
+    SampleReadReport report;
+    auto set = read_sample_set(file, &report);
+    if (!set) return set.error();
+    nlohmann::json j = describe_samples(*set, file, "brdfkit sample set (v1)");
+    if (report.dropped_torn_row) j["torn_last_row_dropped"] = report.torn_row_reason;
+    return j;
+}
+
+Result<nlohmann::json> describe_measured_file(const std::filesystem::path& file) {
+    auto set = read_measured(file);
+    if (!set) return set.error();
+    return describe_samples(*set, file, "measured BRDF data (" + set->metadata.value("source_format", std::string("?")) + ")");
+}
+
+// One line naming the file and what info reads, for a file of no kind it knows.
+Error unrecognised(const std::filesystem::path& file) {
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return Error{ErrorCode::NotFound, file.string() + ": no such file"};
+    if (std::filesystem::is_directory(file, ec))
+        return Error{ErrorCode::Unsupported, file.string() + ": a folder, but neither a capture session (no "
+                                                             "session.json) nor a report folder (no index.html)"};
+    return Error{ErrorCode::Unsupported,
+                 file.string() + ": unrecognised file (expected .bkt, MERL .binary, .exr/.hdr, PNG/JPEG, "
+                                 ".samples.csv, Cornell .brdf, ALTA .alta/.dat, ASTM .astm, a plan, a scene or "
+                                 "lights JSON, a session or report folder, a .bkfilm checkpoint, a batch fit "
+                                 "manifest or a geometry list; docs/formats.md)"};
+}
+
 }  // namespace
 
 Result<nlohmann::json> describe_file(const std::filesystem::path& file, const DescribeOptions& options) {
     switch (sniff_file_kind(file)) {
-        case FileKind::BrdfTable: {
-            auto t = read_brdf_table(file);
-            if (!t) return t.error();
-            return describe_table(*t, file);
-        }
-        case FileKind::Merl: {
-            auto m = read_merl(file);
-            if (!m) return m.error();
-            return describe_merl(*m, file, options.merl_positions);
-        }
-        case FileKind::HdrImage: {
-            auto img = read_hdr_image(file);
-            if (!img) return img.error();
-            return describe_hdr(*img, file, options.nits_per_unit);
-        }
-        case FileKind::SampleSet: {
-            SampleReadReport report;
-            auto set = read_sample_set(file, &report);
-            if (!set) return set.error();
-            nlohmann::json j = describe_samples(*set, file, "brdfkit sample set (v1)");
-            if (report.dropped_torn_row) j["torn_last_row_dropped"] = report.torn_row_reason;
-            return j;
-        }
-        case FileKind::MeasuredData: {
-            auto set = read_measured(file);
-            if (!set) return set.error();
-            return describe_samples(*set, file, "measured BRDF data (" + set->metadata.value("source_format", std::string("?")) + ")");
-        }
+        case FileKind::BrdfTable: return describe_table_file(file);
+        case FileKind::Merl: return describe_merl_file(file, options.merl_positions);
+        case FileKind::HdrImage: return describe_hdr_file(file, options.nits_per_unit);
+        case FileKind::LdrImage: return describe_ldr_file(file);
+        case FileKind::SampleSet: return describe_sample_file(file);
+        case FileKind::MeasuredData: return describe_measured_file(file);
+        case FileKind::Plan: return describe_plan_file(file);
+        case FileKind::Session: return describe_session(file);
+        case FileKind::ReportFolder: return describe_report_folder(file);
+        case FileKind::Scene: return describe_scene_file(file);
+        case FileKind::Lights: return describe_lights_file(file);
+        case FileKind::Film: return describe_film_file(file);
+        case FileKind::FitManifest: return describe_fit_manifest(file);
+        case FileKind::GeometryList: return describe_geometry_list(file);
         case FileKind::Unknown: break;
     }
-    std::error_code ec;
-    if (!std::filesystem::exists(file, ec))
-        return unexpected(ErrorCode::NotFound, file.string() + ": no such file");
-    return unexpected(ErrorCode::Unsupported,
-                      file.string() + ": unrecognised file (expected .bkt, MERL .binary, .exr/.hdr, "
-                                      ".samples.csv, Cornell .brdf, ALTA .alta/.dat or ASTM .astm)");
+    return unrecognised(file);
 }
 
 std::string render_text(const nlohmann::json& facts, int indent) {
@@ -213,6 +268,8 @@ std::string render_text(const nlohmann::json& facts, int indent) {
                     os << " " << f.key() << "=" << (f.value().is_string() ? f.value().get<std::string>() : f.value().dump());
                 os << "\n";
             }
+        } else if (v.is_array() && v.empty()) {
+            os << pad << it.key() << ": (none)\n";
         } else if (v.is_array()) {
             os << pad << it.key() << ": ";
             for (size_t k = 0; k < v.size(); ++k) os << (k ? ", " : "") << (v[k].is_string() ? v[k].get<std::string>() : v[k].dump());
