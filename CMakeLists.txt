@@ -10,7 +10,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(BRDFKIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery)" OFF)
-option(BRDFKIT_WERROR "Treat warnings in brdfkit's own code as errors" ON)
+# Warnings as errors is for CI and developers (scripts/setup.sh turns it on), not for a user's
+# build: a new compiler's new (or false) warning must not break `cmake --build`.
+option(BRDFKIT_WERROR "Treat warnings in brdfkit's own code as errors" OFF)
 # libFuzzer targets (fuzz/, docs/fuzzing.md; clang only): builds core, data_formats and
 # acquisition instrumented for libFuzzer + ASan + UBSan and the fuzzers, nothing else.
 option(BRDFKIT_FUZZ "Build the libFuzzer targets in fuzz/ (clang; skips tests, bench, cli, render, fitting)" OFF)

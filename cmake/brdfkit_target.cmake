@@ -3,8 +3,17 @@
 # No -ffast-math anywhere: radiometric code relies on IEEE NaN/Inf semantics and exact rounding.
 function(brdfkit_warnings target)
   # -Wshadow=local is GCC-only; clang (the fuzz build, fuzz/) has no local-only variant.
+  # -Wno-restrict for GCC 12 only: at -O3 (Release) GCC 12 inlines operator+(const char*,
+  # std::string&&) — "'" + path.string(), "," + fmt(v), ... — into string::insert(0, ...) and
+  # warns that a memcpy "accessing 9223372036854775810 or more bytes at offsets [2,
+  # 9223372036854775807] ... may overlap up to 9223372036854775813 bytes at offset -3": sizes no
+  # string can have (GCC bug 105329, a false positive in libstdc++'s own code). It fires at 14+
+  # ordinary concatenations across data_formats, acquisition, report and the tests, so it is
+  # turned off for that compiler rather than each idiom rewritten; other GCCs and clang (the
+  # fuzz build) keep the warning.
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>
-                         -Wnon-virtual-dtor -Wno-missing-field-initializers)
+                         -Wnon-virtual-dtor -Wno-missing-field-initializers
+                         $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
   if(BRDFKIT_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

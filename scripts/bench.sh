@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench.sh — build (Release-like RelWithDebInfo) and run every benchmark in bench/.
+# bench.sh — build (Release, as scripts/setup.sh does) and run every benchmark in bench/.
 # To regenerate the tables of docs/performance.md and docs/accuracy.md from the benchmarks, use
 # bench/run instead (it builds the same way).
 #   scripts/bench.sh [--benchmark_filter=REGEX] ...   (arguments go to each benchmark binary)

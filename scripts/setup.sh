@@ -5,8 +5,9 @@
 #
 #   scripts/setup.sh [--build-dir DIR] [--asan] [--no-build]
 #
-# --asan builds with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery) into
-# build-asan/ unless --build-dir says otherwise.
+# The default build is Release (-O3) in build/; --asan builds with AddressSanitizer +
+# UndefinedBehaviorSanitizer (no recovery, RelWithDebInfo) into build-asan/ unless
+# --build-dir says otherwise. Both treat warnings as errors (BRDFKIT_WERROR=ON).
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -54,8 +55,15 @@ fi
 
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
-if [ ! -f "$build_dir/build.ninja" ]; then
-  cmake -S "$repo" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DBRDFKIT_SANITIZE="$sanitize" "${launcher[@]}"
+# Always configure (cheap when nothing changed): a build folder made by an older setup.sh, or by
+# hand, picks up the settings below instead of keeping its cached build type and flags.
+# Warnings are errors here (CI and developers); a plain user's `cmake` build leaves them warnings.
+if [ "$sanitize" = ON ]; then
+  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo)
+else
+  # Release (-O3), as a user builds it, so CI sees the warnings that only -O3 raises.
+  config=(-DCMAKE_BUILD_TYPE=Release)
 fi
+cmake -S "$repo" -B "$build_dir" -G Ninja "${config[@]}" -DBRDFKIT_WERROR=ON \
+  -DBRDFKIT_SANITIZE="$sanitize" "${launcher[@]}" >/dev/null
 cmake --build "$build_dir" -j2

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # test.sh — install what is missing, build, and run the whole test suite through CTest.
-#   scripts/test.sh           RelWithDebInfo build in build/
+#   scripts/test.sh           Release build in build/
 #   scripts/test.sh --asan    AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/
 # Extra arguments after -- go to ctest (e.g. scripts/test.sh -- -L unit).
 set -euo pipefail

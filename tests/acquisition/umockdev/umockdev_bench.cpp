@@ -124,9 +124,11 @@ gboolean on_handle_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpoint
 }  // namespace
 
 std::vector<uint8_t> usb_descriptor_blob(const UsbDescriptors& d) {
-    std::vector<uint8_t> v;
     // Device descriptor (USB 2.0 §9.6.1); strings 1 manufacturer, 2 product, 3 serial.
-    v.insert(v.end(), {18, 0x01});
+    // Its first two bytes initialise the vector: v.insert(v.end(), {18, 0x01}) into the empty
+    // vector makes GCC 12 at -O3 warn a false -Wstringop-overflow (moving the zero old
+    // elements, "writing 1 or more bytes into a region of size 0").
+    std::vector<uint8_t> v{18, 0x01};
     put16(v, 0x0200);
     v.insert(v.end(), {d.device_class, d.device_subclass, d.device_protocol, 64});
     put16(v, d.vendor_id);
