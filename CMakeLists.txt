@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
+option(BRDFKIT_BENCH "Build the benchmarks in bench/ (Google Benchmark; not part of CTest)" ON)
 option(BRDFKIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer (no recovery)" OFF)
 # Warnings as errors is for CI and developers (scripts/setup.sh turns it on), not for a user's
 # build: a new compiler's new (or false) warning must not break `cmake --build`.
@@ -55,5 +56,7 @@ else()
   add_subdirectory(report)
   add_subdirectory(cli)
   add_subdirectory(tests)
-  add_subdirectory(bench)
+  if(BRDFKIT_BENCH)
+    add_subdirectory(bench)
+  endif()
 endif()

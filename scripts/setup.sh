@@ -6,7 +6,7 @@
 #   scripts/setup.sh [--build-dir DIR] [--asan] [--no-build]
 #
 # The default build is Release (-O3) in build/; --asan builds with AddressSanitizer +
-# UndefinedBehaviorSanitizer (no recovery, RelWithDebInfo) into build-asan/ unless
+# UndefinedBehaviorSanitizer (no recovery, -O1 -g, no benchmarks) into build-asan/ unless
 # --build-dir says otherwise. Both treat warnings as errors (BRDFKIT_WERROR=ON).
 set -euo pipefail
 
@@ -59,10 +59,13 @@ command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -
 # hand, picks up the settings below instead of keeping its cached build type and flags.
 # Warnings are errors here (CI and developers); a plain user's `cmake` build leaves them warnings.
 if [ "$sanitize" = ON ]; then
-  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo)
+  # The sanitizer tree only has to build and run the tests: no benchmarks; -O1 -g as the
+  # sanitizers' documentation advises (readable reports, faster to compile than -O2/-O3).
+  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g -DNDEBUG"
+          "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g -DNDEBUG" -DBRDFKIT_BENCH=OFF)
 else
   # Release (-O3), as a user builds it, so CI sees the warnings that only -O3 raises.
-  config=(-DCMAKE_BUILD_TYPE=Release)
+  config=(-DCMAKE_BUILD_TYPE=Release -DBRDFKIT_BENCH=ON)
 fi
 cmake -S "$repo" -B "$build_dir" -G Ninja "${config[@]}" -DBRDFKIT_WERROR=ON \
   -DBRDFKIT_SANITIZE="$sanitize" "${launcher[@]}" >/dev/null

@@ -97,3 +97,33 @@ if(Python3_Interpreter_FOUND)
                                      --root "${CMAKE_SOURCE_DIR}" includes libraries citations)
   set_tests_properties(layout_check PROPERTIES LABELS unit)
 endif()
+
+# ---- slow tests that the sanitizer stage still runs -------------------------------------------
+# Tests named *Slow* (label `slow`) run once, in the Release build (CI stage 1). The sanitizer
+# stage (.ci/run stage 3: ctest -L '^(unit|sanitize)$') skips them, except the ones listed here:
+# they guard memory-sensitive code (parsers, journal/film/checkpoint I/O, device protocols) in
+# ways the unit tests do not, so they get the labels `slow` and `sanitize`. Long statistical
+# renders, fits and classifications stay out: under ASan they only cost time. docs/ci.md.
+set(BRDFKIT_SANITIZE_SLOW_TESTS
+    # 20 SIGKILLs (under ASan) at random moments of a journaled capture, every fifth followed by
+    # tearing the journal's last row, then resumes: the torn-row recovery and append path of the
+    # journal reader/writer, which the 20-kill unit test (no torn rows) does not reach.
+    "CaptureCliSlow.SigkillAtFiftyRandomMomentsWithTornRowsThenResumeEqualsTheUninterruptedRun")
+# The discovered tests are only defined when CTest runs (gtest_discover_tests), so the labels
+# are set by a CTest include file that runs after them (as for the umockdev tests above).
+set(_brdfkit_sanitize_labels "${CMAKE_CURRENT_BINARY_DIR}/sanitize_labels.cmake")
+file(WRITE "${_brdfkit_sanitize_labels}"
+     "set(_names \"${BRDFKIT_SANITIZE_SLOW_TESTS}\")\n"
+     "file(GLOB _files \"${CMAKE_CURRENT_BINARY_DIR}/*_tests.cmake\")\n"
+     "foreach(_f IN LISTS _files)\n"
+     "  file(STRINGS \"\${_f}\" _lines REGEX \"^add_test\\\\(\")\n"
+     "  foreach(_l IN LISTS _lines)\n"
+     "    if(_l MATCHES \"^add_test\\\\(\\\\[=\\\\[([^]]+)\\\\]=\\\\]\")\n"
+     "      list(FIND _names \"\${CMAKE_MATCH_1}\" _at)\n"  # no IN_LIST: CTest sets no policies
+     "      if(_at GREATER -1)\n"
+     "        set_tests_properties(\"\${CMAKE_MATCH_1}\" PROPERTIES LABELS \"slow;sanitize\")\n"
+     "      endif()\n"
+     "    endif()\n"
+     "  endforeach()\n"
+     "endforeach()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_brdfkit_sanitize_labels}")

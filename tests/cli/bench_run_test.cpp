@@ -57,7 +57,8 @@ void expect_docs_unchanged(const fs::path& docs) {
 
 TEST(BenchRun, QuickLookupJobRewritesOnlyItsBlock) {
     const fs::path bench = build_dir() / "bench" / "lookup_bench";
-    if (!fs::exists(bench)) GTEST_SKIP() << bench << " is not built (Google Benchmark missing?)";
+    if (!fs::exists(bench))
+        GTEST_SKIP() << bench << " is not built (Google Benchmark missing, or BRDFKIT_BENCH=OFF as in build-asan/)";
     test::TempDir dir;
     const fs::path docs = copy_docs(dir);
     const RunResult r = run_bench_run(dir, "--quick --only lookup --no-build --build-dir " + quoted(build_dir()) +
