@@ -68,7 +68,7 @@ std::vector<size_t> usable_samples(const SampleSet& set, std::vector<std::string
 
 // Geometry coverage: warn when the set cannot determine an isotropic BRDF.
 void coverage_warnings(const FitSamples& s, std::vector<std::string>& warnings) {
-    double max_out_of_plane = 0, max_sigma = 0, min_sigma = kPi, max_theta_o = 0;
+    double max_out_of_plane = 0, max_sigma = 0, min_sigma = kPi;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
     for (size_t i = 0; i < s.size(); ++i) {
@@ -76,7 +76,6 @@ void coverage_warnings(const FitSamples& s, std::vector<std::string>& warnings) 
         max_out_of_plane = std::max(max_out_of_plane, std::abs(std::sin(c.vartheta) * std::sin(c.phi)));
         max_sigma = std::max(max_sigma, c.sigma);
         min_sigma = std::min(min_sigma, c.sigma);
-        max_theta_o = std::max(max_theta_o, std::acos(std::clamp(s.wo[i].z, -1.0, 1.0)));
         const Eigen::Vector3d p(c.sigma / (kPi / 2), std::sqrt(c.vartheta / kPi), c.phi / kPi);
         mean += p;
         second += p * p.transpose();
@@ -101,7 +100,6 @@ void coverage_warnings(const FitSamples& s, std::vector<std::string>& warnings) 
     if (max_sigma < 75 * kDeg)
         warnings.push_back("no samples beyond sigma = " + std::to_string(max_sigma / kDeg) +
                            " deg: the table there is the analytic prior's extrapolation");
-    (void)max_theta_o;
 }
 
 double pooled_rmse(const std::vector<double>& sum_sq, const std::vector<size_t>& count) {
@@ -292,7 +290,7 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     rep.prior = prior->to_json();
     rep.seconds_stage1 = seconds_since(t);
 
-    // Stage 2, optionally coarse to fine.
+    // Stage 2.
     t = Clock::now();
     std::vector<std::string> band_names = rep.bands;
     std::vector<TableBand> tbands;
@@ -301,19 +299,6 @@ Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
     to.threads = o.threads;
     to.progress = o.progress;
     to.band_names = band_names;
-    std::optional<BrdfTable> coarse;
-    if (o.coarse_to_fine) {
-        TableFitOptions co = to;
-        co.grid = o.coarse_grid;
-        co.max_iterations = o.coarse_iterations;
-        co.initial = nullptr;
-        auto cv = fit_table_values(tr, *prior, co, nullptr);
-        if (!cv) return cv.error();
-        auto ct = BrdfTable::create(co.grid, tbands, std::move(*cv));
-        if (!ct) return ct.error();
-        coarse = std::move(*ct);
-        to.initial = &*coarse;
-    }
     auto values = fit_table_values(tr, *prior, to, &rep.stage2);
     if (!values) return values.error();
     if (o.max_albedo > 0) {

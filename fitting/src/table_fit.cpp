@@ -211,16 +211,11 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
     // Prior at every unknown, and the starting point.
     std::vector<double> prior_log(nu);
     std::vector<double> pv(size_t(prior.bands()));
-    std::vector<float> init_v(o.initial ? size_t(o.initial->band_count()) : 0);
     x.assign(nu, 0.0);
     for (size_t k = 0; k < nu; ++k) {
         prior.eval(st.unknown_coords[k], std::span<double>(pv));
         prior_log[k] = std::clamp(std::log(std::max(pv[size_t(band)], kMinF)), lo, hi);
         x[k] = prior_log[k];
-        if (o.initial) {
-            o.initial->eval(st.unknown_coords[k], std::span<float>(init_v));
-            x[k] = std::clamp(std::log(std::max(double(init_v[size_t(band)]), kMinF)), lo, hi);
-        }
     }
 
     // Cost objects are built once and shared by every pass (the problems do not own them).
@@ -383,7 +378,6 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
         return bad("grid " + g.to_string() + " has more than 2^21 nodes per band; fit a smaller grid");
     if (prior.bands() != s.bands) return bad("the prior has " + std::to_string(prior.bands()) + " bands, the samples " +
                                              std::to_string(s.bands));
-    if (o.initial && o.initial->band_count() != s.bands) return bad("the initial table has another band count");
     if (!(o.smoothness >= 0) || !(o.prior_sigma_data > 0) || !(o.prior_sigma_empty > 0) || !(o.reciprocity_sigma >= 0))
         return bad("smoothness must be >= 0, prior sigmas > 0, reciprocity_sigma >= 0");
     if (!(o.smoothness_reference_samples >= 0)) return bad("smoothness_reference_samples must be >= 0");

@@ -47,12 +47,6 @@ struct FitOptions {
     uint64_t seed = 1;                // held-out split and stage-1 validation split
     AnalyticFitOptions analytic;      // stage 1
     TableFitOptions table;            // stage 2 (grid, smoothness, solver effort)
-    // Coarse-to-fine: solve this grid first and start `table.grid` from its result. No preset
-    // does any more: the plain least-squares pass converges from the prior in ~6 Gauss–Newton
-    // steps, so the coarse solve only added time.
-    bool coarse_to_fine = false;
-    TableGrid coarse_grid = table_grid_preset_balanced();
-    int coarse_iterations = 15;
     // Energy bound: σ slices whose directional albedo exceeds this are scaled down to it after
     // stage 2 (enforce_energy_bound in table_metrics.h explains why); 0 disables it.
     double max_albedo = 1.0;

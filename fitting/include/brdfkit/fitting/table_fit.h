@@ -84,7 +84,6 @@ struct TableFitOptions {
     double function_tolerance = 1e-6;
     int threads = 2;
     ProgressCallback progress;                    // per solver iteration; called under a lock
-    const BrdfTable* initial = nullptr;           // start here (e.g. a coarser fit) instead of the prior
     std::vector<std::string> band_names;          // for progress and the report; default b0, b1, ...
 };
 
@@ -109,7 +108,7 @@ struct TableFitReport {
 
 // Node values (1/sr) in BrdfTable order [σ][ϑ][φ][band], ready for BrdfTable::create.
 // Errors: InvalidArgument (options out of range, prior/sample band counts disagree, a grid
-// beyond data_formats' caps, `initial` of another band count).
+// beyond data_formats' caps).
 [[nodiscard]] Result<std::vector<float>> fit_table_values(const FitSamples& train, const AnalyticPrior& prior,
                                                           const TableFitOptions& options,
                                                           TableFitReport* report = nullptr);
