@@ -2,17 +2,16 @@
 // (analytic_fit.h).
 #include <brdfkit/fitting/analytic_fit.h>
 
-#include "stats.h"
-
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/statistics.h>
 
 #include "ceres_util.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -21,7 +20,6 @@ namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("fitting");
-constexpr double kPi = std::numbers::pi;
 constexpr double kMinCos = 1e-4;
 constexpr double kMinAlpha = 1e-4, kMaxAlpha = 1.0;
 constexpr double kMinEta = 1.01, kMaxEta = 10.0;
@@ -186,8 +184,6 @@ double rms_error(const FitSamples& s, std::span<const size_t> idx, const std::ve
         }
     return n ? std::sqrt(sum / double(n)) : 0;
 }
-
-using internal::quantile;
 
 // ks for a new lobe so its peak (D = 1/(πα²), V ≈ 1/4, F ≈ F(0) ≈ 0.04) reaches `peak` 1/sr.
 double ks_for_peak(double peak, double alpha) {

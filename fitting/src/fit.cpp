@@ -1,10 +1,10 @@
 // fit.cpp — the fit pipeline, presets and the report (fit.h).
 #include <brdfkit/fitting/fit.h>
 
-#include "stats.h"
-
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/fitting/fit_samples.h>
 #include <brdfkit/fitting/table_metrics.h>
 
@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <numeric>
 #include <random>
 
@@ -23,14 +22,10 @@ namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("fitting");
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 constexpr size_t kMinSamples = 20;
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-using internal::quantile;
 
 Result<void> check_samples(const SampleSet& set) {
     const size_t nb = set.bands.size();
@@ -87,18 +82,18 @@ void coverage_warnings(const FitSamples& s, std::vector<std::string>& warnings) 
     const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
     if (max_out_of_plane < 1e-3) {
         warnings.push_back("near-degenerate sample set: every sample lies in the plane of incidence (largest "
-                           "out-of-plane angle " + std::to_string(std::asin(std::min(1.0, max_out_of_plane)) / kDeg) +
+                           "out-of-plane angle " + std::to_string(std::asin(std::min(1.0, max_out_of_plane)) / kRadPerDeg) +
                            " deg); away from that plane the table is the analytic prior's extrapolation");
     } else if (ev[2] > 0 && ev[0] < 1e-6 * ev[2]) {
         warnings.push_back("near-degenerate sample set: the samples lie on one surface in (sigma, vartheta, phi) "
                            "(covariance eigenvalues " + std::to_string(ev[0]) + " vs " + std::to_string(ev[2]) +
                            "); the table off it is the analytic prior's extrapolation");
     }
-    if (max_sigma - min_sigma < 1 * kDeg)
-        warnings.push_back("every sample has the same incidence angle (sigma " + std::to_string(min_sigma / kDeg) +
+    if (max_sigma - min_sigma < 1 * kRadPerDeg)
+        warnings.push_back("every sample has the same incidence angle (sigma " + std::to_string(min_sigma / kRadPerDeg) +
                            " deg); other incidences are the prior's extrapolation");
-    if (max_sigma < 75 * kDeg)
-        warnings.push_back("no samples beyond sigma = " + std::to_string(max_sigma / kDeg) +
+    if (max_sigma < 75 * kRadPerDeg)
+        warnings.push_back("no samples beyond sigma = " + std::to_string(max_sigma / kRadPerDeg) +
                            " deg: the table there is the analytic prior's extrapolation");
 }
 

@@ -1,21 +1,17 @@
 // fit_samples.cpp — log-compressed samples for the fits (fit_samples.h).
 #include <brdfkit/fitting/fit_samples.h>
 
-#include "stats.h"
-
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/statistics.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
 constexpr size_t kMinNegativeValues = 5;  // fewer do not estimate a spread
-
-using internal::quantile;
 
 }  // namespace
 
@@ -88,8 +84,8 @@ FitSamples prepare_fit_samples(const SampleSet& set, std::span<const size_t> ind
     out.weight.reserve(indices.size() * size_t(nb));
     for (size_t i : indices) {
         const Sample& s = set.samples[i];
-        const Vec3d wi = spherical_direction(s.theta_i_deg * kDeg, s.phi_i_deg * kDeg);
-        const Vec3d wo = spherical_direction(s.theta_o_deg * kDeg, s.phi_o_deg * kDeg);
+        const Vec3d wi = spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg);
+        const Vec3d wo = spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg);
         SpecularCoordsd c = to_specular(wi, wo);
         c.phi = fold_phi(c.phi);
         out.coords.push_back(c);

@@ -1,18 +1,15 @@
 // hue_travel.cpp — in-plane colour paths of measured samples and models (hue_travel.h).
 #include <brdfkit/fitting/hue_travel.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <sstream>
 
 namespace brdfkit {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 
 // Hue difference folded into (−180°, 180°].
 double wrap_deg(double d) {
@@ -24,7 +21,7 @@ double wrap_deg(double d) {
 }  // namespace
 
 double HuePathPoint::chroma() const { return std::hypot(lab.a, lab.b); }
-double HuePathPoint::hue_deg() const { return std::atan2(lab.b, lab.a) / kDeg; }
+double HuePathPoint::hue_deg() const { return std::atan2(lab.b, lab.a) / kRadPerDeg; }
 
 std::string HuePathPoint::to_string() const {
     std::ostringstream s;
@@ -36,11 +33,11 @@ std::string HuePathPoint::to_string() const {
 std::vector<HuePathPoint> measured_hue_path(const SampleSet& set, const BandColor& color, double sigma_deg,
                                             double tolerance_deg) {
     std::vector<HuePathPoint> out;
-    const double max_out = std::sin(tolerance_deg * kDeg);
+    const double max_out = std::sin(tolerance_deg * kRadPerDeg);
     for (size_t i = 0; i < set.samples.size(); ++i) {
         const Sample& s = set.samples[i];
         if (!(std::abs(s.sigma_deg - sigma_deg) <= tolerance_deg)) continue;
-        const double v = s.vartheta_deg * kDeg, p = s.phi_deg * kDeg;
+        const double v = s.vartheta_deg * kRadPerDeg, p = s.phi_deg * kRadPerDeg;
         // The out-of-plane component of ωo in the (r, t1, t2) basis is sin ϑ sin φ.
         if (!(std::abs(std::sin(v) * std::sin(p)) <= max_out)) continue;
         if (s.f.size() != set.bands.size()) continue;
@@ -77,7 +74,7 @@ std::vector<HuePathPoint> model_hue_path(const BandEvaluator& eval, int bands, c
         HuePathPoint h;
         h.sigma_deg = r.sigma_deg;
         h.aspecular_deg = r.aspecular_deg;
-        eval(aspecular_coords(r.sigma_deg * kDeg, r.aspecular_deg * kDeg), std::span<double>(f));
+        eval(aspecular_coords(r.sigma_deg * kRadPerDeg, r.aspecular_deg * kRadPerDeg), std::span<double>(f));
         h.lab = color.lab(std::span<const double>(f));
         out.push_back(h);
     }

@@ -1,19 +1,17 @@
 // synthetic_samples.cpp — noisy samples of an analytic BRDF (synthetic_samples.h).
 #include <brdfkit/fitting/synthetic_samples.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/vec.h>
 
 #include <cmath>
-#include <numbers>
 #include <random>
 #include <sstream>
 
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 constexpr int64_t kMaxSyntheticSamples = 10'000'000;
 
 Result<void> check_options(const SyntheticSampleOptions& o) {
@@ -41,11 +39,11 @@ bool make_sample(const AnalyticBrdf& truth, const SpecularCoordsd& c, const Synt
                  std::mt19937_64& rng, Sample& s) {
     const DirectionPair<double> d = from_specular(c);
     const double theta_o = spherical_theta(d.wo);
-    if (!(theta_o <= o.max_theta_o_deg * kDeg) || d.wo.z <= 0) return false;
-    s.theta_i_deg = spherical_theta(d.wi) / kDeg;
-    s.phi_i_deg = spherical_phi(d.wi) / kDeg;
-    s.theta_o_deg = theta_o / kDeg;
-    s.phi_o_deg = spherical_phi(d.wo) / kDeg;
+    if (!(theta_o <= o.max_theta_o_deg * kRadPerDeg) || d.wo.z <= 0) return false;
+    s.theta_i_deg = spherical_theta(d.wi) / kRadPerDeg;
+    s.phi_i_deg = spherical_phi(d.wi) / kRadPerDeg;
+    s.theta_o_deg = theta_o / kRadPerDeg;
+    s.phi_o_deg = spherical_phi(d.wo) / kRadPerDeg;
     fill_specular_coords(s);
     const Rgb f = truth.eval(d.wi, d.wo);
     std::normal_distribution<double> normal(0.0, 1.0);
@@ -76,7 +74,7 @@ Result<SampleSet> synthesize_samples(const AnalyticBrdf& truth, const SyntheticS
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     SampleSet set;
     set.bands = {Band{"r", 0}, Band{"g", 0}, Band{"b", 0}};
-    const double max_sigma = o.max_sigma_deg * kDeg;
+    const double max_sigma = o.max_sigma_deg * kRadPerDeg;
     auto phi_of = [&](double phi) { return o.in_plane_only ? (std::cos(phi) >= 0 ? 0.0 : kPi) : phi; };
     Sample s;
     if (o.layout == SampleLayout::Uniform) {

@@ -1,6 +1,7 @@
 // table_fit.cpp — stage 2: log f per node and band with Ceres (table_fit.h).
 #include <brdfkit/fitting/table_fit.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/fitting/table_metrics.h>
@@ -13,7 +14,6 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <numbers>
 #include <thread>
 #include <unordered_set>
 
@@ -23,7 +23,6 @@ namespace {
 constexpr Logger kLog("fitting");
 constexpr double kMinF = 1e-9, kMaxF = 1e7;
 constexpr int64_t kMaxFitNodes = int64_t(1) << 21;  // unknowns per band (keys of the dedupe set)
-constexpr double kPi = std::numbers::pi;
 
 // Node → unknown: nodes on σ = 0 and on ϑ = 0 share one unknown across φ (docs/design.md: an
 // isotropic f cannot depend on φ there). Representative node: the one with iφ = 0.

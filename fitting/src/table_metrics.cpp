@@ -2,21 +2,16 @@
 // (table_metrics.h).
 #include <brdfkit/fitting/table_metrics.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/core/vec.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <random>
 
 namespace brdfkit {
-namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
-
-}  // namespace
 
 TableCorners table_corners(const TableGrid& g, const SpecularCoordsd& c) {
     // The same arithmetic as BrdfTable::eval (brdf_table.cpp), which tests compare bit for bit.
@@ -73,7 +68,7 @@ AlbedoMax table_max_albedo(const BrdfTable& table, int subdivisions) {
     sigmas_deg.push_back(89);
     for (double sd : sigmas_deg)
         for (int b = 0; b < table.band_count(); ++b) {
-            const double a = table_directional_albedo(table, sd * kDeg, b, subdivisions);
+            const double a = table_directional_albedo(table, sd * kRadPerDeg, b, subdivisions);
             if (a > best.albedo) best = {a, sd, b};
         }
     return best;
@@ -84,8 +79,8 @@ EnergyBound enforce_energy_bound(const TableGrid& g, const std::vector<TableBand
     EnergyBound out;
     const int nb = int(bands.size());
     std::vector<double> sigmas;
-    for (int s = 0; s <= 85; s += 5) sigmas.push_back(s * kDeg);
-    sigmas.push_back(89 * kDeg);
+    for (int s = 0; s <= 85; s += 5) sigmas.push_back(s * kRadPerDeg);
+    sigmas.push_back(89 * kRadPerDeg);
     for (int i = 0; i < g.sigma.count; ++i) sigmas.push_back(std::min(g.sigma.node(i), kPi / 2));
     const int64_t slice = int64_t(g.vartheta.count) * g.phi.count;
     std::vector<bool> touched(size_t(g.sigma.count) * size_t(nb), false);
@@ -117,7 +112,7 @@ EnergyBound enforce_energy_bound(const TableGrid& g, const std::vector<TableBand
                 if (!touched[size_t(i) * size_t(nb) + size_t(b)]) ++out.slices;
                 touched[size_t(i) * size_t(nb) + size_t(b)] = true;
                 out.min_factor = std::min(out.min_factor, f);
-                out.from_sigma_deg = std::min(out.from_sigma_deg, g.sigma.node(i) / kDeg);
+                out.from_sigma_deg = std::min(out.from_sigma_deg, g.sigma.node(i) / kRadPerDeg);
             }
     }
     return out;
@@ -130,7 +125,7 @@ ReciprocityError table_reciprocity_error(const BrdfTable& table, int pairs, uint
     for (int b = 0; b < nb; ++b) floor[size_t(b)] = std::max(1e-3 * table.stats(b).mean, 1e-12);
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> uni(0.0, 1.0);
-    const double cos_max = std::cos(80 * kDeg);
+    const double cos_max = std::cos(80 * kRadPerDeg);
     auto direction = [&] {
         const double z = cos_max + (1 - cos_max) * uni(rng);
         return spherical_direction(std::acos(z), 2 * kPi * uni(rng));
@@ -149,10 +144,9 @@ ReciprocityError table_reciprocity_error(const BrdfTable& table, int pairs, uint
     }
     ReciprocityError out;
     if (err.empty()) return out;
-    std::sort(err.begin(), err.end());
-    out.median = err[err.size() / 2];
-    out.p95 = err[std::min(err.size() - 1, size_t(0.95 * double(err.size())))];
-    out.max = err.back();
+    out.max = *std::max_element(err.begin(), err.end());
+    out.median = upper_median(err);
+    out.p95 = quantile(std::move(err), 0.95);
     return out;
 }
 
@@ -218,7 +212,7 @@ const char* BandColor::observer_note() const {
 std::vector<MultiAngleGeometry> multi_angle_geometries() {
     std::vector<MultiAngleGeometry> out;
     for (int as : {-15, 15, 25, 45, 75, 110})
-        out.push_back({"45as" + std::to_string(as), aspecular_coords(45 * kDeg, as * kDeg)});
+        out.push_back({"45as" + std::to_string(as), aspecular_coords(45 * kRadPerDeg, as * kRadPerDeg)});
     return out;
 }
 
