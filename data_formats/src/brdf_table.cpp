@@ -128,6 +128,23 @@ double TableAxis::continuous_index(double angle) const {
     return u * double(count - 1);
 }
 
+TableCorners TableGrid::corners(const SpecularCoordsd& c) const {
+    const double fs = sigma.continuous_index(c.sigma);
+    const double fv = vartheta.continuous_index(c.vartheta);
+    const double fp = phi.continuous_index(fold_phi(c.phi));
+    const int is = std::min(int(fs), sigma.count - 2);
+    const int iv = std::min(int(fv), vartheta.count - 2);
+    const int ip = std::min(int(fp), phi.count - 2);
+    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    TableCorners out;
+    for (int corner = 0; corner < 8; ++corner) {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        out.weight[size_t(corner)] = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+        out.node[size_t(corner)] = node_id(is + ds, iv + dv, ip + dp);
+    }
+    return out;
+}
+
 std::string TableGrid::to_string() const {
     std::string s = std::to_string(sigma.count) + "x" + std::to_string(vartheta.count) + "x" +
                     std::to_string(phi.count);
@@ -198,20 +215,13 @@ Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands
 
 void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
     BRDFKIT_CHECK(int(out.size()) == band_count());
-    const double fs = grid_.sigma.continuous_index(c.sigma);
-    const double fv = grid_.vartheta.continuous_index(c.vartheta);
-    const double fp = grid_.phi.continuous_index(fold_phi(c.phi));
-    const int is = std::min(int(fs), grid_.sigma.count - 2);
-    const int iv = std::min(int(fv), grid_.vartheta.count - 2);
-    const int ip = std::min(int(fp), grid_.phi.count - 2);
-    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    const TableCorners corners = grid_.corners(c);
     const int nb = band_count();
     for (int b = 0; b < nb; ++b) out[size_t(b)] = 0;
-    for (int corner = 0; corner < 8; ++corner) {
-        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
-        const double w = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+    for (size_t k = 0; k < corners.node.size(); ++k) {
+        const double w = corners.weight[k];
         if (w == 0) continue;
-        const float* v = values_.data() + index(is + ds, iv + dv, ip + dp, 0);
+        const float* v = values_.data() + corners.node[k] * nb;
         for (int b = 0; b < nb; ++b) out[size_t(b)] += float(w * v[b]);
     }
 }

@@ -37,8 +37,8 @@ Unknowns tie_nodes(const TableGrid& g) {
     for (int is = 0; is < g.sigma.count; ++is)
         for (int iv = 0; iv < g.vartheta.count; ++iv)
             for (int ip = 0; ip < g.phi.count; ++ip) {
-                const int64_t n = table_node_id(g, is, iv, ip);
-                const int64_t rep = (is == 0 || iv == 0) ? table_node_id(g, is, iv, 0) : n;
+                const int64_t n = g.node_id(is, iv, ip);
+                const int64_t rep = (is == 0 || iv == 0) ? g.node_id(is, iv, 0) : n;
                 if (u.of_node[size_t(rep)] < 0) {
                     u.of_node[size_t(rep)] = int(u.rep_node.size());
                     u.rep_node.push_back(rep);
@@ -107,7 +107,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     st.sample_corners.resize(s.size());
     std::vector<double> own(nu, 0.0);
     for (size_t i = 0; i < s.size(); ++i) {
-        const TableCorners c = table_corners(g, s.coords[i]);
+        const TableCorners c = g.corners(s.coords[i]);
         Merged m;
         for (int k = 0; k < 8; ++k) {
             if (c.weight[size_t(k)] == 0) continue;
@@ -135,7 +135,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
                     int jp = ip + dp;
                     if (jp < 0) jp = 1;
                     if (jp > g.phi.count - 1) jp = g.phi.count - 2;
-                    d += own[size_t(st.unknowns.of_node[size_t(table_node_id(g, js, jv, jp))])];
+                    d += own[size_t(st.unknowns.of_node[size_t(g.node_id(js, jv, jp))])];
                 }
         st.density[k] = d;
     }
@@ -158,7 +158,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
                     auto unknown_at = [&](int offset) {
                         int j[3] = {idx[0], idx[1], idx[2]};
                         j[axis] += offset;
-                        return st.unknowns.of_node[size_t(table_node_id(g, j[0], j[1], j[2]))];
+                        return st.unknowns.of_node[size_t(g.node_id(j[0], j[1], j[2]))];
                     };
                     const int i = idx[axis];
                     if (i > 0 && i < n[axis] - 1) {
@@ -185,7 +185,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
             const DirectionPair<double> d = from_specular(c);
             if (d.wo.z < cos_max || d.wi.z < cos_max) continue;
             SpecularCoordsd rc = to_specular(d.wo, d.wi);
-            const TableCorners cr = table_corners(g, rc);
+            const TableCorners cr = g.corners(rc);
             Merged m;
             m.add(int(k), 1, 0);
             for (int j = 0; j < 8; ++j)

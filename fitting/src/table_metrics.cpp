@@ -1,5 +1,4 @@
-// table_metrics.cpp — interpolation weights, albedo, reciprocity and colour of a BrdfTable
-// (table_metrics.h).
+// table_metrics.cpp — albedo, reciprocity and colour of a BrdfTable (table_metrics.h).
 #include <brdfkit/fitting/table_metrics.h>
 
 #include <brdfkit/core/angles.h>
@@ -12,24 +11,6 @@
 #include <random>
 
 namespace brdfkit {
-
-TableCorners table_corners(const TableGrid& g, const SpecularCoordsd& c) {
-    // The same arithmetic as BrdfTable::eval (brdf_table.cpp), which tests compare bit for bit.
-    const double fs = g.sigma.continuous_index(c.sigma);
-    const double fv = g.vartheta.continuous_index(c.vartheta);
-    const double fp = g.phi.continuous_index(fold_phi(c.phi));
-    const int is = std::min(int(fs), g.sigma.count - 2);
-    const int iv = std::min(int(fv), g.vartheta.count - 2);
-    const int ip = std::min(int(fp), g.phi.count - 2);
-    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
-    TableCorners out;
-    for (int corner = 0; corner < 8; ++corner) {
-        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
-        out.weight[size_t(corner)] = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
-        out.node[size_t(corner)] = table_node_id(g, is + ds, iv + dv, ip + dp);
-    }
-    return out;
-}
 
 double table_directional_albedo(const BrdfTable& table, double sigma, int band, int subdivisions, bool cosine_weighted) {
     BRDFKIT_CHECK(band >= 0 && band < table.band_count());

@@ -74,6 +74,32 @@ TEST(BrdfTable, InterpolatesTrilinearFunctionsExactly) {
     }
 }
 
+// The corners eval() interpolates between are the ones TableGrid::corners lists (what the
+// fitter's residuals use): their weighted sum is eval's value and the weights sum to 1.
+TEST(TableCorners, ReproduceBrdfTableEval) {
+    auto grid = parse_table_grid("fast");
+    ASSERT_TRUE(grid);
+    std::vector<float> v(size_t(grid->node_count()) * 2);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (float& x : v) x = float(u(rng));
+    auto table = BrdfTable::create(*grid, {{"a", 0}, {"b", 0}}, v);
+    ASSERT_TRUE(table);
+    for (int n = 0; n < 5000; ++n) {
+        // Include points beyond the axes' ends (clamped) and negative φ (folded).
+        const SpecularCoordsd c{1.7 * u(rng), 3.3 * u(rng), 7 * (u(rng) - 0.5)};
+        const TableCorners k = grid->corners(c);
+        double sum_w = 0;
+        for (int band = 0; band < 2; ++band) {
+            double f = 0;
+            for (int j = 0; j < 8; ++j) f += k.weight[size_t(j)] * table->values()[size_t(k.node[size_t(j)] * 2 + band)];
+            EXPECT_NEAR(f, table->eval(c, band), 2e-6);
+        }
+        for (double x : k.weight) sum_w += x;
+        EXPECT_NEAR(sum_w, 1, 1e-12);
+    }
+}
+
 TEST(BrdfTable, FoldsPhiByIsotropy) {
     const BrdfTable t = linear_table(small_grid());
     EXPECT_FLOAT_EQ(t.eval({0.3, 0.7, -1.2}, 0), t.eval({0.3, 0.7, 1.2}, 0));

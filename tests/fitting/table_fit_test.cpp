@@ -1,5 +1,5 @@
-// Tests of fitting/table_fit.h and table_metrics.h: the residuals' Jacobians, the interpolation
-// weights against BrdfTable::eval, φ-constant singular lines, albedo integration, and stability.
+// Tests of fitting/table_fit.h and table_metrics.h: the residuals' Jacobians, φ-constant
+// singular lines, albedo integration, and stability.
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/fitting/analytic_fit.h>
@@ -22,30 +22,6 @@ TEST(TableFitCosts, HandWrittenJacobiansPassGradientChecker) {
     // Forward numeric differences are good to ~1e-5 relative; a wrong derivative is off by O(1).
     std::string log;
     EXPECT_TRUE(internal::gradient_check_table_costs(200, 5, 1e-4, &log)) << log;
-}
-
-TEST(TableCorners, ReproduceBrdfTableEval) {
-    auto grid = parse_table_grid("fast");
-    ASSERT_TRUE(grid);
-    std::vector<float> v(size_t(grid->node_count()) * 2);
-    std::mt19937_64 rng(11);
-    std::uniform_real_distribution<double> u(0, 1);
-    for (float& x : v) x = float(u(rng));
-    auto table = BrdfTable::create(*grid, {{"a", 0}, {"b", 0}}, v);
-    ASSERT_TRUE(table);
-    for (int n = 0; n < 5000; ++n) {
-        // Include points beyond the axes' ends (clamped) and negative φ (folded).
-        const SpecularCoordsd c{1.7 * u(rng), 3.3 * u(rng), 7 * (u(rng) - 0.5)};
-        const TableCorners k = table_corners(*grid, c);
-        double sum_w = 0;
-        for (int band = 0; band < 2; ++band) {
-            double f = 0;
-            for (int j = 0; j < 8; ++j) f += k.weight[size_t(j)] * table->values()[size_t(k.node[size_t(j)] * 2 + band)];
-            EXPECT_NEAR(f, table->eval(c, band), 2e-6);
-        }
-        for (double x : k.weight) sum_w += x;
-        EXPECT_NEAR(sum_w, 1, 1e-12);
-    }
 }
 
 TEST(TableMetrics, AlbedoOfTabulatedLambertIsItsAlbedo) {

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -40,10 +41,26 @@ struct TableAxis {
     double continuous_index(double angle) const;
 };
 
+// The 8 grid nodes around a point and their trilinear weights, as BrdfTable::eval() uses them
+// (φ folded, σ and ϑ clamped to the grid): eval(c, b) == Σ_k weight[k]·value(node[k], b) up to
+// float rounding. Weights are ≥ 0 and sum to 1; corners with weight 0 are still listed (always
+// 8 distinct nodes). The fitter's residuals go through these weights, so the nodes it fits are
+// right for the table's own interpolation.
+struct TableCorners {
+    std::array<int64_t, 8> node{};    // TableGrid::node_id numbering
+    std::array<double, 8> weight{};
+};
+
 struct TableGrid {
     TableAxis sigma, vartheta, phi;
 
     int64_t node_count() const { return int64_t(sigma.count) * vartheta.count * phi.count; }
+    // Id of node (iσ, iϑ, iφ): (iσ·Nϑ + iϑ)·Nφ + iφ, i.e. BrdfTable::index(iσ, iϑ, iφ, 0) / bands.
+    int64_t node_id(int i_sigma, int i_vartheta, int i_phi) const {
+        return (int64_t(i_sigma) * vartheta.count + i_vartheta) * phi.count + i_phi;
+    }
+    // The nodes and weights BrdfTable::eval() interpolates between at `c`.
+    TableCorners corners(const SpecularCoordsd& c) const;
     std::string to_string() const;  // "45x32x16 (vartheta warp square)"
 };
 
@@ -81,16 +98,16 @@ class BrdfTable {
     const nlohmann::json& metadata() const { return metadata_; }
 
     int64_t index(int i_sigma, int i_vartheta, int i_phi, int band) const {
-        return ((int64_t(i_sigma) * grid_.vartheta.count + i_vartheta) * grid_.phi.count + i_phi) *
-                   band_count() + band;
+        return grid_.node_id(i_sigma, i_vartheta, i_phi) * band_count() + band;
     }
     float at(int i_sigma, int i_vartheta, int i_phi, int band) const {
         return values_[size_t(index(i_sigma, i_vartheta, i_phi, band))];
     }
 
     // Trilinear value of every band at `c` (φ folded by isotropy, σ and ϑ clamped to the
-    // grid) into `out` (band_count() floats). Points outside the reflection domain get the
-    // table's extrapolated values; callers decide visibility with cos_theta_o().
+    // grid: the weights of TableGrid::corners) into `out` (band_count() floats). Points outside
+    // the reflection domain get the table's extrapolated values; callers decide visibility with
+    // cos_theta_o().
     void eval(const SpecularCoordsd& c, std::span<float> out) const;
     float eval(const SpecularCoordsd& c, int band) const;
 

@@ -3,9 +3,9 @@
 // Unknowns: x = log f at every node of a data_formats TableGrid, per band; bands are independent
 // problems, solved in parallel (TBB), each with Ceres (Levenberg–Marquardt). Residuals:
 //  * data: w·(log(Σ_k w_k e^{x_k} + ε_b) − y) for each training sample — the prediction is the
-//    table's own trilinear interpolation of f (table_corners() = BrdfTable::eval's weights), so
-//    the fitted nodes are right for the table that is written, not for some other interpolant;
-//    under the robust loss. The Jacobian is written by hand (the number of distinct nodes varies
+//    table's own trilinear interpolation of f (TableGrid::corners, the weights of
+//    BrdfTable::eval), so the fitted nodes are right for the table that is written, not for some
+//    other interpolant; under the robust loss. The Jacobian is written by hand (the number of distinct nodes varies
 //    where nodes are tied) and checked against numeric differentiation with ceres::GradientChecker.
 //  * smoothness: second differences of x along each axis in the axis's warped variable u (node
 //    spacing 1/(n−1); ϑ = π u²), scaled so that the sum approximates λ·∫ (∂²x/∂u²)² du over the

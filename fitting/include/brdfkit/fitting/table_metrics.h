@@ -1,13 +1,13 @@
-// table_metrics.h — what the fit measures on a BrdfTable: the interpolation weights of its eval()
-// (so stage 2's residuals go through the table's own interpolation), the directional albedo
-// integrated from the table, reciprocity, and colour under D65 at given geometries.
+// table_metrics.h — what the fit measures on a BrdfTable: the directional albedo integrated
+// from the table, reciprocity, and colour under D65 at given geometries. (The interpolation
+// weights stage 2's residuals go through are the table's own: TableGrid::corners in
+// data_formats/brdf_table.h.)
 #pragma once
 #include <brdfkit/core/color.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/result.h>
 #include <brdfkit/data_formats/brdf_table.h>
 
-#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -15,21 +15,6 @@
 #include <vector>
 
 namespace brdfkit {
-
-// The 8 nodes and trilinear weights BrdfTable::eval() uses at `c` (φ folded, σ and ϑ clamped):
-// eval(c, b) == Σ_k weight[k]·at(node[k], b) up to float rounding. Node ids are
-// (iσ·Nϑ + iϑ)·Nφ + iφ, i.e. BrdfTable::index(iσ, iϑ, iφ, 0) / bands. Weights are ≥ 0 and sum
-// to 1; corners with weight 0 are still listed (always 8 distinct nodes).
-struct TableCorners {
-    std::array<int64_t, 8> node{};
-    std::array<double, 8> weight{};
-};
-TableCorners table_corners(const TableGrid& grid, const SpecularCoordsd& c);
-
-// Node id of (iσ, iϑ, iφ) as table_corners numbers them.
-inline int64_t table_node_id(const TableGrid& g, int i_sigma, int i_vartheta, int i_phi) {
-    return (int64_t(i_sigma) * g.vartheta.count + i_vartheta) * g.phi.count + i_phi;
-}
 
 // Directional albedo ρ(σ) = ∫ f(σ, ϑ, φ) cos θo dω of `band` over the visible hemisphere
 // (dimensionless), integrated in (ϑ, φ) about the mirror direction with the sin ϑ Jacobian:
