@@ -8,6 +8,8 @@
 #include <brdfkit/fitting/fit_samples.h>
 #include <brdfkit/fitting/table_metrics.h>
 
+#include "fit_validation.h"
+
 #include <Eigen/Dense>
 
 #include <sys/resource.h>
@@ -97,25 +99,7 @@ void coverage_warnings(const FitSamples& s, std::vector<std::string>& warnings) 
                            " deg: the table there is the analytic prior's extrapolation");
 }
 
-double pooled_rmse(const std::vector<double>& sum_sq, const std::vector<size_t>& count) {
-    double s = 0;
-    size_t n = 0;
-    for (size_t b = 0; b < sum_sq.size(); ++b) {
-        s += sum_sq[b];
-        n += count[b];
-    }
-    return n ? std::sqrt(s / double(n)) : 0;
-}
-
 nlohmann::json lab_json(const Lab& l) { return {l.l, l.a, l.b}; }
-
-RelativeError relative_error_of(std::vector<double> e) {
-    RelativeError r;
-    r.values = int64_t(e.size());
-    r.median = quantile(e, 0.5);
-    r.p95 = quantile(std::move(e), 0.95);
-    return r;
-}
 
 }  // namespace
 
@@ -233,282 +217,264 @@ nlohmann::json FitReport::to_json() const {
     return j;
 }
 
+namespace {
+
+using internal::FitValidation;
+
+// The sample set the fit works on: `input` itself, or its band reduction, kept in `reduced`.
+Result<const SampleSet*> samples_in_fit_bands(const SampleSet& input, FitBands bands, SampleSet& reduced) {
+    if (bands == FitBands::Input) return &input;
+    auto r = reduce_bands(input, bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+    if (!r) return r.error();
+    reduced = std::move(*r);
+    return &reduced;
+}
+
+// The positions of the training and the held-out samples in the fitted set, each ascending.
+struct HeldOutSplit {
+    std::vector<size_t> training, held_out;
+};
+
+// A seeded shuffle of the usable samples, the first `fraction` of them held out: never touched
+// by either stage.
+HeldOutSplit split_held_out(std::vector<size_t> usable, double fraction, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::shuffle(usable.begin(), usable.end(), rng);
+    const size_t n_held_out = size_t(fraction * double(usable.size()));
+    HeldOutSplit split;
+    split.held_out.assign(usable.begin(), usable.begin() + std::ptrdiff_t(n_held_out));
+    split.training.assign(usable.begin() + std::ptrdiff_t(n_held_out), usable.end());
+    std::sort(split.held_out.begin(), split.held_out.end());
+    std::sort(split.training.begin(), split.training.end());
+    return split;
+}
+
+std::vector<TableBand> table_bands_of(const SampleSet& set) {
+    std::vector<TableBand> bands;
+    for (const Band& b : set.bands) bands.push_back({b.name, b.center_nm});
+    return bands;
+}
+
+// Stage 1: the analytic prior, with the fit's seed and threads.
+Result<AnalyticPrior> fit_stage1(const FitSamples& training, const FitOptions& o, FitReport& report) {
+    const auto start = Clock::now();
+    AnalyticFitOptions options = o.analytic;
+    options.seed = o.seed;
+    options.threads = o.threads;
+    auto prior = fit_analytic_prior(training, options, &report.stage1);
+    if (!prior) return prior.error();
+    report.prior = prior->to_json();
+    report.seconds_stage1 = seconds_since(start);
+    return prior;
+}
+
+// Stage 2: the node values of the table, then the energy bound on them.
+Result<std::vector<float>> fit_stage2(const FitSamples& training, const AnalyticPrior& prior,
+                                      const std::vector<TableBand>& bands, const FitOptions& o, FitReport& report) {
+    const auto start = Clock::now();
+    TableFitOptions options = o.table;
+    options.threads = o.threads;
+    options.progress = o.progress;
+    options.band_names = report.bands;
+    auto values = fit_table_values(training, prior, options, &report.stage2);
+    if (!values) return values.error();
+    if (o.max_albedo > 0) {
+        const EnergyBound bound = enforce_energy_bound(options.grid, bands, *values, o.max_albedo);
+        report.energy_clamped_slices = bound.slices;
+        report.energy_clamp_min_factor = bound.min_factor;
+        if (bound.slices > 0)
+            report.warnings.push_back("energy bound: " + std::to_string(bound.slices) + " (sigma slice, band) pairs from sigma " +
+                                      std::to_string(bound.from_sigma_deg) + " deg scaled down (strongest factor " +
+                                      std::to_string(bound.min_factor) + ") so the directional albedo stays <= " +
+                                      std::to_string(o.max_albedo));
+    }
+    report.seconds_stage2 = seconds_since(start);
+    return values;
+}
+
+// The noise's own share: the ground truth against the same noisy held-out samples.
+void validate_truth(const FitValidation& v, FitReport& report) {
+    const internal::SamplePredictor truth = internal::truth_predictor(*v.truth());
+    const internal::LogRmse noise = v.log_rmse(v.held_out(), truth);
+    report.noise_floor_log_rmse_all = noise.pooled;
+    report.noise_floor_log_rmse = noise.per_band;
+    report.noise_relative = v.above_floor(truth).heldout;
+}
+
+// The report's held-out metrics of the table and its prior, and the table's own checks
+// (reciprocity, albedo), with the warnings they call for.
+void validate_table(const FitValidation& v, const BrdfTable& table, const AnalyticPrior& prior,
+                    const FitSamples& training, bool truth_given, FitReport& report) {
+    const internal::SamplePredictor table_at = internal::table_predictor(table);
+    const internal::LogRmse held_out = v.log_rmse(v.held_out(), table_at);
+    report.heldout_log_rmse_all = held_out.pooled;
+    report.heldout_log_rmse = held_out.per_band;
+    report.heldout_log_rmse_cosine_weighted = held_out.cosine_weighted;
+    report.training_log_rmse_all = v.log_rmse(training, table_at).pooled;
+    const internal::AboveFloor above = v.above_floor(table_at);
+    report.heldout_log_rmse_above_floor = above.log_rmse;
+    report.heldout_above_floor_fraction = above.fraction;
+    report.heldout_relative = above.heldout;
+    report.truth_relative = above.truth;
+    report.prior_heldout_log_rmse_all = v.log_rmse(v.held_out(), internal::analytic_predictor(prior)).pooled;
+    if (v.truth())
+        validate_truth(v, report);
+    else if (truth_given)
+        report.warnings.push_back("a ground truth was given but the bands are not r,g,b: no noise floor or multi-angle dE00");
+    if (const BandColor* color = v.color()) {
+        report.observer_note = color->observer_note();
+        std::vector<float> values(size_t(table.band_count()));
+        const internal::CoordsPredictor table_at_coords = [&](const SpecularCoordsd& c, std::span<double> out) {
+            table.eval(c, std::span<float>(values));
+            for (size_t b = 0; b < values.size(); ++b) out[b] = values[b];
+        };
+        if (v.truth()) report.multi_angle_max_delta_e00 = v.multi_angle_max_delta_e00(table_at_coords, &report.multi_angle);
+        const internal::DeltaE00 delta_e = v.heldout_delta_e00(table_at);
+        report.heldout_delta_e00_median = delta_e.median;
+        report.heldout_delta_e00_p95 = delta_e.p95;
+    }
+    if (v.held_out().size() > 0 && report.heldout_log_rmse_all > report.prior_heldout_log_rmse_all)
+        report.warnings.push_back("the table's held-out error (" + std::to_string(report.heldout_log_rmse_all) +
+                                  ") is above its analytic prior's (" + std::to_string(report.prior_heldout_log_rmse_all) +
+                                  "): features narrower than a grid cell (a near-delta lobe?); try a finer preset");
+    report.reciprocity = table_reciprocity_error(table);
+    report.max_albedo = table_max_albedo(table);
+    if (report.max_albedo.albedo > 1)
+        report.warnings.push_back("the table's directional albedo reaches " + std::to_string(report.max_albedo.albedo) +
+                                  " at sigma " + std::to_string(report.max_albedo.sigma_deg) +
+                                  " deg (> 1: not energy conserving)");
+}
+
+// The best Lambert + one GGX lobe stage 1 can find on the training samples — what a fitter of
+// single analytic lobes (libbsdf) produces: both Fresnel models tried, the lower training cost
+// kept.
+Result<AnalyticPrior> fit_single_lobe(const FitSamples& training, const FitOptions& o) {
+    AnalyticFitOptions options = o.analytic;
+    options.min_lobes = options.max_lobes = 1;
+    options.seed = o.seed;
+    options.threads = o.threads;
+    options.max_samples = std::max<size_t>(options.max_samples, 5000);
+    options.max_iterations = std::max(options.max_iterations, 100);
+    std::optional<AnalyticPrior> best;
+    AnalyticFitReport best_report;
+    for (FresnelModel fresnel : {FresnelModel::Dielectric, FresnelModel::Schlick}) {
+        options.fresnel = fresnel;
+        AnalyticFitReport report;
+        auto candidate = fit_analytic_prior(training, options, &report);
+        if (!candidate) return candidate.error();
+        if (!best || report.final_cost < best_report.final_cost) {
+            best = std::move(*candidate);
+            best_report = report;
+        }
+    }
+    return std::move(*best);
+}
+
+// The single-lobe baseline judged on the same held-out values as the table.
+SingleLobeReport validate_single_lobe(const FitValidation& v, const AnalyticPrior& single) {
+    SingleLobeReport report;
+    report.fitted = true;
+    report.model = single.to_json();
+    const internal::SamplePredictor single_at = internal::analytic_predictor(single);
+    report.heldout_log_rmse_all = v.log_rmse(v.held_out(), single_at).pooled;
+    const internal::AboveFloor above = v.above_floor(single_at);
+    report.heldout_log_rmse_above_floor = above.log_rmse;
+    report.heldout_relative = above.heldout;
+    report.truth_relative = above.truth;
+    if (v.color()) {
+        if (v.truth())
+            report.multi_angle_max_delta_e00 = v.multi_angle_max_delta_e00(
+                [&](const SpecularCoordsd& c, std::span<double> out) { single.eval(c, out); }, nullptr);
+        const internal::DeltaE00 delta_e = v.heldout_delta_e00(single_at);
+        report.heldout_delta_e00_median = delta_e.median;
+        report.heldout_delta_e00_p95 = delta_e.p95;
+    }
+    return report;
+}
+
+// The header of the fitted table: the caller's provenance, the input's metadata and the report.
+nlohmann::json table_metadata(const FitOptions& o, const SampleSet& set, const FitReport& report) {
+    nlohmann::json meta = o.provenance.is_object() ? o.provenance : nlohmann::json::object();
+    meta["software"] = "brdfkit fit";
+    meta["input_metadata"] = set.metadata;
+    meta["fit_report"] = report.to_json();
+    meta["values"] = "log f per node fitted by Ceres (stage 2, docs/fitting.md), trilinear in f";
+    return meta;
+}
+
+}  // namespace
+
 Result<FitResult> fit_brdf(const SampleSet& input, const FitOptions& o) {
-    const auto t_start = Clock::now();
+    const auto start = Clock::now();
     if (!(o.holdout_fraction >= 0 && o.holdout_fraction <= 0.9))
         return unexpected(ErrorCode::InvalidArgument, "fit: holdout fraction must be in [0, 0.9]");
     BRDFKIT_TRY(check_samples(input));
     SampleSet reduced;
-    const SampleSet* set = &input;
-    if (o.bands != FitBands::Input) {
-        auto r = reduce_bands(input, o.bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
-        if (!r) return r.error();
-        reduced = std::move(*r);
-        set = &reduced;
-    }
-    FitReport rep;
-    rep.preset = o.preset;
-    rep.grid = o.table.grid.to_string();
-    for (const Band& b : set->bands) rep.bands.push_back(b.name);
-    std::vector<size_t> usable = usable_samples(*set, rep.warnings);
-    rep.samples = int64_t(set->samples.size());
+    auto fitted_set = samples_in_fit_bands(input, o.bands, reduced);
+    if (!fitted_set) return fitted_set.error();
+    const SampleSet& set = **fitted_set;
+
+    FitReport report;
+    report.preset = o.preset;
+    report.grid = o.table.grid.to_string();
+    for (const Band& b : set.bands) report.bands.push_back(b.name);
+    std::vector<size_t> usable = usable_samples(set, report.warnings);
+    report.samples = int64_t(set.samples.size());
     if (usable.size() < kMinSamples)
         return unexpected(ErrorCode::InvalidArgument, "fit: " + std::to_string(usable.size()) +
                                                           " usable samples; at least 20 are needed");
-    // Held-out split, seeded; never touched by either stage.
-    std::mt19937_64 rng(o.seed);
-    std::shuffle(usable.begin(), usable.end(), rng);
-    const size_t n_hold = size_t(o.holdout_fraction * double(usable.size()));
-    std::vector<size_t> hold(usable.begin(), usable.begin() + std::ptrdiff_t(n_hold));
-    std::vector<size_t> train(usable.begin() + std::ptrdiff_t(n_hold), usable.end());
-    std::sort(hold.begin(), hold.end());
-    std::sort(train.begin(), train.end());
-    rep.training = int64_t(train.size());
-    rep.held_out = int64_t(hold.size());
+    HeldOutSplit split = split_held_out(std::move(usable), o.holdout_fraction, o.seed);
+    report.training = int64_t(split.training.size());
+    report.held_out = int64_t(split.held_out.size());
 
-    const std::vector<double> eps = log_offsets(*set, train);
-    rep.eps = eps;
-    LogResidualOptions lro;
-    lro.absolute_floor = eps;
-    const FitSamples tr = prepare_fit_samples(*set, train, eps, lro);
-    const FitSamples ho = prepare_fit_samples(*set, hold, eps, lro);
-    coverage_warnings(tr, rep.warnings);
-    for (const std::string& w : rep.warnings) kLog.warning("fit: " + w);
+    const std::vector<double> eps = log_offsets(set, split.training);
+    report.eps = eps;
+    LogResidualOptions residuals;
+    residuals.absolute_floor = eps;
+    const FitSamples training = prepare_fit_samples(set, split.training, eps, residuals);
+    const FitSamples held_out = prepare_fit_samples(set, split.held_out, eps, residuals);
+    coverage_warnings(training, report.warnings);
+    for (const std::string& w : report.warnings) kLog.warning("fit: " + w);
 
-    // Stage 1.
-    auto t = Clock::now();
-    AnalyticFitOptions ao = o.analytic;
-    ao.seed = o.seed;
-    ao.threads = o.threads;
-    auto prior = fit_analytic_prior(tr, ao, &rep.stage1);
+    auto prior = fit_stage1(training, o, report);
     if (!prior) return prior.error();
-    rep.prior = prior->to_json();
-    rep.seconds_stage1 = seconds_since(t);
-
-    // Stage 2.
-    t = Clock::now();
-    std::vector<std::string> band_names = rep.bands;
-    std::vector<TableBand> tbands;
-    for (const Band& b : set->bands) tbands.push_back({b.name, b.center_nm});
-    TableFitOptions to = o.table;
-    to.threads = o.threads;
-    to.progress = o.progress;
-    to.band_names = band_names;
-    auto values = fit_table_values(tr, *prior, to, &rep.stage2);
+    const std::vector<TableBand> table_bands = table_bands_of(set);
+    auto values = fit_stage2(training, *prior, table_bands, o, report);
     if (!values) return values.error();
-    if (o.max_albedo > 0) {
-        const EnergyBound ec = enforce_energy_bound(to.grid, tbands, *values, o.max_albedo);
-        rep.energy_clamped_slices = ec.slices;
-        rep.energy_clamp_min_factor = ec.min_factor;
-        if (ec.slices > 0)
-            rep.warnings.push_back("energy bound: " + std::to_string(ec.slices) + " (sigma slice, band) pairs from sigma " +
-                                   std::to_string(ec.from_sigma_deg) + " deg scaled down (strongest factor " +
-                                   std::to_string(ec.min_factor) + ") so the directional albedo stays <= " +
-                                   std::to_string(o.max_albedo));
-    }
-    rep.seconds_stage2 = seconds_since(t);
 
-    // Validation.
-    t = Clock::now();
-    auto table0 = BrdfTable::create(to.grid, tbands, *values);
-    if (!table0) return table0.error();
-    const BrdfTable& table = *table0;
-    const int nb = int(set->bands.size());
-    std::vector<float> tv(static_cast<size_t>(nb));
-    std::vector<double> pv(static_cast<size_t>(nb));
-    auto rmse_over = [&](const FitSamples& s, auto&& predict, std::vector<double>* per_band, double* cos_weighted) {
-        std::vector<double> sum(size_t(nb), 0.0);
-        std::vector<size_t> cnt(size_t(nb), 0);
-        double cw_sum = 0, cw_w = 0;
-        for (size_t i = 0; i < s.size(); ++i) {
-            predict(i);
-            for (int b = 0; b < nb; ++b) {
-                const double r = log_compress(pv[size_t(b)], eps[size_t(b)]) - s.y_at(i, b);
-                sum[size_t(b)] += r * r;
-                ++cnt[size_t(b)];
-                cw_sum += s.wo[i].z * r * r;
-                cw_w += s.wo[i].z;
-            }
-        }
-        if (per_band) {
-            per_band->clear();
-            for (int b = 0; b < nb; ++b) per_band->push_back(cnt[size_t(b)] ? std::sqrt(sum[size_t(b)] / double(cnt[size_t(b)])) : 0);
-        }
-        if (cos_weighted) *cos_weighted = cw_w > 0 ? std::sqrt(cw_sum / cw_w) : 0;
-        return pooled_rmse(sum, cnt);
-    };
-    auto table_at = [&](const FitSamples& s) {
-        return [&](size_t i) {
-            table.eval(s.coords[i], std::span<float>(tv));
-            for (int b = 0; b < nb; ++b) pv[size_t(b)] = tv[size_t(b)];
-        };
-    };
-    rep.heldout_log_rmse_all = rmse_over(ho, table_at(ho), &rep.heldout_log_rmse, &rep.heldout_log_rmse_cosine_weighted);
-    rep.training_log_rmse_all = rmse_over(tr, table_at(tr), nullptr, nullptr);
-    // Metrics over the held-out values clearly above the band's noise floor (f > 3 ε_b): below
-    // it log(max(f, 0) + ε) is mostly noise whatever the model does, and a relative error of a
-    // value near zero means nothing. `predict(i)` fills pv for held-out sample i. Shared by the
-    // table and the single-lobe baseline, so both are judged on the same values.
-    struct AboveFloor {
-        double log_rmse = 0, fraction = 0;
-        RelativeError heldout, truth;
-    };
-    const bool rgb = nb == 3 && rep.bands[0] == "r" && rep.bands[1] == "g" && rep.bands[2] == "b";
-    const bool truth_known = o.ground_truth != nullptr && rgb;
-    auto above_floor = [&](auto&& predict) {
-        AboveFloor a;
-        double sum = 0;
-        size_t all = 0;
-        std::vector<double> rel, rel_truth;
-        for (size_t i = 0; i < ho.size(); ++i) {
-            predict(i);
-            const Sample& smp = set->samples[ho.source_index[i]];
-            double tf[3] = {0, 0, 0};
-            if (truth_known) {
-                const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
-                tf[0] = f.r, tf[1] = f.g, tf[2] = f.b;
-            }
-            for (int b = 0; b < nb; ++b) {
-                ++all;
-                const double e = eps[size_t(b)], m = pv[size_t(b)];
-                if (truth_known && tf[b] > 3 * e) rel_truth.push_back(std::abs(m - tf[b]) / tf[b]);
-                const double f = smp.f[size_t(b)];
-                if (!(f > 3 * e)) continue;
-                const double r = log_compress(m, e) - ho.y_at(i, b);
-                sum += r * r;
-                rel.push_back(std::abs(m - f) / f);
-            }
-        }
-        a.log_rmse = rel.empty() ? 0 : std::sqrt(sum / double(rel.size()));
-        a.fraction = all ? double(rel.size()) / double(all) : 0;
-        a.heldout = relative_error_of(std::move(rel));
-        a.truth = relative_error_of(std::move(rel_truth));
-        return a;
-    };
-    {
-        const AboveFloor a = above_floor(table_at(ho));
-        rep.heldout_log_rmse_above_floor = a.log_rmse;
-        rep.heldout_above_floor_fraction = a.fraction;
-        rep.heldout_relative = a.heldout;
-        rep.truth_relative = a.truth;
-    }
-    rep.prior_heldout_log_rmse_all = rmse_over(ho, [&](size_t i) { prior->eval(ho.wi[i], ho.wo[i], std::span<double>(pv)); },
-                                               nullptr, nullptr);
-    if (truth_known) {
-        rep.noise_floor_log_rmse_all = rmse_over(ho, [&](size_t i) {
-            const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
-            pv = {f.r, f.g, f.b};
-        }, &rep.noise_floor_log_rmse, nullptr);
-        rep.noise_relative = above_floor([&](size_t i) {
-            const Rgb f = o.ground_truth->eval(ho.wi[i], ho.wo[i]);
-            pv = {f.r, f.g, f.b};
-        }).heldout;
-    } else if (o.ground_truth) {
-        rep.warnings.push_back("a ground truth was given but the bands are not r,g,b: no noise floor or multi-angle dE00");
-    }
-    auto color = BandColor::create(table.bands());
-    // ΔE00 at the multi-angle geometries against the truth (`at(coords)` fills pv) and against
-    // the held-out samples (`predict(i)` fills pv).
-    auto multi_angle = [&](auto&& at, std::vector<MultiAngleColor>* out) {
-        double worst = 0;
-        for (const MultiAngleGeometry& g : multi_angle_geometries()) {
-            const DirectionPair<double> d = from_specular(g.coords);
-            const Rgb f = o.ground_truth->eval(d.wi, d.wo);
-            const double fr[3] = {f.r, f.g, f.b};
-            at(g.coords);
-            MultiAngleColor m{g.name, color->lab(std::span<const double>(pv)), color->lab(std::span<const double>(fr, 3)), 0};
-            m.delta_e00 = ciede2000(m.table, m.reference);
-            worst = std::max(worst, m.delta_e00);
-            if (out) out->push_back(m);
-        }
-        return worst;
-    };
-    auto heldout_delta_e = [&](auto&& predict, double* median, double* p95) {
-        std::vector<double> de;
-        for (size_t i = 0; i < ho.size(); ++i) {
-            predict(i);
-            const Sample& s = set->samples[ho.source_index[i]];
-            de.push_back(ciede2000(color->lab(std::span<const double>(pv)), color->lab(std::span<const double>(s.f))));
-        }
-        *median = quantile(de, 0.5);
-        *p95 = quantile(std::move(de), 0.95);
-    };
-    auto table_at_coords = [&](const SpecularCoordsd& c) {
-        table.eval(c, std::span<float>(tv));
-        for (int b = 0; b < nb; ++b) pv[size_t(b)] = tv[size_t(b)];
-    };
-    if (color) {
-        rep.observer_note = color->observer_note();
-        if (truth_known) rep.multi_angle_max_delta_e00 = multi_angle(table_at_coords, &rep.multi_angle);
-        heldout_delta_e(table_at(ho), &rep.heldout_delta_e00_median, &rep.heldout_delta_e00_p95);
-    }
-    if (ho.size() > 0 && rep.heldout_log_rmse_all > rep.prior_heldout_log_rmse_all)
-        rep.warnings.push_back("the table's held-out error (" + std::to_string(rep.heldout_log_rmse_all) +
-                               ") is above its analytic prior's (" + std::to_string(rep.prior_heldout_log_rmse_all) +
-                               "): features narrower than a grid cell (a near-delta lobe?); try a finer preset");
-    rep.reciprocity = table_reciprocity_error(table);
-    rep.max_albedo = table_max_albedo(table);
-    if (rep.max_albedo.albedo > 1)
-        rep.warnings.push_back("the table's directional albedo reaches " + std::to_string(rep.max_albedo.albedo) +
-                               " at sigma " + std::to_string(rep.max_albedo.sigma_deg) + " deg (> 1: not energy conserving)");
-    rep.seconds_validation = seconds_since(t);
-    rep.seconds_total = seconds_since(t_start);
-    rep.peak_memory_mb = peak_memory_mb();
-    kLog.info(str("fit ", rep.preset, " ", rep.grid, ": held-out log-RMSE ", rep.heldout_log_rmse_all,
-                  rep.noise_floor_log_rmse.empty() ? "" : str(" (noise floor ", rep.noise_floor_log_rmse_all, ")"),
-                  ", ", rep.seconds_total, " s"));
+    const auto validation_start = Clock::now();
+    auto table = BrdfTable::create(o.table.grid, table_bands, *values);
+    if (!table) return table.error();
+    const bool rgb = set.bands.size() == 3 && report.bands[0] == "r" && report.bands[1] == "g" && report.bands[2] == "b";
+    auto color = BandColor::create(table->bands());
+    const FitValidation validation(set, held_out, eps, rgb ? o.ground_truth : nullptr,
+                                   color ? std::optional<BandColor>(std::move(*color)) : std::nullopt);
+    validate_table(validation, *table, *prior, training, o.ground_truth != nullptr, report);
+    report.seconds_validation = seconds_since(validation_start);
+    report.seconds_total = seconds_since(start);
+    report.peak_memory_mb = peak_memory_mb();
+    kLog.info(str("fit ", report.preset, " ", report.grid, ": held-out log-RMSE ", report.heldout_log_rmse_all,
+                  report.noise_floor_log_rmse.empty() ? "" : str(" (noise floor ", report.noise_floor_log_rmse_all, ")"),
+                  ", ", report.seconds_total, " s"));
 
-    // The single-lobe baseline, after the fit's own timing so that stays comparable: the best
-    // Lambert + one GGX lobe stage 1 can find on the same training samples — what a fitter of
-    // single analytic lobes (libbsdf) produces — judged on the same held-out values.
+    // The single-lobe baseline, after the fit's own timing so that stays comparable.
     std::optional<AnalyticPrior> single;
     if (o.single_lobe_baseline) {
-        const auto tb = Clock::now();
-        AnalyticFitOptions bo = o.analytic;
-        bo.min_lobes = bo.max_lobes = 1;
-        bo.seed = o.seed;
-        bo.threads = o.threads;
-        bo.max_samples = std::max<size_t>(bo.max_samples, 5000);
-        bo.max_iterations = std::max(bo.max_iterations, 100);
-        AnalyticFitReport br;
-        for (FresnelModel fm : {FresnelModel::Dielectric, FresnelModel::Schlick}) {
-            bo.fresnel = fm;
-            AnalyticFitReport r;
-            auto p = fit_analytic_prior(tr, bo, &r);
-            if (!p) return p.error();
-            if (!single || r.final_cost < br.final_cost) {
-                single = std::move(*p);
-                br = r;
-            }
-        }
-        SingleLobeReport& sl = rep.single_lobe;
-        sl.fitted = true;
-        sl.model = single->to_json();
-        auto single_at = [&](size_t i) { single->eval(ho.wi[i], ho.wo[i], std::span<double>(pv)); };
-        sl.heldout_log_rmse_all = rmse_over(ho, single_at, nullptr, nullptr);
-        const AboveFloor a = above_floor(single_at);
-        sl.heldout_log_rmse_above_floor = a.log_rmse;
-        sl.heldout_relative = a.heldout;
-        sl.truth_relative = a.truth;
-        if (color) {
-            if (truth_known)
-                sl.multi_angle_max_delta_e00 =
-                    multi_angle([&](const SpecularCoordsd& c) { single->eval(c, std::span<double>(pv)); }, nullptr);
-            heldout_delta_e(single_at, &sl.heldout_delta_e00_median, &sl.heldout_delta_e00_p95);
-        }
-        sl.seconds = seconds_since(tb);
-        kLog.info(str("single-lobe baseline: held-out relative error median ", sl.heldout_relative.median, " p95 ",
-                      sl.heldout_relative.p95, " (table ", rep.heldout_relative.median, " / ", rep.heldout_relative.p95, ")"));
+        const auto baseline_start = Clock::now();
+        auto fitted = fit_single_lobe(training, o);
+        if (!fitted) return fitted.error();
+        single = std::move(*fitted);
+        report.single_lobe = validate_single_lobe(validation, *single);
+        report.single_lobe.seconds = seconds_since(baseline_start);
+        kLog.info(str("single-lobe baseline: held-out relative error median ", report.single_lobe.heldout_relative.median,
+                      " p95 ", report.single_lobe.heldout_relative.p95, " (table ", report.heldout_relative.median, " / ",
+                      report.heldout_relative.p95, ")"));
     }
 
-    nlohmann::json meta = o.provenance.is_object() ? o.provenance : nlohmann::json::object();
-    meta["software"] = "brdfkit fit";
-    meta["input_metadata"] = set->metadata;
-    meta["fit_report"] = rep.to_json();
-    meta["values"] = "log f per node fitted by Ceres (stage 2, docs/fitting.md), trilinear in f";
-    auto out = BrdfTable::create(to.grid, tbands, std::move(*values), std::move(meta));
-    if (!out) return out.error();
-    return FitResult{std::move(*out), std::move(*prior), std::move(rep), std::move(hold), std::move(single)};
+    auto fitted_table = BrdfTable::create(o.table.grid, table_bands, std::move(*values), table_metadata(o, set, report));
+    if (!fitted_table) return fitted_table.error();
+    return FitResult{std::move(*fitted_table), std::move(*prior), std::move(report), std::move(split.held_out),
+                     std::move(single)};
 }
 
 }  // namespace brdfkit
