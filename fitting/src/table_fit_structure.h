@@ -1,0 +1,63 @@
+// table_fit_structure.h (internal to fitting/) — what every band of stage 2 shares, built once
+// from the grid and the training samples: the unknowns (nodes tied on the singular lines), each
+// sample's interpolation corners, the data density per unknown, the smoothness stencils and the
+// reciprocity pairs (table_fit.h describes the terms they become).
+#pragma once
+#include <brdfkit/core/check.h>
+#include <brdfkit/core/coords.h>
+#include <brdfkit/data_formats/brdf_table.h>
+#include <brdfkit/fitting/fit_samples.h>
+#include <brdfkit/fitting/table_fit.h>
+
+#include "table_fit_costs.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace brdfkit::internal {
+
+// Node → unknown: nodes on σ = 0 and on ϑ = 0 share one unknown across φ (docs/design.md: an
+// isotropic f cannot depend on φ there). Representative node: the one with iφ = 0.
+struct Unknowns {
+    std::vector<int> of_node;          // unknown index per node
+    std::vector<int64_t> rep_node;     // representative node per unknown
+};
+
+// Distinct unknowns of a set of weighted nodes, their weights summed.
+struct Merged {
+    int n = 0;
+    int id[LogInterpCost::kMaxBlocks];
+    double a[LogInterpCost::kMaxBlocks], b[LogInterpCost::kMaxBlocks];
+    void add(int unknown, double wa, double wb) {
+        for (int k = 0; k < n; ++k)
+            if (id[k] == unknown) {
+                a[k] += wa;
+                b[k] += wb;
+                return;
+            }
+        BRDFKIT_CHECK(n < LogInterpCost::kMaxBlocks);
+        id[n] = unknown;
+        a[n] = wa;
+        b[n] = wb;
+        ++n;
+    }
+};
+
+struct Structure {
+    Unknowns unknowns;
+    std::vector<Merged> sample_corners;  // per training sample
+    std::vector<double> density;         // per unknown: Σ of the samples' interpolation weights
+    struct Triple { int a, b, c; double weight; };
+    std::vector<Triple> second_differences;
+    struct Pair { int a, b; double weight; };
+    std::vector<Pair> boundary_differences;
+    std::vector<Merged> reciprocity;     // a: the node, b: its reciprocal's corners
+    std::vector<SpecularCoordsd> unknown_coords;
+};
+
+// λ after the sparse-data scaling of TableFitOptions::smoothness_reference_samples.
+double effective_smoothness(const TableFitOptions& o, size_t samples);
+
+Structure build_structure(const FitSamples& s, const TableFitOptions& o);
+
+}  // namespace brdfkit::internal
