@@ -190,6 +190,135 @@ double ks_for_peak(double peak, double alpha) {
     return std::clamp(peak * kPi * alpha * alpha * 4 / 0.04, 1e-3, kMaxKs);
 }
 
+Result<void> check_options(const FitSamples& s, const AnalyticFitOptions& o) {
+    if (!(o.min_lobes >= 1 && o.min_lobes <= o.max_lobes && o.max_lobes <= 3))
+        return unexpected(ErrorCode::InvalidArgument, "analytic fit: need 1 <= min_lobes <= max_lobes <= 3");
+    if (!(o.validation_fraction > 0 && o.validation_fraction <= 0.5))
+        return unexpected(ErrorCode::InvalidArgument, "analytic fit: validation_fraction must be in (0, 0.5]");
+    if (s.bands < 1) return unexpected(ErrorCode::InvalidArgument, "analytic fit: the samples have no bands");
+    if (s.size() < 10)
+        return unexpected(ErrorCode::InvalidArgument,
+                          "analytic fit: " + std::to_string(s.size()) + " training samples; at least 10 are needed");
+    return {};
+}
+
+// A deterministic subsample of at most max_samples, its first validation_fraction set aside
+// for choosing the lobe count.
+struct Subsample {
+    std::vector<size_t> order;  // validation samples first, then training
+    size_t validation = 0;
+
+    std::span<const size_t> validation_part() const { return {order.data(), validation}; }
+    std::span<const size_t> training_part() const { return {order.data() + validation, order.size() - validation}; }
+    std::span<const size_t> all() const { return order; }
+};
+
+Subsample subsample(const FitSamples& s, const AnalyticFitOptions& o) {
+    Subsample sub;
+    sub.order.resize(s.size());
+    std::iota(sub.order.begin(), sub.order.end(), size_t(0));
+    std::mt19937_64 rng(o.seed ^ 0x5ca1ab1eULL);
+    std::shuffle(sub.order.begin(), sub.order.end(), rng);
+    if (sub.order.size() > o.max_samples) sub.order.resize(o.max_samples);
+    sub.validation = std::max<size_t>(1, size_t(o.validation_fraction * double(sub.order.size())));
+    return sub;
+}
+
+// Starting values from the data, per band: kd from the dark end (the 20th percentile of f),
+// lobe peaks from the bright end (the 75th percentile, or the maximum for the narrowest lobe).
+struct StartingLevels {
+    std::vector<double> low, high, max;
+};
+
+StartingLevels starting_levels(const FitSamples& s, std::span<const size_t> order) {
+    const size_t nb = size_t(s.bands);
+    StartingLevels levels{std::vector<double>(nb), std::vector<double>(nb), std::vector<double>(nb)};
+    for (size_t b = 0; b < nb; ++b) {
+        std::vector<double> f;
+        for (size_t i : order) f.push_back(std::exp(s.y_at(i, int(b))) - s.eps[b]);
+        levels.low[b] = quantile(f, 0.2);
+        levels.high[b] = quantile(f, 0.75);
+        levels.max[b] = quantile(f, 1.0);
+    }
+    return levels;
+}
+
+// Lambert alone, kd = π × the dark level.
+Params lambert_start(const StartingLevels& levels) {
+    Params base;
+    base.coef.resize(levels.low.size());
+    for (size_t b = 0; b < levels.low.size(); ++b) base.coef[b] = {std::clamp(kPi * levels.low[b], 1e-3, 0.9)};
+    return base;
+}
+
+// `p` with one more lobe of width `alpha`, η 1.5, its peak at the bright level (the maximum
+// for the narrowest lobe).
+Params with_lobe(Params p, double alpha, bool narrowest, const StartingLevels& levels) {
+    p.k += 1;
+    p.shape.push_back(alpha);
+    p.shape.push_back(1.5);
+    for (size_t b = 0; b < p.coef.size(); ++b)
+        p.coef[b].push_back(ks_for_peak(narrowest ? levels.max[b] : levels.high[b], alpha));
+    return p;
+}
+
+// The best fit on the training part for each lobe count 1..max_lobes, each count started from
+// the best of the one before plus a lobe at several widths (the log cost has local minima
+// between a narrow lobe that explains the peak and a wide one that explains the flanks).
+std::vector<Params> best_by_lobe_count(const FitSamples& s, const Subsample& sub, const std::vector<LobeGeometry>& geo,
+                                       const StartingLevels& levels, const AnalyticFitOptions& o, int& iterations) {
+    std::vector<Params> best_by_k;
+    const Params base = lambert_start(levels);
+    Params best_k1;
+    for (double a : {0.02, 0.1, 0.3}) {
+        Solved r = solve(s, sub.training_part(), geo, with_lobe(base, a, true, levels), o);
+        iterations += r.iterations;
+        if (r.params.cost < best_k1.cost) best_k1 = r.params;
+    }
+    best_by_k.push_back(best_k1);
+    for (int k = 2; k <= o.max_lobes; ++k) {
+        Params best;
+        for (double a : {0.01, 0.1, 0.4}) {
+            const Params& fewer = best_by_k.back();
+            Solved r = solve(s, sub.training_part(), geo, with_lobe(fewer, a, a < fewer.shape[0], levels), o);
+            iterations += r.iterations;
+            if (r.params.cost < best.cost) best = r.params;
+        }
+        best_by_k.push_back(best);
+    }
+    return best_by_k;
+}
+
+// The smallest k within 1 % of the best validation error: extra lobes must earn their place.
+// Each tried k's validation error into `validation_log_rmse`.
+int choose_lobe_count(const FitSamples& s, const Subsample& sub, const std::vector<LobeGeometry>& geo,
+                      const std::vector<Params>& best_by_k, const AnalyticFitOptions& o,
+                      std::vector<double>& validation_log_rmse) {
+    double best_val = INFINITY;
+    for (int k = o.min_lobes; k <= o.max_lobes; ++k) {
+        const double e = rms_error(s, sub.validation_part(), geo, best_by_k[size_t(k - 1)], o.fresnel);
+        validation_log_rmse.push_back(e);
+        best_val = std::min(best_val, e);
+    }
+    for (int k = o.min_lobes; k <= o.max_lobes; ++k)
+        if (validation_log_rmse[size_t(k - o.min_lobes)] <= 1.01 * best_val) return k;
+    return o.max_lobes;
+}
+
+AnalyticPrior prior_of(const Params& p, int lobes, FresnelModel fresnel) {
+    AnalyticPrior prior;
+    prior.fresnel = fresnel;
+    for (const std::vector<double>& coef : p.coef) prior.diffuse.push_back(coef[0]);
+    for (int j = 0; j < lobes; ++j) {
+        AnalyticLobe l;
+        l.alpha = p.shape[size_t(2 * j)];
+        l.eta = p.shape[size_t(2 * j + 1)];
+        for (const std::vector<double>& coef : p.coef) l.weight.push_back(coef[size_t(1 + j)]);
+        prior.lobes.push_back(std::move(l));
+    }
+    return prior;
+}
+
 }  // namespace
 
 void AnalyticPrior::eval(const Vec3d& wi, const Vec3d& wo, std::span<double> out) const {
@@ -230,105 +359,26 @@ nlohmann::json AnalyticFitReport::to_json() const {
 
 Result<AnalyticPrior> fit_analytic_prior(const FitSamples& s, const AnalyticFitOptions& o, AnalyticFitReport* report) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (!(o.min_lobes >= 1 && o.min_lobes <= o.max_lobes && o.max_lobes <= 3))
-        return unexpected(ErrorCode::InvalidArgument, "analytic fit: need 1 <= min_lobes <= max_lobes <= 3");
-    if (!(o.validation_fraction > 0 && o.validation_fraction <= 0.5))
-        return unexpected(ErrorCode::InvalidArgument, "analytic fit: validation_fraction must be in (0, 0.5]");
-    if (s.bands < 1) return unexpected(ErrorCode::InvalidArgument, "analytic fit: the samples have no bands");
-    if (s.size() < 10)
-        return unexpected(ErrorCode::InvalidArgument,
-                          "analytic fit: " + std::to_string(s.size()) + " training samples; at least 10 are needed");
-    const int nb = s.bands;
+    BRDFKIT_TRY(check_options(s, o));
     std::vector<LobeGeometry> geo(s.size());
     for (size_t i = 0; i < s.size(); ++i) geo[i] = lobe_geometry(s.wi[i], s.wo[i]);
-
-    // Deterministic subsample and validation split.
-    std::vector<size_t> order(s.size());
-    std::iota(order.begin(), order.end(), size_t(0));
-    std::mt19937_64 rng(o.seed ^ 0x5ca1ab1eULL);
-    std::shuffle(order.begin(), order.end(), rng);
-    if (order.size() > o.max_samples) order.resize(o.max_samples);
-    const size_t n_val = std::max<size_t>(1, size_t(o.validation_fraction * double(order.size())));
-    const std::span<const size_t> val(order.data(), n_val);
-    const std::span<const size_t> train(order.data() + n_val, order.size() - n_val);
-    const std::span<const size_t> all(order);
-
-    // Starting values from the data: kd from the dark end, lobe peaks from the bright end.
-    std::vector<double> f_low(static_cast<size_t>(nb)), f_high(static_cast<size_t>(nb)), f_max(static_cast<size_t>(nb));
-    for (int b = 0; b < nb; ++b) {
-        std::vector<double> f;
-        for (size_t i : order) f.push_back(std::exp(s.y_at(i, b)) - s.eps[size_t(b)]);
-        f_low[size_t(b)] = quantile(f, 0.2);
-        f_high[size_t(b)] = quantile(f, 0.75);
-        f_max[size_t(b)] = quantile(f, 1.0);
-    }
-    auto add_lobe = [&](Params p, double alpha, bool narrowest) {
-        p.k += 1;
-        p.shape.push_back(alpha);
-        p.shape.push_back(1.5);
-        for (int b = 0; b < nb; ++b)
-            p.coef[size_t(b)].push_back(ks_for_peak(narrowest ? f_max[size_t(b)] : f_high[size_t(b)], alpha));
-        return p;
-    };
-    Params base;
-    base.coef.resize(static_cast<size_t>(nb));
-    for (int b = 0; b < nb; ++b) base.coef[size_t(b)] = {std::clamp(kPi * f_low[size_t(b)], 1e-3, 0.9)};
+    const Subsample sub = subsample(s, o);
+    const StartingLevels levels = starting_levels(s, sub.all());
 
     AnalyticFitReport rep;
-    std::vector<Params> best_by_k;
-    Params best_k1;
-    // k = 1: several starting widths (the log cost has local minima between a narrow lobe that
-    // explains the peak and a wide one that explains the flanks).
-    for (double a : {0.02, 0.1, 0.3}) {
-        Solved r = solve(s, train, geo, add_lobe(base, a, true), o);
-        rep.iterations += r.iterations;
-        if (r.params.cost < best_k1.cost) best_k1 = r.params;
-    }
-    best_by_k.push_back(best_k1);
-    for (int k = 2; k <= o.max_lobes; ++k) {
-        Params best;
-        for (double a : {0.01, 0.1, 0.4}) {
-            Solved r = solve(s, train, geo, add_lobe(best_by_k.back(), a, a < best_by_k.back().shape[0]), o);
-            rep.iterations += r.iterations;
-            if (r.params.cost < best.cost) best = r.params;
-        }
-        best_by_k.push_back(best);
-    }
-    // The smallest k within 1 % of the best validation error: extra lobes must earn their place.
-    double best_val = INFINITY;
-    for (int k = o.min_lobes; k <= o.max_lobes; ++k) {
-        const double e = rms_error(s, val, geo, best_by_k[size_t(k - 1)], o.fresnel);
-        rep.validation_log_rmse.push_back(e);
-        best_val = std::min(best_val, e);
-    }
-    int chosen = o.max_lobes;
-    for (int k = o.min_lobes; k <= o.max_lobes; ++k)
-        if (rep.validation_log_rmse[size_t(k - o.min_lobes)] <= 1.01 * best_val) {
-            chosen = k;
-            break;
-        }
+    const std::vector<Params> best_by_k = best_by_lobe_count(s, sub, geo, levels, o, rep.iterations);
+    const int chosen = choose_lobe_count(s, sub, geo, best_by_k, o, rep.validation_log_rmse);
     // Final solve on training + validation, warm-started.
-    Solved fin = solve(s, all, geo, best_by_k[size_t(chosen - 1)], o);
+    Solved fin = solve(s, sub.all(), geo, best_by_k[size_t(chosen - 1)], o);
     rep.iterations += fin.iterations;
     rep.lobes = chosen;
     rep.final_cost = fin.params.cost;
     rep.termination = fin.termination;
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-    AnalyticPrior prior;
-    prior.fresnel = o.fresnel;
-    for (int b = 0; b < nb; ++b) prior.diffuse.push_back(fin.params.coef[size_t(b)][0]);
-    for (int j = 0; j < chosen; ++j) {
-        AnalyticLobe l;
-        l.alpha = fin.params.shape[size_t(2 * j)];
-        l.eta = fin.params.shape[size_t(2 * j + 1)];
-        for (int b = 0; b < nb; ++b) l.weight.push_back(fin.params.coef[size_t(b)][size_t(1 + j)]);
-        prior.lobes.push_back(std::move(l));
-    }
     kLog.info(str("stage 1: ", chosen, " lobe(s), validation log-RMSE ", rep.validation_log_rmse[size_t(chosen - o.min_lobes)],
                   ", ", rep.iterations, " iterations, ", rep.seconds, " s"));
     if (report) *report = rep;
-    return prior;
+    return prior_of(fin.params, chosen, o.fresnel);
 }
 
 }  // namespace brdfkit
