@@ -115,6 +115,37 @@ Result<void> validate(const TableGrid& g, const std::vector<TableBand>& bands, s
     return {};
 }
 
+// The grid cell around a point and the point's place in it: the lower corner (iσ, iϑ, iφ) and
+// the fractions (tσ, tϑ, tφ) in [0, 1], with φ folded by isotropy and σ, ϑ clamped to the grid.
+// Corner k (0..7) is the lower corner plus (k & 1, k >> 1 & 1, k >> 2 & 1); its trilinear
+// weight the product of t or 1 − t per axis. The one home of that arithmetic: eval() and
+// TableGrid::corners() (the fitter's weights) both use it.
+struct TableCell {
+    int is = 0, iv = 0, ip = 0;
+    double ts = 0, tv = 0, tp = 0;
+
+    double weight(int corner) const {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        return (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+    }
+    int64_t node(const TableGrid& g, int corner) const {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        return g.node_id(is + ds, iv + dv, ip + dp);
+    }
+};
+
+TableCell cell_of(const TableGrid& g, const SpecularCoordsd& c) {
+    const double fs = g.sigma.continuous_index(c.sigma);
+    const double fv = g.vartheta.continuous_index(c.vartheta);
+    const double fp = g.phi.continuous_index(fold_phi(c.phi));
+    TableCell cell;
+    cell.is = std::min(int(fs), g.sigma.count - 2);
+    cell.iv = std::min(int(fv), g.vartheta.count - 2);
+    cell.ip = std::min(int(fp), g.phi.count - 2);
+    cell.ts = fs - cell.is, cell.tv = fv - cell.iv, cell.tp = fp - cell.ip;
+    return cell;
+}
+
 }  // namespace
 
 double TableAxis::node(int i) const {
@@ -129,18 +160,11 @@ double TableAxis::continuous_index(double angle) const {
 }
 
 TableCorners TableGrid::corners(const SpecularCoordsd& c) const {
-    const double fs = sigma.continuous_index(c.sigma);
-    const double fv = vartheta.continuous_index(c.vartheta);
-    const double fp = phi.continuous_index(fold_phi(c.phi));
-    const int is = std::min(int(fs), sigma.count - 2);
-    const int iv = std::min(int(fv), vartheta.count - 2);
-    const int ip = std::min(int(fp), phi.count - 2);
-    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    const TableCell cell = cell_of(*this, c);
     TableCorners out;
     for (int corner = 0; corner < 8; ++corner) {
-        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
-        out.weight[size_t(corner)] = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
-        out.node[size_t(corner)] = node_id(is + ds, iv + dv, ip + dp);
+        out.weight[size_t(corner)] = cell.weight(corner);
+        out.node[size_t(corner)] = cell.node(*this, corner);
     }
     return out;
 }
@@ -215,13 +239,15 @@ Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands
 
 void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
     BRDFKIT_CHECK(int(out.size()) == band_count());
-    const TableCorners corners = grid_.corners(c);
+    // TableGrid::corners' weights, the node of a corner computed only where its weight is not
+    // 0: this is the renderer's hot path, and listing all 8 first cost a third more time.
+    const TableCell cell = cell_of(grid_, c);
     const int nb = band_count();
     for (int b = 0; b < nb; ++b) out[size_t(b)] = 0;
-    for (size_t k = 0; k < corners.node.size(); ++k) {
-        const double w = corners.weight[k];
+    for (int corner = 0; corner < 8; ++corner) {
+        const double w = cell.weight(corner);
         if (w == 0) continue;
-        const float* v = values_.data() + corners.node[k] * nb;
+        const float* v = values_.data() + cell.node(grid_, corner) * nb;
         for (int b = 0; b < nb; ++b) out[size_t(b)] += float(w * v[b]);
     }
 }
