@@ -1,6 +1,7 @@
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 
@@ -11,7 +12,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
@@ -20,7 +20,6 @@ constexpr Logger kLog("data_formats");
 constexpr char kMagic[8] = {'\x89', 'B', 'K', 'T', '\r', '\n', '\x1a', '\n'};
 constexpr uint32_t kVersion = 1;
 constexpr uint32_t kMaxHeaderBytes = 16u << 20;
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 static_assert(std::endian::native == std::endian::little,
               "the .bkt reader and writer assume a little-endian host");
@@ -54,7 +53,7 @@ const char* warp_name(AxisWarp w) { return w == AxisWarp::Square ? "square" : "l
 
 nlohmann::json axis_json(const TableAxis& a) {
     return {{"count", a.count},
-            {"max_deg", a.max_rad * kRadToDeg},
+            {"max_deg", a.max_rad * kDegPerRad},
             {"warp", warp_name(a.warp)},
             {"node_formula", a.warp == AxisWarp::Square ? "angle = max * (i/(count-1))^2"
                                                         : "angle = max * i/(count-1)"}};
@@ -85,7 +84,7 @@ Result<TableAxis> axis_from_json(const nlohmann::json& header, const char* name,
     if (warp != "linear" && warp != "square")
         return unexpected(ErrorCode::Unsupported, std::string(file) + ": header axis '" + name +
                                                       "' has unknown warp '" + warp + "'");
-    return TableAxis{int(count), max_deg / kRadToDeg,
+    return TableAxis{int(count), max_deg / kDegPerRad,
                      warp == "square" ? AxisWarp::Square : AxisWarp::Linear};
 }
 
@@ -179,9 +178,9 @@ std::string TableGrid::to_string() const {
 
 namespace {
 TableGrid grid_of(int ns, int nv, int np) {
-    return {TableAxis{ns, std::numbers::pi / 2, AxisWarp::Linear},
-            TableAxis{nv, std::numbers::pi, AxisWarp::Square},
-            TableAxis{np, std::numbers::pi, AxisWarp::Linear}};
+    return {TableAxis{ns, kPi / 2, AxisWarp::Linear},
+            TableAxis{nv, kPi, AxisWarp::Square},
+            TableAxis{np, kPi, AxisWarp::Linear}};
 }
 }  // namespace
 

@@ -1,6 +1,8 @@
 // hdr_image.cpp — HdrImage basics, format dispatch, luminance statistics and the equirect
 // mapping. The codecs live in exr_io.cpp and rgbe_io.cpp.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
@@ -8,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <sstream>
 
 namespace brdfkit {
@@ -142,7 +143,7 @@ LuminanceStats luminance_stats(const HdrImage& image) {
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {
             const float* p = &image.pixels[image.index(x, y, 0)];
-            const double lum = 0.2126 * double(p[0]) + 0.7152 * double(p[1]) + 0.0722 * double(p[2]);
+            const double lum = rec709_luminance(double(p[0]), double(p[1]), double(p[2]));
             if (!std::isfinite(lum)) {
                 ++s.nonfinite;
                 continue;
@@ -175,10 +176,6 @@ LuminanceStats luminance_stats(const HdrImage& image) {
 }
 
 // ---- equirectangular mapping -------------------------------------------------------------
-
-namespace {
-constexpr double kPi = std::numbers::pi;
-}
 
 Vec3d equirect_direction(double u, double v) {
     u -= std::floor(u);

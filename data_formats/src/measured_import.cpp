@@ -2,6 +2,7 @@
 // (measured_import.h). All three share one line scanner that keeps line numbers for the errors.
 #include <brdfkit/data_formats/measured_import.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -12,7 +13,6 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <numbers>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -22,7 +22,6 @@ namespace {
 
 constexpr Logger kLog("data_formats");
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 // Angles a hair beyond the horizon (90.00000000000001° from a radians→degrees round trip in the
 // source) are rounding, not data: clamp within this, refuse beyond it.
 constexpr double kHorizonSlackDeg = 1e-6;

@@ -1,6 +1,7 @@
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 
@@ -8,13 +9,11 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("data_formats");
-constexpr double kPi = std::numbers::pi;
 constexpr size_t kMerlFileBytes = 12 + size_t(3 * kMerlBins) * sizeof(double);
 static_assert(std::endian::native == std::endian::little, "MERL files are little-endian");
 

@@ -3,6 +3,7 @@
 // reduction to XYZ / linear Rec.709.
 #include <brdfkit/data_formats/sample_set.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/color.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/log.h>
@@ -17,7 +18,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <numbers>
 #include <numeric>
 #include <utility>
 
@@ -31,7 +31,6 @@ namespace {
 
 constexpr Logger kLog("data_formats");
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr std::array<std::string_view, 8> kGeometryColumns = {
     "index", "theta_i", "phi_i", "theta_o", "phi_o", "sigma", "vartheta", "phi"};
 constexpr std::array<std::string_view, 3> kTrailingColumns = {"exposure_us", "saturated", "t_s"};

@@ -3,6 +3,8 @@
 // names it (silently ignoring "radious" would render the wrong scene).
 #include <brdfkit/data_formats/scene.h>
 
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/hash.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
 
@@ -12,10 +14,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <initializer_list>
 #include <map>
-#include <numbers>
 #include <set>
 
 namespace brdfkit {
@@ -24,24 +24,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr uint64_t kMaxSceneFileBytes = uint64_t(16) << 20;
-
-// FNV-1a 64, streamed.
-struct Fnv1a {
-    uint64_t h = 14695981039346656037ull;
-    void add(std::string_view bytes) {
-        for (unsigned char c : bytes) {
-            h ^= c;
-            h *= 1099511628211ull;
-        }
-    }
-    std::string hex() const {
-        char buf[17];
-        std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-        return buf;
-    }
-};
 
 // Parsing context: the file name for messages and the base folder for relative paths.
 struct Ctx {
@@ -185,12 +168,12 @@ Result<void> parse_camera(const Ctx& ctx, const json& j, SceneCamera& cam) {
     if (vf) {
         auto d = get_number_in(ctx, *vf, path + ".vfov_deg", 0, 179, true);
         if (!d) return d.error();
-        cam.vfov_rad = *d * kDeg;
+        cam.vfov_rad = *d * kRadPerDeg;
     } else if (hf) {
         auto d = get_number_in(ctx, *hf, path + ".hfov_deg", 0, 179, true);
         if (!d) return d.error();
         // Same image plane: tan(v/2) = tan(h/2) · H / W.
-        cam.vfov_rad = 2 * std::atan(std::tan(*d * kDeg / 2) * double(cam.height) / double(cam.width));
+        cam.vfov_rad = 2 * std::atan(std::tan(*d * kRadPerDeg / 2) * double(cam.height) / double(cam.width));
     }
     if (auto* v = find(j, "exposure_ev")) {
         auto d = get_number_in(ctx, *v, path + ".exposure_ev", -64, 64);
@@ -336,7 +319,7 @@ Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
     if (auto* v = find(j, "rotate_deg")) {
         auto c = get_vec3(ctx, *v, path + ".rotate_deg");
         if (!c) return c.error();
-        o.rotate_rad = *c * kDeg;
+        o.rotate_rad = *c * kRadPerDeg;
     }
     if (auto* v = find(j, "resolution")) {
         auto r = get_int_in(ctx, *v, path + ".resolution", 0, kMaxShapeResolution);
@@ -476,7 +459,7 @@ Result<void> parse_environment(Ctx& ctx, const json& j, SceneEnvironment& env) {
     if (auto* v = find(j, "rotation_deg")) {
         auto d = get_number_in(ctx, *v, path + ".rotation_deg", -3600, 3600);
         if (!d) return d.error();
-        env.rotation_rad = *d * kDeg;
+        env.rotation_rad = *d * kRadPerDeg;
     }
     if (auto* v = find(j, "scale")) {
         auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e12);
@@ -512,7 +495,7 @@ Result<SceneDirectionalLight> parse_light(const Ctx& ctx, size_t index, const js
         if (!e) return e.error();
         auto a = get_number_in(ctx, *az, path + ".azimuth_deg", -3600, 3600);
         if (!a) return a.error();
-        l.direction = direction_from_elevation_azimuth(*e * kDeg, *a * kDeg);
+        l.direction = direction_from_elevation_azimuth(*e * kRadPerDeg, *a * kRadPerDeg);
     } else {
         return ctx.error(ErrorCode::Malformed, path + ".direction", "missing (or elevation_deg and azimuth_deg)");
     }
@@ -524,7 +507,7 @@ Result<SceneDirectionalLight> parse_light(const Ctx& ctx, size_t index, const js
     if (auto* v = find(j, "angular_radius_deg")) {
         auto r = get_number_in(ctx, *v, path + ".angular_radius_deg", 0, 45);
         if (!r) return r.error();
-        l.angular_radius_rad = *r * kDeg;
+        l.angular_radius_rad = *r * kRadPerDeg;
     }
     return l;
 }
@@ -675,7 +658,7 @@ Result<SceneDescription> parse_scene_impl(Ctx& ctx, std::string_view text) {
         return ctx.error(ErrorCode::InvalidArgument, "backplate.align", "needs an environment.hdri to align against");
 
     // The hash covers the text and the content of every named file.
-    Fnv1a h;
+    Fnv1a64 h;
     h.add(text);
     for (const std::filesystem::path& f : ctx.files) {
         auto bytes = read_file_bytes(f);
@@ -714,7 +697,7 @@ const char* to_string(SceneShape shape) {
 
 std::string SceneCamera::to_string() const {
     return str("camera{position ", position.to_string(), ", target ", target.to_string(), ", vfov ",
-               vfov_rad / kDeg, " deg, ", width, "x", height, ", exposure ", exposure_ev, " EV}");
+               vfov_rad / kRadPerDeg, " deg, ", width, "x", height, ", exposure ", exposure_ev, " EV}");
 }
 
 std::string SceneDescription::to_string() const {
