@@ -158,120 +158,146 @@ std::string decode_scanline(std::string_view bytes, size_t& pos, int length, uin
     return {};
 }
 
-Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path& file) {
-    const std::string name = quoted(file);
-    auto malformed = [&](const std::string& what) {
-        return unexpected(ErrorCode::Malformed, name + ": " + what);
-    };
-    if (bytes.empty()) return malformed("empty file, not a Radiance picture");
-
-    // Header: lines up to the first empty line.
+// Lines of the text part of a Radiance file, read from `pos` on.
+struct RgbeCursor {
+    std::string_view bytes;
     size_t pos = 0;
-    auto next_line = [&](std::string_view& line) {
+
+    // The next line without its '\n' (and a '\r' before it); false when no '\n' follows.
+    bool next_line(std::string_view& line) {
         const size_t eol = bytes.find('\n', pos);
         if (eol == std::string_view::npos) return false;
         line = bytes.substr(pos, eol - pos);
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
         pos = eol + 1;
         return true;
-    };
+    }
+};
+
+// One header line after the magic (line number `line_no`) into `info`.
+Result<void> read_rgbe_header_line(const std::string& name, const std::string& text, int line_no, HdrSourceInfo& info,
+                                   bool& have_format) {
+    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
+    if (text.rfind("FORMAT=", 0) == 0) {
+        const std::string value(trim(std::string_view(text).substr(7)));
+        if (value == "32-bit_rle_xyze")
+            return unexpected(ErrorCode::Unsupported, name + ": FORMAT=32-bit_rle_xyze (CIE XYZ pixels) is not supported; "
+                                                             "convert it to RGB first (Radiance: ra_xyze -r)");
+        if (value != "32-bit_rle_rgbe")
+            return unexpected(ErrorCode::Unsupported, name + ": unknown FORMAT='" + value.substr(0, 60) + "'");
+        have_format = true;
+    } else if (text.rfind("EXPOSURE=", 0) == 0) {
+        double e = 0;
+        if (!parse_positive(std::string(trim(std::string_view(text).substr(9))), e))
+            return malformed(str("header line ", line_no, ": EXPOSURE must be a positive number, got '", text.substr(0, 60),
+                                 "'"));
+        info.exposure *= e;  // Radiance: exposures accumulate multiplicatively
+    } else if (text.rfind("COLORCORR=", 0) == 0) {
+        const std::string rest = text.substr(10);
+        const char* p = rest.c_str();
+        for (double& cc : info.color_correction) {
+            char* end = nullptr;
+            const double v = std::strtod(p, &end);
+            if (end == p || !std::isfinite(v) || v <= 0)
+                return malformed(str("header line ", line_no, ": COLORCORR needs three positive numbers, got '",
+                                     text.substr(0, 60), "'"));
+            cc *= v;
+            p = end;
+        }
+    } else {
+        info.header_lines.push_back(text);
+    }
+    return {};
+}
+
+// The magic line and the header up to its blank line, into `info`.
+Result<void> read_rgbe_header(const std::string& name, RgbeCursor& cursor, HdrSourceInfo& info) {
+    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
+    const std::string_view bytes = cursor.bytes;
     std::string_view line;
     if (bytes.size() < 2 || bytes[0] != '#' || bytes[1] != '?')
         return malformed("not a Radiance picture (no '#?RADIANCE' or '#?RGBE' magic)");
-    if (!next_line(line)) return malformed("file ends inside the magic line");
+    if (!cursor.next_line(line)) return malformed("file ends inside the magic line");
     const std::string magic(trim(line));
     if (magic != "#?RADIANCE" && magic != "#?RGBE")
         return malformed("unknown magic '" + magic.substr(0, 40) + "', expected #?RADIANCE or #?RGBE");
-
-    HdrImage image;
-    HdrSourceInfo& info = image.source;
     info.format = HdrFormat::Radiance;
     info.pixel_type = "rgbe";
     bool have_format = false;
     int line_no = 1;
     while (true) {
-        if (!next_line(line)) return malformed("file ends inside the header (no blank line after it)");
+        if (!cursor.next_line(line)) return malformed("file ends inside the header (no blank line after it)");
         ++line_no;
         if (trim(line).empty()) break;
-        const std::string text(line);
-        if (text.rfind("FORMAT=", 0) == 0) {
-            const std::string value(trim(std::string_view(text).substr(7)));
-            if (value == "32-bit_rle_xyze")
-                return unexpected(ErrorCode::Unsupported,
-                                  name + ": FORMAT=32-bit_rle_xyze (CIE XYZ pixels) is not supported; "
-                                         "convert it to RGB first (Radiance: ra_xyze -r)");
-            if (value != "32-bit_rle_rgbe")
-                return unexpected(ErrorCode::Unsupported,
-                                  name + ": unknown FORMAT='" + value.substr(0, 60) + "'");
-            have_format = true;
-        } else if (text.rfind("EXPOSURE=", 0) == 0) {
-            double e = 0;
-            if (!parse_positive(std::string(trim(std::string_view(text).substr(9))), e))
-                return malformed(str("header line ", line_no, ": EXPOSURE must be a positive number, got '",
-                                     text.substr(0, 60), "'"));
-            info.exposure *= e;  // Radiance: exposures accumulate multiplicatively
-        } else if (text.rfind("COLORCORR=", 0) == 0) {
-            const std::string rest = text.substr(10);
-            const char* p = rest.c_str();
-            for (double& cc : info.color_correction) {
-                char* end = nullptr;
-                const double v = std::strtod(p, &end);
-                if (end == p || !std::isfinite(v) || v <= 0)
-                    return malformed(str("header line ", line_no,
-                                         ": COLORCORR needs three positive numbers, got '",
-                                         text.substr(0, 60), "'"));
-                cc *= v;
-                p = end;
-            }
-        } else {
-            info.header_lines.push_back(text);
-        }
+        BRDFKIT_TRY(read_rgbe_header_line(name, std::string(line), line_no, info, have_format));
     }
     // Radiance itself assumes rgbe when FORMAT is absent (old files lack it); so do we.
     if (!have_format) kLog.debug(name + ": no FORMAT line; assuming 32-bit_rle_rgbe as Radiance does");
+    return {};
+}
 
-    if (!next_line(line)) return malformed("file ends before the resolution line ends");
+// The resolution line: which axis the scanlines run along, and in which directions.
+struct RgbeLayout {
     AxisToken major, minor;
-    if (!parse_resolution(line, major, minor))
-        return malformed("bad resolution line '" + std::string(line.substr(0, 60)) +
-                         "', expected e.g. '-Y 512 +X 1024'");
-    info.orientation = std::string(line);
-    const AxisToken& ty = major.axis == 'Y' ? major : minor;
-    const AxisToken& tx = major.axis == 'X' ? major : minor;
-    if (tx.count < 1 || ty.count < 1)
-        return malformed("resolution line '" + info.orientation + "' has a zero size");
-    if (tx.count > kMaxHdrSide || ty.count > kMaxHdrSide || tx.count * ty.count > kMaxHdrPixels)
-        return unexpected(ErrorCode::LimitExceeded,
-                          str(name, ": image ", tx.count, "x", ty.count, " is above the reader's limit of ",
-                              kMaxHdrSide, " per side and ", kMaxHdrPixels, " pixels"));
-    const int width = int(tx.count), height = int(ty.count);
-    const int scanlines = int(major.count), length = int(minor.count);
+    int width = 0, height = 0;
+    int scanlines = 0, length = 0;  // scanline count and pixels per scanline
+};
 
+Result<RgbeLayout> read_resolution(const std::string& name, RgbeCursor& cursor, HdrSourceInfo& info) {
+    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
+    std::string_view line;
+    if (!cursor.next_line(line)) return malformed("file ends before the resolution line ends");
+    RgbeLayout l;
+    if (!parse_resolution(line, l.major, l.minor))
+        return malformed("bad resolution line '" + std::string(line.substr(0, 60)) + "', expected e.g. '-Y 512 +X 1024'");
+    info.orientation = std::string(line);
+    const AxisToken& ty = l.major.axis == 'Y' ? l.major : l.minor;
+    const AxisToken& tx = l.major.axis == 'X' ? l.major : l.minor;
+    if (tx.count < 1 || ty.count < 1) return malformed("resolution line '" + info.orientation + "' has a zero size");
+    if (tx.count > kMaxHdrSide || ty.count > kMaxHdrSide || tx.count * ty.count > kMaxHdrPixels)
+        return unexpected(ErrorCode::LimitExceeded, str(name, ": image ", tx.count, "x", ty.count,
+                                                        " is above the reader's limit of ", kMaxHdrSide, " per side and ",
+                                                        kMaxHdrPixels, " pixels"));
+    l.width = int(tx.count), l.height = int(ty.count);
+    l.scanlines = int(l.major.count), l.length = int(l.minor.count);
+    return l;
+}
+
+// Every scanline's RGBE bytes in file order; the compression seen into `info`.
+Result<std::vector<uint8_t>> decode_scanlines(const std::string& name, RgbeCursor& cursor, const RgbeLayout& l,
+                                              HdrSourceInfo& info) {
+    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
+    const std::string_view bytes = cursor.bytes;
     // Every scanline needs at least 4 bytes in any encoding (one pixel, or the RLE header).
     // Checked before anything is allocated; the pixel buffer then grows only with data that
     // actually decodes, so a lying header costs at most what the file really holds.
-    const size_t payload = bytes.size() - pos;
-    if (payload < size_t(scanlines) * 4)
-        return malformed(str("truncated: ", payload, " bytes after the resolution line cannot hold ",
-                             scanlines, " scanlines (at least ", size_t(scanlines) * 4, " bytes)"));
-
+    const size_t payload = bytes.size() - cursor.pos;
+    if (payload < size_t(l.scanlines) * 4)
+        return malformed(str("truncated: ", payload, " bytes after the resolution line cannot hold ", l.scanlines,
+                             " scanlines (at least ", size_t(l.scanlines) * 4, " bytes)"));
     std::vector<uint8_t> rgbe;
-    rgbe.reserve(std::min(size_t(scanlines) * size_t(length) * 4, payload * 4));
+    rgbe.reserve(std::min(size_t(l.scanlines) * size_t(l.length) * 4, payload * 4));
     int counts[3] = {0, 0, 0};  // NewRle, Flat, OldRle
-    for (int s = 0; s < scanlines; ++s) {
+    for (int s = 0; s < l.scanlines; ++s) {
         const size_t at = rgbe.size();
-        rgbe.resize(at + size_t(length) * 4);
+        rgbe.resize(at + size_t(l.length) * 4);
         ScanlineKind kind = ScanlineKind::Flat;
-        const std::string problem = decode_scanline(bytes, pos, length, rgbe.data() + at, kind);
+        const std::string problem = decode_scanline(bytes, cursor.pos, l.length, rgbe.data() + at, kind);
         if (!problem.empty()) return malformed(str("scanline ", s, ": ", problem));
         ++counts[int(kind)];
     }
-    if (pos != bytes.size())
-        kLog.debug(str(name, ": ", bytes.size() - pos, " bytes after the last scanline ignored"));
+    if (cursor.pos != bytes.size())
+        kLog.debug(str(name, ": ", bytes.size() - cursor.pos, " bytes after the last scanline ignored"));
     const int kinds = (counts[0] > 0) + (counts[1] > 0) + (counts[2] > 0);
     info.compression = kinds > 1 ? "mixed" : counts[0] ? "rle" : counts[2] ? "old-rle" : "flat";
+    return rgbe;
+}
 
-    // Bytes → floats, placing each scanline per the orientation (+Y is up, +X is right).
+// Bytes → floats, placing each scanline per the orientation (+Y is up, +X is right).
+Result<void> rgbe_to_pixels(const std::string& name, const std::vector<uint8_t>& rgbe, const RgbeLayout& l,
+                            HdrImage& image) {
+    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
+    const HdrSourceInfo& info = image.source;
     // The products of several EXPOSURE/COLORCORR lines can leave float's range even when every
     // line is a finite positive number.
     for (const double d : {info.exposure, info.color_correction[0], info.color_correction[1], info.color_correction[2]})
@@ -282,20 +308,22 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
         const double divisor = info.exposure * info.color_correction[c];
         for (int m = 0; m < 256; ++m) scale[c][m] = (m + 0.5) / divisor;
     }
-    image.width = width;
-    image.height = height;
+    image.width = l.width;
+    image.height = l.height;
     image.channels = 3;
-    image.pixels.assign(size_t(width) * size_t(height) * 3, 0.0f);
-    const bool rows_are_scanlines = major.axis == 'Y';
+    image.pixels.assign(size_t(l.width) * size_t(l.height) * 3, 0.0f);
+    const AxisToken& ty = l.major.axis == 'Y' ? l.major : l.minor;
+    const AxisToken& tx = l.major.axis == 'X' ? l.major : l.minor;
+    const bool rows_are_scanlines = l.major.axis == 'Y';
     const bool top_first = ty.sign == '-';
     const bool left_first = tx.sign == '+';
-    for (int s = 0; s < scanlines; ++s) {
-        const uint8_t* src = rgbe.data() + size_t(s) * size_t(length) * 4;
-        for (int i = 0; i < length; ++i, src += 4) {
+    for (int s = 0; s < l.scanlines; ++s) {
+        const uint8_t* src = rgbe.data() + size_t(s) * size_t(l.length) * 4;
+        for (int i = 0; i < l.length; ++i, src += 4) {
             const int sx = rows_are_scanlines ? i : s;
             const int sy = rows_are_scanlines ? s : i;
-            const int x = left_first ? sx : width - 1 - sx;
-            const int y = top_first ? sy : height - 1 - sy;
+            const int x = left_first ? sx : l.width - 1 - sx;
+            const int y = top_first ? sy : l.height - 1 - sy;
             float* dst = &image.pixels[image.index(x, y, 0)];
             if (src[3] == 0) continue;  // exponent 0 is black
             const double f = std::ldexp(1.0, int(src[3]) - 136);
@@ -310,6 +338,20 @@ Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path
             }
         }
     }
+    return {};
+}
+
+Result<HdrImage> decode_rgbe(std::string_view bytes, const std::filesystem::path& file) {
+    const std::string name = quoted(file);
+    if (bytes.empty()) return unexpected(ErrorCode::Malformed, name + ": empty file, not a Radiance picture");
+    RgbeCursor cursor{bytes, 0};
+    HdrImage image;
+    BRDFKIT_TRY(read_rgbe_header(name, cursor, image.source));
+    auto layout = read_resolution(name, cursor, image.source);
+    if (!layout) return layout.error();
+    auto rgbe = decode_scanlines(name, cursor, *layout, image.source);
+    if (!rgbe) return rgbe.error();
+    BRDFKIT_TRY(rgbe_to_pixels(name, *rgbe, *layout, image));
     return image;
 }
 
