@@ -320,103 +320,152 @@ std::string serialize_brdf_table(const BrdfTable& table) {
     return out;
 }
 
-Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
-    const std::string file(name);
+namespace {
+
+// The bytes of a .bkt file being parsed, and how its errors are worded.
+class TableParser {
+  public:
+    TableParser(std::string_view bytes, std::string_view name) : bytes_(bytes), file_(name) {}
+
+    std::string_view bytes() const { return bytes_; }
+    const std::string& file() const { return file_; }
+    Unexpected malformed(const std::string& what) const {
+        return unexpected(ErrorCode::Malformed, file_ + ": " + what + checksum_note_);
+    }
+    Unexpected fail(ErrorCode code, const std::string& what) const { return unexpected(code, file_ + ": " + what); }
     // Set once the preamble is read: whether the trailing CRC-32 covers the file as it is. A
     // damaged header usually fails a structure check before the checksum would be compared, so
     // such errors also say that the checksum fails — which tells corruption from a writer's bug.
-    std::string checksum_note;
-    auto malformed = [&](const std::string& what) {
-        return unexpected(ErrorCode::Malformed, file + ": " + what + checksum_note);
-    };
-    if (bytes.empty()) return malformed("empty file, not a brdfkit table");
+    void note_checksum() {
+        if (get<uint32_t>(bytes_, bytes_.size() - 4) != crc32_of(bytes_.substr(0, bytes_.size() - 4)))
+            checksum_note_ = " (and the file's checksum does not match: it is corrupt or truncated)";
+    }
+    void clear_checksum_note() { checksum_note_.clear(); }
+    const std::string& checksum_note() const { return checksum_note_; }
+
+  private:
+    std::string_view bytes_;
+    std::string file_;
+    std::string checksum_note_;
+};
+
+// Magic, version and header length; the header length, once the file holds the header and the
+// value count after it.
+Result<uint32_t> read_preamble(TableParser& p) {
+    const std::string_view bytes = p.bytes();
+    if (bytes.empty()) return p.malformed("empty file, not a brdfkit table");
     if (bytes.size() < 16) {
         if (std::memcmp(bytes.data(), kMagic, std::min<size_t>(8, bytes.size())) != 0)
-            return malformed("not a brdfkit table (bad magic)");
-        return malformed("truncated: " + std::to_string(bytes.size()) +
-                         " bytes, shorter than the 16-byte preamble");
+            return p.malformed("not a brdfkit table (bad magic)");
+        return p.malformed("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the 16-byte preamble");
     }
-    if (!looks_like_brdf_table(bytes)) return malformed("not a brdfkit table (bad magic)");
-    if (get<uint32_t>(bytes, bytes.size() - 4) != crc32_of(bytes.substr(0, bytes.size() - 4)))
-        checksum_note = " (and the file's checksum does not match: it is corrupt or truncated)";
+    if (!looks_like_brdf_table(bytes)) return p.malformed("not a brdfkit table (bad magic)");
+    p.note_checksum();
     const uint32_t version = get<uint32_t>(bytes, 8);
     if (version != kVersion && __builtin_bswap32(version) == kVersion)
-        return unexpected(ErrorCode::Unsupported,
-                          file + ": table format version field reads " + std::to_string(version) +
-                              ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
+        return p.fail(ErrorCode::Unsupported,
+                      "table format version field reads " + std::to_string(version) +
+                          ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
     if (version != kVersion)
-        return unexpected(ErrorCode::Unsupported, file + ": table format version " +
-                                                      std::to_string(version) + ", this build reads version " +
-                                                      std::to_string(kVersion) + checksum_note);
+        return p.fail(ErrorCode::Unsupported, "table format version " + std::to_string(version) +
+                                                  ", this build reads version " + std::to_string(kVersion) +
+                                                  p.checksum_note());
     const uint32_t header_len = get<uint32_t>(bytes, 12);
     if (header_len > kMaxHeaderBytes)
-        return unexpected(ErrorCode::LimitExceeded, file + ": header length " + std::to_string(header_len) +
-                                                        " exceeds the cap of " + std::to_string(kMaxHeaderBytes) + checksum_note);
-    const size_t header_end = 16 + size_t(header_len);
-    if (bytes.size() < header_end + 8)
-        return malformed("truncated: the header needs " + std::to_string(header_len) +
-                         " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
-    nlohmann::json header = nlohmann::json::parse(bytes.substr(16, header_len), nullptr, false);
-    if (header.is_discarded() || !header.is_object()) return malformed("header is not a JSON object");
+        return p.fail(ErrorCode::LimitExceeded, "header length " + std::to_string(header_len) + " exceeds the cap of " +
+                                                    std::to_string(kMaxHeaderBytes) + p.checksum_note());
+    if (bytes.size() < 16 + size_t(header_len) + 8)
+        return p.malformed("truncated: the header needs " + std::to_string(header_len) +
+                           " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
+    return header_len;
+}
+
+// The JSON header: an object of format brdfkit-table in 1/sr.
+Result<nlohmann::json> read_header(const TableParser& p, uint32_t header_len) {
+    nlohmann::json header = nlohmann::json::parse(p.bytes().substr(16, header_len), nullptr, false);
+    if (header.is_discarded() || !header.is_object()) return p.malformed("header is not a JSON object");
     // Not header.value("format", ""): nlohmann throws type_error when "format" holds a non-string.
     if (!header.contains("format") || header["format"] != "brdfkit-table")
-        return malformed("header 'format' is not 'brdfkit-table'");
+        return p.malformed("header 'format' is not 'brdfkit-table'");
     if (header.contains("units") && header["units"] != "1/sr")
-        return unexpected(ErrorCode::Unsupported, file + ": units " + header["units"].dump() + ", expected \"1/sr\"");
+        return p.fail(ErrorCode::Unsupported, "units " + header["units"].dump() + ", expected \"1/sr\"");
+    return header;
+}
 
-    TableGrid grid;
-    {
-        auto s = axis_from_json(header, "sigma", file);
-        if (!s) return s.error();
-        auto v = axis_from_json(header, "vartheta", file);
-        if (!v) return v.error();
-        auto p = axis_from_json(header, "phi", file);
-        if (!p) return p.error();
-        grid = {*s, *v, *p};
-    }
+Result<TableGrid> grid_from_header(const nlohmann::json& header, const std::string& file) {
+    auto s = axis_from_json(header, "sigma", file);
+    if (!s) return s.error();
+    auto v = axis_from_json(header, "vartheta", file);
+    if (!v) return v.error();
+    auto p = axis_from_json(header, "phi", file);
+    if (!p) return p.error();
+    return TableGrid{*s, *v, *p};
+}
+
+Result<std::vector<TableBand>> bands_from_header(const TableParser& p, const nlohmann::json& header) {
     if (!header.contains("bands") || !header["bands"].is_array() || header["bands"].empty())
-        return malformed("header 'bands' must be a non-empty array");
+        return p.malformed("header 'bands' must be a non-empty array");
     if (header["bands"].size() > size_t(kMaxTableBands))
-        return unexpected(ErrorCode::LimitExceeded, file + ": header lists " +
-                                                        std::to_string(header["bands"].size()) +
-                                                        " bands, cap " + std::to_string(kMaxTableBands));
+        return p.fail(ErrorCode::LimitExceeded, "header lists " + std::to_string(header["bands"].size()) + " bands, cap " +
+                                                    std::to_string(kMaxTableBands));
     std::vector<TableBand> bands;
     for (const nlohmann::json& b : header["bands"]) {
         if (!b.is_object() || !b.contains("name") || !b["name"].is_string())
-            return malformed("header band without a string 'name'");
+            return p.malformed("header band without a string 'name'");
         const double c = b.contains("center_nm") && b["center_nm"].is_number() ? b["center_nm"].get<double>() : 0.0;
         bands.push_back({b["name"].get<std::string>(), c});
     }
-    const int64_t expected = grid.node_count() * int64_t(bands.size());
+    return bands;
+}
+
+// The value count after the header, the file's size and its checksum; the values.
+Result<std::vector<float>> read_values(TableParser& p, size_t header_end, const TableGrid& grid, size_t band_count) {
+    const std::string_view bytes = p.bytes();
+    const int64_t expected = grid.node_count() * int64_t(band_count);
     if (expected > kMaxTableValues)
-        return unexpected(ErrorCode::LimitExceeded, file + ": header describes " + std::to_string(expected) +
-                                                        " values, cap " + std::to_string(kMaxTableValues));
+        return p.fail(ErrorCode::LimitExceeded, "header describes " + std::to_string(expected) + " values, cap " +
+                                                    std::to_string(kMaxTableValues));
     const uint64_t count = get<uint64_t>(bytes, header_end);
     if (count != uint64_t(expected))
-        return malformed("value count " + std::to_string(count) + " disagrees with the header's grid " +
-                         grid.to_string() + " x " + std::to_string(bands.size()) + " bands = " +
-                         std::to_string(expected));
+        return p.malformed("value count " + std::to_string(count) + " disagrees with the header's grid " +
+                           grid.to_string() + " x " + std::to_string(band_count) + " bands = " + std::to_string(expected));
     const size_t values_begin = header_end + 8;
     const size_t total = values_begin + size_t(expected) * 4 + 4;
     if (bytes.size() < total)
-        return malformed("truncated: header says " + std::to_string(expected) + " values (" +
-                         std::to_string(total) + " bytes in all), file holds " + std::to_string(bytes.size()));
-    if (bytes.size() > total)
-        return malformed(std::to_string(bytes.size() - total) + " unexpected bytes after the checksum");
+        return p.malformed("truncated: header says " + std::to_string(expected) + " values (" + std::to_string(total) +
+                           " bytes in all), file holds " + std::to_string(bytes.size()));
+    if (bytes.size() > total) return p.malformed(std::to_string(bytes.size() - total) + " unexpected bytes after the checksum");
     const uint32_t stored_crc = get<uint32_t>(bytes, total - 4);
     const uint32_t crc = crc32_of(bytes.substr(0, total - 4));
     if (crc != stored_crc) {
-        checksum_note.clear();  // this error is the checksum itself
+        p.clear_checksum_note();  // this error is the checksum itself
         char buf[96];
-        std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt",
-                      stored_crc, crc);
-        return malformed(buf);
+        std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt", stored_crc,
+                      crc);
+        return p.malformed(buf);
     }
     std::vector<float> values(static_cast<size_t>(expected));
     std::memcpy(values.data(), bytes.data() + values_begin, values.size() * 4);
-    nlohmann::json provenance = header.contains("provenance") ? header["provenance"] : nlohmann::json::object();
-    auto table = BrdfTable::create(grid, std::move(bands), std::move(values), std::move(provenance));
-    if (!table) return malformed(table.error().message);
+    return values;
+}
+
+}  // namespace
+
+Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
+    TableParser p(bytes, name);
+    auto header_len = read_preamble(p);
+    if (!header_len) return header_len.error();
+    auto header = read_header(p, *header_len);
+    if (!header) return header.error();
+    auto grid = grid_from_header(*header, p.file());
+    if (!grid) return grid.error();
+    auto bands = bands_from_header(p, *header);
+    if (!bands) return bands.error();
+    auto values = read_values(p, 16 + size_t(*header_len), *grid, bands->size());
+    if (!values) return values.error();
+    nlohmann::json provenance = header->contains("provenance") ? (*header)["provenance"] : nlohmann::json::object();
+    auto table = BrdfTable::create(*grid, std::move(*bands), std::move(*values), std::move(provenance));
+    if (!table) return p.malformed(table.error().message);
     return table;
 }
 
