@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "message_text.h"
+#include "scene_json.h"
 
 #include <algorithm>
 #include <cmath>
@@ -26,113 +27,7 @@ using nlohmann::json;
 
 constexpr uint64_t kMaxSceneFileBytes = uint64_t(16) << 20;
 
-// Parsing context: the file name for messages and the base folder for relative paths.
-struct Ctx {
-    std::string name;
-    std::filesystem::path base_dir;
-    std::vector<std::filesystem::path> files;  // every file named, in order (for the hash)
-
-    Error error(ErrorCode code, const std::string& path, const std::string& what) const {
-        return Error{code, name + ": " + path + ": " + what};
-    }
-};
-
-std::string join(const std::vector<std::string>& v) {
-    std::string s;
-    for (const std::string& e : v) s += (s.empty() ? "" : ", ") + e;
-    return s;
-}
-
-// Fails on any key of `obj` that is not in `valid`.
-Result<void> check_keys(const Ctx& ctx, const json& obj, const std::string& path,
-                        const std::vector<std::string>& valid) {
-    if (!obj.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
-    for (auto it = obj.begin(); it != obj.end(); ++it)
-        if (std::find(valid.begin(), valid.end(), it.key()) == valid.end())
-            return ctx.error(ErrorCode::Malformed, path + "." + it.key(),
-                             "unknown key; valid keys: " + join(valid));
-    return {};
-}
-
-Result<double> get_number(const Ctx& ctx, const json& v, const std::string& path) {
-    if (!v.is_number()) return ctx.error(ErrorCode::Malformed, path, "expected a number, got " + v.dump());
-    const double d = v.get<double>();
-    if (!std::isfinite(d)) return ctx.error(ErrorCode::InvalidArgument, path, "must be finite");
-    return d;
-}
-
-Result<double> get_number_in(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi,
-                             bool lo_open = false) {
-    auto d = get_number(ctx, v, path);
-    if (!d) return d;
-    if (*d < lo || *d > hi || (lo_open && *d == lo))
-        return ctx.error(ErrorCode::InvalidArgument, path,
-                         str(*d, " is outside ", lo_open ? "(" : "[", lo, ", ", hi, "]"));
-    return d;
-}
-
-Result<int> get_int_in(const Ctx& ctx, const json& v, const std::string& path, int lo, int hi) {
-    if (!v.is_number_integer() && !v.is_number_unsigned())
-        return ctx.error(ErrorCode::Malformed, path, "expected an integer, got " + v.dump());
-    const int64_t i = v.get<int64_t>();
-    if (i < lo || i > hi) {
-        const ErrorCode code = i > hi ? ErrorCode::LimitExceeded : ErrorCode::InvalidArgument;
-        return ctx.error(code, path, str(i, " is outside [", lo, ", ", hi, "]"));
-    }
-    return int(i);
-}
-
-Result<Vec3d> get_vec3(const Ctx& ctx, const json& v, const std::string& path) {
-    if (!v.is_array() || v.size() != 3)
-        return ctx.error(ErrorCode::Malformed, path, "expected an array of 3 numbers, got " + v.dump());
-    double c[3];
-    for (size_t i = 0; i < 3; ++i) {
-        auto d = get_number(ctx, v[i], path + "[" + std::to_string(i) + "]");
-        if (!d) return d.error();
-        c[i] = *d;
-    }
-    return Vec3d{c[0], c[1], c[2]};
-}
-
-// A colour: a number (grey) or [r, g, b], each component in [lo, hi].
-Result<Rgb> get_rgb(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi) {
-    if (v.is_number()) {
-        auto d = get_number_in(ctx, v, path, lo, hi);
-        if (!d) return d.error();
-        return Rgb{*d, *d, *d};
-    }
-    auto c = get_vec3(ctx, v, path);
-    if (!c) return c.error();
-    for (int i = 0; i < 3; ++i)
-        if ((*c)[i] < lo || (*c)[i] > hi)
-            return ctx.error(ErrorCode::InvalidArgument, path,
-                             str("component ", i, " = ", (*c)[i], " is outside [", lo, ", ", hi, "]"));
-    return Rgb{c->x, c->y, c->z};
-}
-
-Result<std::string> get_string(const Ctx& ctx, const json& v, const std::string& path) {
-    if (!v.is_string()) return ctx.error(ErrorCode::Malformed, path, "expected a string, got " + v.dump());
-    return v.get<std::string>();
-}
-
-// A file that must exist; relative to the scene's folder.
-Result<std::filesystem::path> get_file(Ctx& ctx, const json& v, const std::string& path) {
-    auto s = get_string(ctx, v, path);
-    if (!s) return s.error();
-    if (s->empty()) return ctx.error(ErrorCode::InvalidArgument, path, "empty file name");
-    std::filesystem::path p(*s);
-    if (p.is_relative()) p = ctx.base_dir / p;
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(p, ec))
-        return ctx.error(ErrorCode::NotFound, path, "file " + p.string() + " does not exist");
-    ctx.files.push_back(p);
-    return p;
-}
-
-const json* find(const json& obj, const char* key) {
-    auto it = obj.find(key);
-    return it == obj.end() ? nullptr : &*it;
-}
+using namespace internal::scene;
 
 Result<void> parse_camera(const Ctx& ctx, const json& j, SceneCamera& cam) {
     const std::string path = "camera";
@@ -262,42 +157,35 @@ Result<SceneMaterial> parse_material(Ctx& ctx, const std::string& name, const js
     return m;
 }
 
-Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
-                                 const std::vector<SceneMaterial>& materials) {
-    const std::string path = "objects[" + std::to_string(index) + "]";
-    if (!j.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
-    SceneObject o;
-    const json* t = find(j, "type");
-    if (!t) return ctx.error(ErrorCode::Malformed, path + ".type", "missing (sphere, plane, box, torus, car or obj)");
-    auto type = get_string(ctx, *t, path + ".type");
-    if (!type) return type.error();
+// The object's shape from its "type", and the keys that shape takes.
+Result<std::vector<std::string>> shape_and_keys(const Ctx& ctx, const std::string& path, const std::string& type,
+                                                SceneObject& o) {
     std::vector<std::string> keys = {"type", "name", "material", "center", "rotate_deg", "resolution"};
-    if (*type == "sphere") {
+    if (type == "sphere") {
         o.shape = SceneShape::Sphere;
         keys.push_back("radius");
-    } else if (*type == "plane") {
+    } else if (type == "plane") {
         o.shape = SceneShape::Plane;
         keys.push_back("size");
-    } else if (*type == "box" || *type == "car") {
-        o.shape = *type == "box" ? SceneShape::Box : SceneShape::Car;
+    } else if (type == "box" || type == "car") {
+        o.shape = type == "box" ? SceneShape::Box : SceneShape::Car;
         keys.push_back("size");
-    } else if (*type == "torus") {
+    } else if (type == "torus") {
         o.shape = SceneShape::Torus;
         keys.insert(keys.end(), {"major_radius", "minor_radius"});
-    } else if (*type == "obj") {
+    } else if (type == "obj") {
         o.shape = SceneShape::Obj;
         keys.insert(keys.end(), {"file", "normals", "scale"});
     } else {
         return ctx.error(ErrorCode::InvalidArgument, path + ".type",
-                         "'" + *type + "' is not one of sphere, plane, box, torus, car, obj");
+                         "'" + type + "' is not one of sphere, plane, box, torus, car, obj");
     }
-    BRDFKIT_TRY(check_keys(ctx, j, path, keys));
-    o.name = *type + std::to_string(index);
-    if (auto* v = find(j, "name")) {
-        auto s = get_string(ctx, *v, path + ".name");
-        if (!s) return s.error();
-        o.name = *s;
-    }
+    return keys;
+}
+
+// "material": the name of one of `materials`.
+Result<void> parse_object_material(const Ctx& ctx, const std::string& path, const json& j,
+                                   const std::vector<SceneMaterial>& materials, SceneObject& o) {
     const json* m = find(j, "material");
     if (!m) return ctx.error(ErrorCode::Malformed, path + ".material", "missing");
     auto mat = get_string(ctx, *m, path + ".material");
@@ -311,6 +199,11 @@ Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
                          "no material named '" + *mat + "'; defined: " + (names.empty() ? "none" : join(names)));
     }
     o.material = *mat;
+    return {};
+}
+
+// "center", "rotate_deg" and "resolution".
+Result<void> parse_object_placement(const Ctx& ctx, const std::string& path, const json& j, SceneObject& o) {
     if (auto* v = find(j, "center")) {
         auto c = get_vec3(ctx, *v, path + ".center");
         if (!c) return c.error();
@@ -326,20 +219,11 @@ Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
         if (!r) return r.error();
         o.resolution = *r;
     }
-    auto positive = [&](const char* key, double& out) -> Result<void> {
-        if (auto* v = find(j, key)) {
-            auto d = get_number_in(ctx, *v, path + "." + key, 0, 1e9, true);
-            if (!d) return d.error();
-            out = *d;
-        }
-        return {};
-    };
-    BRDFKIT_TRY(positive("radius", o.radius));
-    BRDFKIT_TRY(positive("major_radius", o.major_radius));
-    BRDFKIT_TRY(positive("minor_radius", o.minor_radius));
-    if (o.shape == SceneShape::Torus && o.minor_radius >= o.major_radius)
-        return ctx.error(ErrorCode::InvalidArgument, path + ".minor_radius",
-                         str(o.minor_radius, " must be below major_radius ", o.major_radius, " (a ring torus)"));
+    return {};
+}
+
+// "size": [x, y] of a plane, [x, y, z] of the other shapes (a car's default 4.2 × 1.8 × 1.4).
+Result<void> parse_object_size(const Ctx& ctx, const std::string& path, const json& j, SceneObject& o) {
     if (auto* v = find(j, "size")) {
         const std::string sp = path + ".size";
         if (o.shape == SceneShape::Plane) {
@@ -360,34 +244,81 @@ Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
     } else if (o.shape == SceneShape::Car) {
         o.size = {4.2, 1.8, 1.4};
     }
-    if (o.shape == SceneShape::Obj) {
-        const json* f = find(j, "file");
-        if (!f) return ctx.error(ErrorCode::Malformed, path + ".file", "missing");
-        auto file = get_file(ctx, *f, path + ".file");
-        if (!file) return file.error();
-        o.file = *file;
-        if (auto* v = find(j, "normals")) {
-            auto s = get_string(ctx, *v, path + ".normals");
-            if (!s) return s.error();
-            if (*s == "file") o.normals = ObjNormals::File;
-            else if (*s == "smooth") o.normals = ObjNormals::Smooth;
-            else if (*s == "face") o.normals = ObjNormals::Face;
-            else return ctx.error(ErrorCode::InvalidArgument, path + ".normals", "'" + *s + "' is not file, smooth or face");
+    return {};
+}
+
+// The radii (a ring torus: minor below major) and the size.
+Result<void> parse_object_dimensions(const Ctx& ctx, const std::string& path, const json& j, SceneObject& o) {
+    auto positive = [&](const char* key, double& out) -> Result<void> {
+        if (auto* v = find(j, key)) {
+            auto d = get_number_in(ctx, *v, path + "." + key, 0, 1e9, true);
+            if (!d) return d.error();
+            out = *d;
         }
-        if (auto* v = find(j, "scale")) {
-            if (v->is_number()) {
-                auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e9, true);
-                if (!d) return d.error();
-                o.scale = {*d, *d, *d};
-            } else {
-                auto c = get_vec3(ctx, *v, path + ".scale");
-                if (!c) return c.error();
-                if (!(c->x > 0 && c->y > 0 && c->z > 0))
-                    return ctx.error(ErrorCode::InvalidArgument, path + ".scale", "every factor must be > 0");
-                o.scale = *c;
-            }
+        return {};
+    };
+    BRDFKIT_TRY(positive("radius", o.radius));
+    BRDFKIT_TRY(positive("major_radius", o.major_radius));
+    BRDFKIT_TRY(positive("minor_radius", o.minor_radius));
+    if (o.shape == SceneShape::Torus && o.minor_radius >= o.major_radius)
+        return ctx.error(ErrorCode::InvalidArgument, path + ".minor_radius",
+                         str(o.minor_radius, " must be below major_radius ", o.major_radius, " (a ring torus)"));
+    return parse_object_size(ctx, path, j, o);
+}
+
+// An obj mesh: its "file", "normals" and "scale".
+Result<void> parse_obj_mesh(Ctx& ctx, const std::string& path, const json& j, SceneObject& o) {
+    const json* f = find(j, "file");
+    if (!f) return ctx.error(ErrorCode::Malformed, path + ".file", "missing");
+    auto file = get_file(ctx, *f, path + ".file");
+    if (!file) return file.error();
+    o.file = *file;
+    if (auto* v = find(j, "normals")) {
+        auto s = get_string(ctx, *v, path + ".normals");
+        if (!s) return s.error();
+        if (*s == "file") o.normals = ObjNormals::File;
+        else if (*s == "smooth") o.normals = ObjNormals::Smooth;
+        else if (*s == "face") o.normals = ObjNormals::Face;
+        else return ctx.error(ErrorCode::InvalidArgument, path + ".normals", "'" + *s + "' is not file, smooth or face");
+    }
+    if (auto* v = find(j, "scale")) {
+        if (v->is_number()) {
+            auto d = get_number_in(ctx, *v, path + ".scale", 0, 1e9, true);
+            if (!d) return d.error();
+            o.scale = {*d, *d, *d};
+        } else {
+            auto c = get_vec3(ctx, *v, path + ".scale");
+            if (!c) return c.error();
+            if (!(c->x > 0 && c->y > 0 && c->z > 0))
+                return ctx.error(ErrorCode::InvalidArgument, path + ".scale", "every factor must be > 0");
+            o.scale = *c;
         }
     }
+    return {};
+}
+
+Result<SceneObject> parse_object(Ctx& ctx, size_t index, const json& j,
+                                 const std::vector<SceneMaterial>& materials) {
+    const std::string path = "objects[" + std::to_string(index) + "]";
+    if (!j.is_object()) return ctx.error(ErrorCode::Malformed, path, "expected a JSON object");
+    SceneObject o;
+    const json* t = find(j, "type");
+    if (!t) return ctx.error(ErrorCode::Malformed, path + ".type", "missing (sphere, plane, box, torus, car or obj)");
+    auto type = get_string(ctx, *t, path + ".type");
+    if (!type) return type.error();
+    auto keys = shape_and_keys(ctx, path, *type, o);
+    if (!keys) return keys.error();
+    BRDFKIT_TRY(check_keys(ctx, j, path, *keys));
+    o.name = *type + std::to_string(index);
+    if (auto* v = find(j, "name")) {
+        auto s = get_string(ctx, *v, path + ".name");
+        if (!s) return s.error();
+        o.name = *s;
+    }
+    BRDFKIT_TRY(parse_object_material(ctx, path, j, materials, o));
+    BRDFKIT_TRY(parse_object_placement(ctx, path, j, o));
+    BRDFKIT_TRY(parse_object_dimensions(ctx, path, j, o));
+    if (o.shape == SceneShape::Obj) BRDFKIT_TRY(parse_obj_mesh(ctx, path, j, o));
     return o;
 }
 
