@@ -6,6 +6,8 @@
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
+#include "exr_header_check.h"
+
 #include <Imath/half.h>
 #include <OpenEXR/ImfBoxAttribute.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -92,7 +94,7 @@ class MemoryOStream final : public Imf::OStream {
     }
     uint64_t tellp() override { return pos_; }
     void seekp(uint64_t pos) override { pos_ = pos; }
-    const std::string& bytes() const { return bytes_; }
+    std::string take_bytes() { return std::move(bytes_); }
 
   private:
     std::string bytes_;
@@ -240,121 +242,6 @@ void read_luminance_chroma(Imf::IStream& stream, const Imath::Box2i& dw, const I
     }
 }
 
-// The value size of the attribute types OpenEXR reads with a fixed length; -1 for the others.
-int fixed_attribute_size(const std::string& type) {
-    struct Fixed {
-        const char* type;
-        int size;
-    };
-    static constexpr Fixed kFixed[] = {
-        {"box2i", 16},   {"box2f", 16},        {"v2i", 8},      {"v2f", 8},          {"v2d", 16},
-        {"v3i", 12},     {"v3f", 12},          {"v3d", 24},     {"int", 4},          {"float", 4},
-        {"double", 8},   {"compression", 1},   {"lineOrder", 1}, {"envmap", 1},      {"deepImageState", 1},
-        {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8}, {"rational", 8},    {"m33f", 36},
-        {"m33d", 72},    {"m44f", 64},         {"m44d", 128},   {"tiledesc", 9},
-    };
-    for (const Fixed& f : kFixed)
-        if (type == f.type) return f.size;
-    return -1;
-}
-
-// Walks the header(s) before OpenEXR sees them: every attribute's declared size must fit in the
-// bytes that follow it, and a tiled part must leave room for its level-0 tile offset table
-// (8 bytes per tile). OpenEXR 3.1 allocates an attribute's value from its size field before
-// reading it (fuzz finding: a 1.5 KB file asked for 1.8 GB, 12 s of zero-filling) and sizes tile
-// offset tables from the windows; after this walk both are bounded by the file's size.
-// Returns an empty string when the header is plausible, else what is wrong.
-// `header_end` receives the offset just past a single-part file's header (its offset table).
-std::string check_exr_header_fits(std::string_view bytes, size_t& header_end) {
-    header_end = 0;
-    if (bytes.size() < 8) return "truncated: " + std::to_string(bytes.size()) + " bytes, no version field";
-    uint32_t version;
-    std::memcpy(&version, bytes.data() + 4, 4);
-    const bool multipart = (version & 0x1000) != 0;
-    const size_t max_name = (version & 0x400) ? 256 : 32;  // long-names flag
-    size_t pos = 8;
-    auto read_cstr = [&](std::string& out) {
-        const size_t end = bytes.find('\0', pos);
-        if (end == std::string_view::npos || end - pos >= max_name) return false;
-        out.assign(bytes.substr(pos, end - pos));
-        pos = end + 1;
-        return true;
-    };
-    for (int part = 0;; ++part) {
-        if (pos >= bytes.size()) return "truncated: the file ends inside header " + std::to_string(part);
-        if (bytes[pos] == '\0') {  // end of this header (single part) or of the header list
-            ++pos;
-            if (!multipart || part > 0) break;
-            return "multi-part file with an empty first header";
-        }
-        int64_t data_w = 0, data_h = 0, tile_w = 0, tile_h = 0;
-        while (pos < bytes.size() && bytes[pos] != '\0') {
-            std::string name, type;
-            if (!read_cstr(name) || !read_cstr(type)) return "header " + std::to_string(part) + ": unterminated attribute name or type";
-            if (bytes.size() - pos < 4) return "truncated inside attribute '" + name + "'";
-            int32_t size;
-            std::memcpy(&size, bytes.data() + pos, 4);
-            pos += 4;
-            if (size < 0 || size_t(size) > bytes.size() - pos)
-                return "attribute '" + name + "' (" + type + ") claims " + std::to_string(size) + " bytes, the file holds " +
-                       std::to_string(bytes.size() - pos) + " more";
-            const char* v = bytes.data() + pos;
-            // OpenEXR reads fixed-size types by their own size, a channel list up to its empty
-            // name and a preview by its width and height, not by the size field: any mismatch
-            // would desynchronise this walk from the library's, so it is refused.
-            if (const int fixed = fixed_attribute_size(type); fixed >= 0 && size != fixed)
-                return "attribute '" + name + "' of type " + type + " has size " + std::to_string(size) +
-                       ", expected " + std::to_string(fixed);
-            if (type == "chlist") {
-                size_t at = 0;
-                for (;;) {
-                    const size_t end = std::string_view(v, size_t(size)).find('\0', at);
-                    if (end == std::string_view::npos || end - at >= max_name)
-                        return "channel list of attribute '" + name + "' overruns its size";
-                    if (end == at) {
-                        if (end + 1 != size_t(size)) return "channel list of attribute '" + name + "' ends before its size";
-                        break;
-                    }
-                    at = end + 1 + 16;  // pixel type, pLinear + reserved, x and y sampling
-                    if (at > size_t(size)) return "channel list of attribute '" + name + "' overruns its size";
-                }
-            } else if (type == "preview") {
-                uint32_t wh[2] = {0, 0};
-                if (size >= 8) std::memcpy(wh, v, 8);
-                if (size < 8 || uint64_t(wh[0]) * wh[1] * 4 + 8 != uint64_t(size))
-                    return "preview image of " + std::to_string(wh[0]) + "x" + std::to_string(wh[1]) +
-                           " pixels does not match its attribute size " + std::to_string(size);
-            }
-            if (name == "dataWindow" && type == "box2i" && size == 16) {
-                int32_t b[4];
-                std::memcpy(b, v, 16);
-                data_w = int64_t(b[2]) - b[0] + 1;
-                data_h = int64_t(b[3]) - b[1] + 1;
-            } else if (name == "tiles" && type == "tiledesc" && size >= 8) {
-                uint32_t t[2];
-                std::memcpy(t, v, 8);
-                tile_w = t[0];
-                tile_h = t[1];
-            }
-            pos += size_t(size);
-        }
-        if (pos >= bytes.size()) return "truncated: the file ends inside header " + std::to_string(part);
-        ++pos;  // the header's terminating NUL
-        if (tile_w > 0 && tile_h > 0 && data_w > 0 && data_h > 0) {
-            const int64_t tiles = ((data_w + tile_w - 1) / tile_w) * ((data_h + tile_h - 1) / tile_h);
-            if (tiles > int64_t(bytes.size() / 8))
-                return "the tiled data window " + std::to_string(data_w) + "x" + std::to_string(data_h) + " in " +
-                       std::to_string(tile_w) + "x" + std::to_string(tile_h) + " tiles needs " + std::to_string(tiles) +
-                       " tile offsets (8 bytes each); the file holds " + std::to_string(bytes.size()) + " bytes";
-        }
-        if (!multipart) {
-            header_end = pos;
-            break;
-        }
-    }
-    return {};
-}
-
 // One level of a tiled file: its index (level x, level y), its size in pixels and its tile grid.
 struct TileLevel {
     int lx, ly;
@@ -489,30 +376,20 @@ std::string check_uncompressed_chunks(std::string_view bytes, size_t table_at, c
     return {};
 }
 
-Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& file) {
-    const std::string name = quoted(file);
-    if (bytes.size() < 4 || !(uint8_t(bytes[0]) == 0x76 && uint8_t(bytes[1]) == 0x2f &&
-                              uint8_t(bytes[2]) == 0x31 && uint8_t(bytes[3]) == 0x01)) {
-        const bool swapped = bytes.size() >= 4 && uint8_t(bytes[0]) == 0x01 && uint8_t(bytes[1]) == 0x31 &&
-                             uint8_t(bytes[2]) == 0x2f && uint8_t(bytes[3]) == 0x76;
-        return unexpected(ErrorCode::Malformed,
-                          name + (bytes.empty() ? ": empty file, not an OpenEXR image"
-                                  : swapped     ? ": bad magic number (the OpenEXR magic byte-swapped: a big-endian "
-                                                  "writer; OpenEXR files are little-endian)"
-                                                : ": not an OpenEXR image (bad magic number)"));
-    }
-    size_t header_end = 0;
-    if (const std::string problem = check_exr_header_fits(bytes, header_end); !problem.empty())
-        return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR header: " + problem);
-    set_library_limits();
-    MemoryIStream stream(file.string(), bytes);
-    Imf::InputFile in(stream);
-    const Imf::Header& header = in.header();
-    if (header.hasType() && Imf::isDeepData(header.type()))
-        return unexpected(ErrorCode::Unsupported, name + ": deep OpenEXR data is not supported");
+Result<void> check_magic(std::string_view bytes, const std::string& name) {
+    if (bytes.size() >= 4 && uint8_t(bytes[0]) == 0x76 && uint8_t(bytes[1]) == 0x2f && uint8_t(bytes[2]) == 0x31 &&
+        uint8_t(bytes[3]) == 0x01)
+        return {};
+    const bool swapped = bytes.size() >= 4 && uint8_t(bytes[0]) == 0x01 && uint8_t(bytes[1]) == 0x31 &&
+                         uint8_t(bytes[2]) == 0x2f && uint8_t(bytes[3]) == 0x76;
+    return unexpected(ErrorCode::Malformed,
+                      name + (bytes.empty() ? ": empty file, not an OpenEXR image"
+                              : swapped     ? ": bad magic number (the OpenEXR magic byte-swapped: a big-endian "
+                                              "writer; OpenEXR files are little-endian)"
+                                            : ": not an OpenEXR image (bad magic number)"));
+}
 
-    const Imath::Box2i disp = header.displayWindow();
-    const Imath::Box2i dw = header.dataWindow();
+Result<void> check_windows(const std::string& name, const Imath::Box2i& disp, const Imath::Box2i& dw) {
     const int64_t w = box_width(disp), h = box_height(disp);
     if (w < 1 || h < 1 || box_width(dw) < 1 || box_height(dw) < 1)
         return unexpected(ErrorCode::Malformed, name + ": empty display or data window");
@@ -522,9 +399,26 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
                           str(name, ": display window ", w, "x", h, " / data window ", box_width(dw), "x",
                               box_height(dw), " is above the reader's limit of ", kMaxHdrSide,
                               " per side and ", kMaxHdrPixels, " pixels"));
+    return {};
+}
 
-    HdrImage image;
-    HdrSourceInfo& info = image.source;
+// Display-window pixels outside the data window are zeros the file does not pay for; a header
+// may ask for at most kMaxExrPaddingBytes of them (hdr_image.h).
+Result<void> check_padding(const std::string& name, const Imath::Box2i& disp, const Imath::Box2i& dw, int channels) {
+    const int64_t w = box_width(disp), h = box_height(disp);
+    const int64_t ix = std::max<int64_t>(0, int64_t(std::min(dw.max.x, disp.max.x)) - std::max(dw.min.x, disp.min.x) + 1);
+    const int64_t iy = std::max<int64_t>(0, int64_t(std::min(dw.max.y, disp.max.y)) - std::max(dw.min.y, disp.min.y) + 1);
+    const int64_t padding = (w * h - ix * iy) * channels * int64_t(sizeof(float));
+    if (padding > kMaxExrPaddingBytes)
+        return unexpected(ErrorCode::LimitExceeded,
+                          str(name, ": display window ", w, "x", h, " around data window ", box_width(dw), "x",
+                              box_height(dw), " would need ", padding >> 20, " MiB of zero padding, above the ",
+                              kMaxExrPaddingBytes >> 20, " MiB limit"));
+    return {};
+}
+
+// The header's compression, attributes (as text, and the string ones as such) into `info`.
+void describe_header(const Imf::Header& header, HdrSourceInfo& info) {
     info.format = HdrFormat::OpenExr;
     info.compression = compression_name(header.compression());
     for (auto it = header.begin(); it != header.end(); ++it) {
@@ -532,8 +426,16 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
         if (const auto* text = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
             info.string_attributes.emplace_back(it.name(), text->value());
     }
+}
 
-    const Imf::ChannelList& channels = header.channels();
+// Which channels to read: R, G, B (the missing ones read as 0) or else Y (grey, and luminance/
+// chroma when RY or BY are there too), and A when present.
+struct ChannelChoice {
+    std::vector<const char*> names;
+    bool grey = false, alpha = false, chroma = false;
+};
+
+Result<ChannelChoice> choose_channels(const std::string& name, const Imf::ChannelList& channels, HdrSourceInfo& info) {
     bool has[6] = {};
     const char* const wanted[6] = {"R", "G", "B", "A", "Y", "RY"};
     bool has_by = false;
@@ -543,26 +445,29 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
             if (std::strcmp(it.name(), wanted[k]) == 0) has[k] = true;
         if (std::strcmp(it.name(), "BY") == 0) has_by = true;
     }
-    const bool rgb = has[0] || has[1] || has[2];
-    const bool alpha = has[3];
-    std::vector<const char*> names;
-    bool grey = false;
-    if (rgb) {
-        names = {"R", "G", "B"};
-        if (!(has[0] && has[1] && has[2]))
-            kLog.warning(name + ": not all of R, G, B present; the missing ones read as 0");
+    ChannelChoice choice;
+    choice.alpha = has[3];
+    if (has[0] || has[1] || has[2]) {
+        choice.names = {"R", "G", "B"};
+        if (!(has[0] && has[1] && has[2])) kLog.warning(name + ": not all of R, G, B present; the missing ones read as 0");
     } else if (has[4]) {
-        grey = true;
-        names = {"Y"};
+        choice.grey = true;
+        choice.names = {"Y"};
     } else {
         std::string list;
         for (const auto& c : info.file_channels) list += (list.empty() ? "" : ", ") + c;
         return unexpected(ErrorCode::Unsupported,
                           name + ": no R, G, B or Y channel (channels: " + (list.empty() ? "none" : list) + ")");
     }
-    if (alpha) names.push_back("A");
+    if (choice.alpha) choice.names.push_back("A");
+    choice.chroma = choice.grey && (has[5] || has_by);
+    return choice;
+}
 
-    // The pixel types of the channels we read (missing ones are filled, not read).
+// The pixel type of the channels read ("half", "float", "mixed"; missing ones are filled, not
+// read). Errors: Unsupported for a subsampled channel.
+Result<std::string> pixel_type_of(const std::string& name, const Imf::ChannelList& channels,
+                                  const std::vector<const char*>& names) {
     std::string type;
     for (const char* n : names)
         if (const Imf::Channel* c = channels.findChannel(n)) {
@@ -570,41 +475,149 @@ Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& fil
             type = type.empty() || type == t ? t : "mixed";
             if (c->xSampling != 1 || c->ySampling != 1)
                 return unexpected(ErrorCode::Unsupported,
-                                  str(name, ": channel ", n, " is subsampled (", c->xSampling, "x",
-                                      c->ySampling, ")"));
+                                  str(name, ": channel ", n, " is subsampled (", c->xSampling, "x", c->ySampling, ")"));
         }
-    info.pixel_type = type;
+    return type;
+}
 
-    image.width = int(w);
-    image.height = int(h);
-    image.channels = alpha ? 4 : 3;
-    // Display-window pixels outside the data window are zeros the file does not pay for; a
-    // header may ask for at most kMaxExrPaddingBytes of them (hdr_image.h).
-    {
-        const int64_t ix = std::max<int64_t>(0, int64_t(std::min(dw.max.x, disp.max.x)) - std::max(dw.min.x, disp.min.x) + 1);
-        const int64_t iy = std::max<int64_t>(0, int64_t(std::min(dw.max.y, disp.max.y)) - std::max(dw.min.y, disp.min.y) + 1);
-        const int64_t padding = (w * h - ix * iy) * image.channels * int64_t(sizeof(float));
-        if (padding > kMaxExrPaddingBytes)
-            return unexpected(ErrorCode::LimitExceeded,
-                              str(name, ": display window ", w, "x", h, " around data window ", box_width(dw), "x",
-                                  box_height(dw), " would need ", padding >> 20, " MiB of zero padding, above the ",
-                                  kMaxExrPaddingBytes >> 20, " MiB limit"));
-    }
-    if (header.compression() == Imf::NO_COMPRESSION) {
-        const std::string problem =
-            header.hasTileDescription()
-                ? check_uncompressed_tiles(bytes, header_end, dw, header.tileDescription(), channels)
-                : check_uncompressed_chunks(bytes, header_end, dw, channels);
-        if (!problem.empty()) return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR pixel data: " + problem);
-    }
-    if (grey && (has[5] || has_by)) {
+// The chunks of an uncompressed file must declare their true sizes (check_uncompressed_*).
+Result<void> check_uncompressed(const std::string& name, std::string_view bytes, size_t header_end,
+                                const Imf::Header& header) {
+    if (header.compression() != Imf::NO_COMPRESSION) return {};
+    const Imath::Box2i dw = header.dataWindow();
+    const std::string problem =
+        header.hasTileDescription()
+            ? check_uncompressed_tiles(bytes, header_end, dw, header.tileDescription(), header.channels())
+            : check_uncompressed_chunks(bytes, header_end, dw, header.channels());
+    if (!problem.empty()) return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR pixel data: " + problem);
+    return {};
+}
+
+Result<HdrImage> decode_exr(std::string& bytes, const std::filesystem::path& file) {
+    const std::string name = quoted(file);
+    BRDFKIT_TRY(check_magic(bytes, name));
+    size_t header_end = 0;
+    if (const std::string problem = internal::check_exr_header_fits(bytes, header_end); !problem.empty())
+        return unexpected(ErrorCode::Malformed, name + ": corrupt OpenEXR header: " + problem);
+    set_library_limits();
+    MemoryIStream stream(file.string(), bytes);
+    Imf::InputFile in(stream);
+    const Imf::Header& header = in.header();
+    if (header.hasType() && Imf::isDeepData(header.type()))
+        return unexpected(ErrorCode::Unsupported, name + ": deep OpenEXR data is not supported");
+    const Imath::Box2i disp = header.displayWindow();
+    const Imath::Box2i dw = header.dataWindow();
+    BRDFKIT_TRY(check_windows(name, disp, dw));
+
+    HdrImage image;
+    describe_header(header, image.source);
+    auto choice = choose_channels(name, header.channels(), image.source);
+    if (!choice) return choice.error();
+    auto type = pixel_type_of(name, header.channels(), choice->names);
+    if (!type) return type.error();
+    image.source.pixel_type = *type;
+    image.width = int(box_width(disp));
+    image.height = int(box_height(disp));
+    image.channels = choice->alpha ? 4 : 3;
+    BRDFKIT_TRY(check_padding(name, disp, dw, image.channels));
+    BRDFKIT_TRY(check_uncompressed(name, bytes, header_end, header));
+    if (choice->chroma) {
         MemoryIStream chroma_stream(file.string(), bytes);
         read_luminance_chroma(chroma_stream, dw, disp, image);
     } else {
-        read_channels(in, dw, disp, names, grey, image);
+        read_channels(in, dw, disp, choice->names, choice->grey, image);
     }
-    grow_rows(image, h);  // the display rows below the data window
+    grow_rows(image, image.height);  // the display rows below the data window
     return image;
+}
+
+// The entry of kCompressions named (case-insensitively) by `options.compression`.
+Result<const CompressionName*> compression_named(const std::string& name, const ExrWriteOptions& options) {
+    std::string wanted = options.compression;
+    std::transform(wanted.begin(), wanted.end(), wanted.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    for (const auto& e : kCompressions)
+        if (wanted == e.name) return &e;
+    std::string valid;
+    for (const auto& e : kCompressions) valid += std::string(valid.empty() ? "" : ", ") + e.name;
+    return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": unknown EXR compression '" +
+                                                      options.compression + "' (valid: " + valid + ")");
+}
+
+// How the pixels are written: the pixel type after the half-overflow policy, and whether finite
+// values beyond half's range are clamped.
+struct ExrPixelPlan {
+    ExrPixelType type = ExrPixelType::Half;
+    bool clamp_half = false;
+};
+
+Result<ExrPixelPlan> pixel_plan(const std::string& name, const HdrImage& image, const ExrWriteOptions& options) {
+    ExrPixelPlan plan{options.pixel_type, false};
+    if (plan.type != ExrPixelType::Half) return plan;
+    int64_t overflow = 0;
+    float largest = 0;
+    for (float v : image.pixels)
+        if (std::isfinite(v) && std::abs(v) > kHalfMax) {
+            ++overflow;
+            largest = std::max(largest, std::abs(v));
+        }
+    if (overflow == 0) return plan;
+    const std::string what = str(overflow, " finite values exceed half's range of 65504 (largest ", largest, ")");
+    switch (options.half_overflow) {
+        case HalfOverflow::Error:
+            return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + " as half: " + what + "; write float instead");
+        case HalfOverflow::Clamp:
+            kLog.warning(name + ": " + what + "; clamped to 65504");
+            plan.clamp_half = true;
+            break;
+        case HalfOverflow::PromoteToFloat:
+            kLog.warning(name + ": " + what + "; writing float instead of half");
+            plan.type = ExrPixelType::Float;
+            break;
+    }
+    return plan;
+}
+
+// The file's bytes through OpenEXR (which may throw; the caller catches).
+std::string encode_exr(const HdrImage& image, const std::filesystem::path& file, const ExrWriteOptions& options,
+                       Imf::Compression compression, const ExrPixelPlan& plan) {
+    const int nch = image.channels;
+    const char* const names[4] = {"R", "G", "B", "A"};
+    set_library_limits();
+    Imf::Header header(image.width, image.height);
+    header.compression() = compression;
+    header.insert("software", Imf::StringAttribute("brdfkit"));
+    for (const auto& [key, value] : options.string_attributes) header.insert(key, Imf::StringAttribute(value));
+    const Imf::PixelType type = plan.type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
+    for (int c = 0; c < nch; ++c) header.channels().insert(names[c], Imf::Channel(type));
+
+    std::vector<half> halves;
+    Imf::FrameBuffer fb;
+    const size_t row = size_t(image.width) * size_t(nch);
+    if (type == Imf::HALF) {
+        halves.resize(image.pixels.size());
+        for (size_t i = 0; i < halves.size(); ++i) {
+            float v = image.pixels[i];
+            if (plan.clamp_half && std::isfinite(v)) v = std::clamp(v, -kHalfMax, kHalfMax);
+            halves[i] = half(v);
+        }
+        for (int c = 0; c < nch; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + c),
+                                           sizeof(half) * size_t(nch), sizeof(half) * row));
+    } else {
+        // OpenEXR's Slice takes a non-const pointer for reading and writing alike; it only
+        // reads through it here.
+        char* base = reinterpret_cast<char*>(const_cast<float*>(image.pixels.data()));
+        for (int c = 0; c < nch; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + sizeof(float) * size_t(c), sizeof(float) * size_t(nch),
+                                           sizeof(float) * row));
+    }
+    MemoryOStream stream(file.string());
+    {
+        Imf::OutputFile out(stream, header);
+        out.setFrameBuffer(fb);
+        out.writePixels(image.height);
+    }  // the destructor writes the line offset table
+    return stream.take_bytes();
 }
 
 }  // namespace
@@ -633,87 +646,12 @@ Result<void> write_exr(const HdrImage& image, const std::filesystem::path& file,
     const std::string name = quoted(file);
     if (auto ok = image.validate(); !ok)
         return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": " + ok.error().message);
-
-    std::string wanted = options.compression;
-    std::transform(wanted.begin(), wanted.end(), wanted.begin(),
-                   [](unsigned char c) { return char(std::tolower(c)); });
-    const CompressionName* compression = nullptr;
-    for (const auto& e : kCompressions)
-        if (wanted == e.name) compression = &e;
-    if (!compression) {
-        std::string valid;
-        for (const auto& e : kCompressions) valid += std::string(valid.empty() ? "" : ", ") + e.name;
-        return unexpected(ErrorCode::InvalidArgument, "cannot write " + name + ": unknown EXR compression '" +
-                                                          options.compression + "' (valid: " + valid + ")");
-    }
-
-    ExrPixelType pixel_type = options.pixel_type;
-    bool clamp_half = false;
-    if (pixel_type == ExrPixelType::Half) {
-        int64_t overflow = 0;
-        float largest = 0;
-        for (float v : image.pixels)
-            if (std::isfinite(v) && std::abs(v) > kHalfMax) {
-                ++overflow;
-                largest = std::max(largest, std::abs(v));
-            }
-        if (overflow > 0) {
-            const std::string what = str(overflow, " finite values exceed half's range of 65504 (largest ", largest, ")");
-            switch (options.half_overflow) {
-                case HalfOverflow::Error:
-                    return unexpected(ErrorCode::InvalidArgument,
-                                      "cannot write " + name + " as half: " + what + "; write float instead");
-                case HalfOverflow::Clamp:
-                    kLog.warning(name + ": " + what + "; clamped to 65504");
-                    clamp_half = true;
-                    break;
-                case HalfOverflow::PromoteToFloat:
-                    kLog.warning(name + ": " + what + "; writing float instead of half");
-                    pixel_type = ExrPixelType::Float;
-                    break;
-            }
-        }
-    }
-
-    const int nch = image.channels;
-    const char* const names[4] = {"R", "G", "B", "A"};
+    auto compression = compression_named(name, options);
+    if (!compression) return compression.error();
+    auto plan = pixel_plan(name, image, options);
+    if (!plan) return plan.error();
     try {
-        set_library_limits();
-        Imf::Header header(image.width, image.height);
-        header.compression() = compression->value;
-        header.insert("software", Imf::StringAttribute("brdfkit"));
-        for (const auto& [key, value] : options.string_attributes) header.insert(key, Imf::StringAttribute(value));
-        const Imf::PixelType type = pixel_type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
-        for (int c = 0; c < nch; ++c) header.channels().insert(names[c], Imf::Channel(type));
-
-        std::vector<half> halves;
-        Imf::FrameBuffer fb;
-        const size_t row = size_t(image.width) * size_t(nch);
-        if (type == Imf::HALF) {
-            halves.resize(image.pixels.size());
-            for (size_t i = 0; i < halves.size(); ++i) {
-                float v = image.pixels[i];
-                if (clamp_half && std::isfinite(v)) v = std::clamp(v, -kHalfMax, kHalfMax);
-                halves[i] = half(v);
-            }
-            for (int c = 0; c < nch; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + c),
-                                               sizeof(half) * size_t(nch), sizeof(half) * row));
-        } else {
-            // OpenEXR's Slice takes a non-const pointer for reading and writing alike; it only
-            // reads through it here.
-            char* base = reinterpret_cast<char*>(const_cast<float*>(image.pixels.data()));
-            for (int c = 0; c < nch; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + sizeof(float) * size_t(c),
-                                               sizeof(float) * size_t(nch), sizeof(float) * row));
-        }
-        MemoryOStream stream(file.string());
-        {
-            Imf::OutputFile out(stream, header);
-            out.setFrameBuffer(fb);
-            out.writePixels(image.height);
-        }  // the destructor writes the line offset table
-        return write_file_atomic(file, stream.bytes());
+        return write_file_atomic(file, encode_exr(image, file, options, (*compression)->value, *plan));
     } catch (const std::bad_alloc&) {
         return unexpected(ErrorCode::LimitExceeded, "cannot write " + name + ": out of memory");
     } catch (const std::exception& e) {
