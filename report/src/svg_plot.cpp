@@ -144,6 +144,187 @@ AxisLayout layout_axis(const PlotAxis& a, double data_lo, double data_hi, int ta
     return l;
 }
 
+// Every series prepared under the axes, with the data range, the point counts and whether any
+// series is bars.
+struct PlotData {
+    std::vector<Prepared> prepared;
+    double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo, ylo = xlo, yhi = -xlo;
+    size_t drawn = 0, skipped = 0;
+    bool bars = false;
+};
+
+PlotData prepare_series(const std::vector<PlotSeries>& series, AxisScale xs, AxisScale ys, size_t extra_skipped) {
+    PlotData d;
+    d.skipped = extra_skipped;
+    for (const PlotSeries& s : series) {
+        d.prepared.push_back(prepare(s, xs, ys));
+        d.drawn += d.prepared.back().drawn;
+        d.skipped += d.prepared.back().skipped;
+        d.bars = d.bars || s.style == SeriesStyle::Bars;
+        for (const auto& run : d.prepared.back().runs)
+            for (auto [x, y] : run) {
+                d.xlo = std::min(d.xlo, x), d.xhi = std::max(d.xhi, x);
+                d.ylo = std::min(d.ylo, y), d.yhi = std::max(d.yhi, y);
+            }
+    }
+    // Bars grow from zero on a linear axis, so zero belongs to the range.
+    if (d.bars && d.drawn > 0 && ys == AxisScale::Linear) d.ylo = std::min(d.ylo, 0.0);
+    return d;
+}
+
+// Each series' colour: its own when valid, else the palette's next.
+std::vector<std::string> series_colors(const std::vector<PlotSeries>& series) {
+    std::vector<std::string> colors;
+    size_t palette_index = 0;
+    for (const PlotSeries& s : series)
+        colors.push_back(valid_color(s.color) ? s.color : kPalette[palette_index++ % kPalette.size()]);
+    return colors;
+}
+
+// The legend's entries (name, colour) of the named series and its box size.
+struct Legend {
+    std::vector<std::pair<std::string, std::string>> entries;
+    double width = 0, height = 0;
+};
+
+Legend legend_of(const std::vector<PlotSeries>& series, const std::vector<std::string>& colors) {
+    Legend l;
+    for (size_t i = 0; i < series.size(); ++i)
+        if (!series[i].name.empty()) l.entries.push_back({series[i].name, colors[i]});
+    size_t longest = 0;
+    for (const auto& [name, c] : l.entries) longest = std::max(longest, name.size());
+    l.width = 30 + 6.5 * double(std::min<size_t>(longest, 60));
+    l.height = 8 + 16.0 * double(l.entries.size());
+    return l;
+}
+
+// Data coordinates → pixels in the plot area [left, left + pw] × [top, top + ph].
+struct PlotMapping {
+    AxisLayout xa, ya;
+    AxisScale xs, ys;
+    double pw, ph;
+    double txlo, txhi, tylo, tyhi;
+
+    PlotMapping(AxisLayout x, AxisLayout y, AxisScale x_scale, AxisScale y_scale, double plot_w, double plot_h)
+        : xa(std::move(x)), ya(std::move(y)), xs(x_scale), ys(y_scale), pw(plot_w), ph(plot_h),
+          txlo(axis_t(xa.lo, xs)), txhi(axis_t(xa.hi, xs)), tylo(axis_t(ya.lo, ys)), tyhi(axis_t(ya.hi, ys)) {}
+
+    double px(double x) const { return kMarginLeft + (axis_t(x, xs) - txlo) / (txhi - txlo) * pw; }
+    double py(double y) const { return kMarginTop + ph - (axis_t(y, ys) - tylo) / (tyhi - tylo) * ph; }
+    bool inside(double x, double y) const {
+        const double u = axis_t(x, xs), v = axis_t(y, ys);
+        const double ex = (txhi - txlo) * 1e-9, ey = (tyhi - tylo) * 1e-9;
+        return u >= txlo - ex && u <= txhi + ex && v >= tylo - ey && v <= tyhi + ey;
+    }
+};
+
+void append_x_ticks(std::string& o, const PlotMapping& m, const PlotAxis& x) {
+    const bool categorical = !x.categories.empty();
+    o += "<g class=\"xticks\" text-anchor=\"middle\">\n";
+    // Room for a category's name: its share of the width at ~6.5 px per character of 12 px text.
+    const size_t name_room = categorical ? std::max<size_t>(4, size_t(m.pw / double(x.categories.size()) / 6.5)) : 0;
+    for (size_t ti = 0; ti < m.xa.ticks.size(); ++ti) {
+        const double t = m.xa.ticks[ti];
+        const std::string xs = coord(m.px(t));
+        o += "<line x1=\"" + xs + "\" y1=\"" + coord(kMarginTop) + "\" x2=\"" + xs + "\" y2=\"" + coord(kMarginTop + m.ph) +
+             "\" stroke=\"#e4e4e4\"/><line x1=\"" + xs + "\" y1=\"" + coord(kMarginTop + m.ph) + "\" x2=\"" + xs +
+             "\" y2=\"" + coord(kMarginTop + m.ph + 5) + "\" stroke=\"#444\"/><text x=\"" + xs + "\" y=\"" +
+             coord(kMarginTop + m.ph + 18) + "\">";
+        if (categorical) {
+            const std::string& name = x.categories[ti];
+            o += "<title>" + xml_escape(name) + "</title>" + xml_escape(shorten_utf8(name, name_room)) + "</text>\n";
+        } else {
+            o += xml_escape(format_number(t, 4)) + "</text>\n";
+        }
+    }
+    o += "</g>\n";
+}
+
+void append_y_ticks(std::string& o, const PlotMapping& m) {
+    o += "<g class=\"yticks\" text-anchor=\"end\">\n";
+    for (double t : m.ya.ticks) {
+        const std::string y = coord(m.py(t));
+        o += "<line x1=\"" + coord(kMarginLeft) + "\" y1=\"" + y + "\" x2=\"" + coord(kMarginLeft + m.pw) + "\" y2=\"" + y +
+             "\" stroke=\"#e4e4e4\"/><line x1=\"" + coord(kMarginLeft - 5) + "\" y1=\"" + y + "\" x2=\"" + coord(kMarginLeft) +
+             "\" y2=\"" + y + "\" stroke=\"#444\"/><text x=\"" + coord(kMarginLeft - 8) + "\" y=\"" + coord(m.py(t) + 4) +
+             "\">" + xml_escape(format_number(t, 4)) + "</text>\n";
+    }
+    o += "</g>\n";
+}
+
+void append_bars(std::string& o, const PlotMapping& m, const std::vector<std::pair<double, double>>& run) {
+    const double base = m.ys == AxisScale::Log10 ? m.ya.lo : std::clamp(0.0, m.ya.lo, m.ya.hi);
+    for (size_t i = 0; i + 1 < run.size(); i += 2) {
+        const double x0 = m.px(std::clamp(run[i].first, m.xa.lo, m.xa.hi));
+        const double x1 = m.px(std::clamp(run[i + 1].first, m.xa.lo, m.xa.hi));
+        const double y = m.py(std::clamp(run[i].second, m.ya.lo, m.ya.hi)), y0 = m.py(base);
+        o += "<rect x=\"" + coord(std::min(x0, x1)) + "\" y=\"" + coord(std::min(y, y0)) + "\" width=\"" +
+             coord(std::abs(x1 - x0)) + "\" height=\"" + coord(std::abs(y0 - y)) +
+             "\" fill-opacity=\"0.75\" stroke=\"#ffffff\" stroke-width=\"0.5\"/>\n";
+    }
+}
+
+void append_line(std::string& o, const PlotMapping& m, const std::vector<std::pair<double, double>>& run) {
+    // Points outside a fixed axis range break the line rather than being clamped.
+    std::string pts;
+    size_t count = 0;
+    double last_x = 0, last_y = 0;
+    auto flush = [&] {
+        if (count >= 2)
+            o += "<polyline fill=\"none\" stroke-width=\"1.8\" points=\"" + pts + "\"/>\n";
+        else if (count == 1)  // an isolated point of a broken line stays visible
+            o += "<circle r=\"2\" cx=\"" + coord(last_x) + "\" cy=\"" + coord(last_y) + "\"/>\n";
+        pts.clear();
+        count = 0;
+    };
+    for (auto [x, y] : run) {
+        if (!m.inside(x, y)) {
+            flush();
+            continue;
+        }
+        last_x = m.px(x), last_y = m.py(y);
+        pts += coord(last_x) + "," + coord(last_y) + " ";
+        ++count;
+    }
+    flush();
+}
+
+void append_series(std::string& o, const PlotMapping& m, const PlotSeries& s, const Prepared& prepared,
+                   const std::string& color) {
+    o += "<g class=\"series\" fill=\"" + color + "\" stroke=\"" + color + "\">\n";
+    const auto& runs = prepared.runs;
+    if (s.style == SeriesStyle::Bars) {
+        append_bars(o, m, runs[0]);
+    } else if (s.style == SeriesStyle::Line) {
+        for (const auto& run : runs) append_line(o, m, run);
+    } else if (s.style == SeriesStyle::Dots) {
+        for (auto [x, y] : runs[0])
+            if (m.inside(x, y))
+                o += "<circle r=\"5.5\" cx=\"" + coord(m.px(x)) + "\" cy=\"" + coord(m.py(y)) +
+                     "\" stroke=\"#ffffff\" stroke-width=\"1.5\"/>\n";
+    } else {
+        for (auto [x, y] : runs[0])
+            if (m.inside(x, y))
+                o += "<circle r=\"2.6\" cx=\"" + coord(m.px(x)) + "\" cy=\"" + coord(m.py(y)) +
+                     "\" fill-opacity=\"0.8\" stroke=\"none\"/>\n";
+    }
+    o += "</g>\n";
+}
+
+// Drawn last, over the data unless it is outside (right of the plot area).
+void append_legend(std::string& o, const Legend& legend, bool outside, double pw) {
+    const double lx = outside ? kMarginLeft + pw + 8 : kMarginLeft + pw - legend.width - 6, ly = kMarginTop + 6;
+    o += "<g class=\"legend\"><rect x=\"" + coord(lx) + "\" y=\"" + coord(ly) + "\" width=\"" + coord(legend.width) +
+         "\" height=\"" + coord(legend.height) + "\" fill=\"#ffffff\" fill-opacity=\"0.85\" stroke=\"#bbb\"/>\n";
+    for (size_t i = 0; i < legend.entries.size(); ++i) {
+        const double y = ly + 14 + 16.0 * double(i);
+        o += "<rect x=\"" + coord(lx + 6) + "\" y=\"" + coord(y - 8) + "\" width=\"14\" height=\"8\" fill=\"" +
+             legend.entries[i].second + "\"/><text x=\"" + coord(lx + 26) + "\" y=\"" + coord(y) + "\">" +
+             xml_escape(legend.entries[i].first) + "</text>\n";
+    }
+    o += "</g>\n";
+}
+
 }  // namespace
 
 std::string PlotAxis::title() const {
@@ -252,11 +433,6 @@ SvgPlot& SvgPlot::set_legend_outside(bool outside) {
     return *this;
 }
 
-SvgPlot& SvgPlot::add_note(std::string text) {
-    notes_.push_back(std::move(text));
-    return *this;
-}
-
 size_t SvgPlot::skipped_points() const {
     size_t n = extra_skipped_;
     for (const PlotSeries& s : series_) n += prepare(s, x_.scale, y_.scale).skipped;
@@ -270,41 +446,38 @@ size_t SvgPlot::drawn_points() const {
 }
 
 std::string SvgPlot::to_svg(bool standalone) const {
-    std::vector<Prepared> prepared;
-    double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo, ylo = xlo, yhi = -xlo;
-    size_t drawn = 0, skipped = extra_skipped_;
-    bool bars = false;
-    for (const PlotSeries& s : series_) {
-        prepared.push_back(prepare(s, x_.scale, y_.scale));
-        drawn += prepared.back().drawn;
-        skipped += prepared.back().skipped;
-        bars = bars || s.style == SeriesStyle::Bars;
-        for (const auto& run : prepared.back().runs)
-            for (auto [x, y] : run) {
-                xlo = std::min(xlo, x), xhi = std::max(xhi, x);
-                ylo = std::min(ylo, y), yhi = std::max(yhi, y);
-            }
-    }
-    // Bars grow from zero on a linear axis, so zero belongs to the range.
-    if (bars && drawn > 0 && y_.scale == AxisScale::Linear) ylo = std::min(ylo, 0.0);
-
-    // The legend's entries and box size (drawn last, over the data unless it is outside).
-    std::vector<std::pair<std::string, std::string>> legend;  // name, colour
-    {
-        size_t palette_index = 0;
-        for (const PlotSeries& s : series_) {
-            const std::string color = valid_color(s.color) ? s.color : kPalette[palette_index++ % kPalette.size()];
-            if (!s.name.empty()) legend.push_back({s.name, color});
-        }
-    }
-    size_t longest = 0;
-    for (const auto& [name, c] : legend) longest = std::max(longest, name.size());
-    const double lw = 30 + 6.5 * double(std::min<size_t>(longest, 60)), lh = 8 + 16.0 * double(legend.size());
+    const PlotData data = prepare_series(series_, x_.scale, y_.scale, extra_skipped_);
+    const std::vector<std::string> colors = series_colors(series_);
+    const Legend legend = legend_of(series_, colors);
     // Outside, the legend takes its width from the plot area, but never more than half of it.
-    const double right = legend_outside_ && !legend.empty()
-                             ? std::min(lw + 12.0, 0.5 * (width_ - kMarginLeft - kMarginRight)) + kMarginRight
+    const double right = legend_outside_ && !legend.entries.empty()
+                             ? std::min(legend.width + 12.0, 0.5 * (width_ - kMarginLeft - kMarginRight)) + kMarginRight
                              : kMarginRight;
     const double pw = width_ - kMarginLeft - right, ph = height_ - kMarginTop - kMarginBottom;
+    std::string o = svg_frame(standalone, data.skipped, pw, ph);
+    if (data.drawn == 0) {
+        o += "<text class=\"nodata\" x=\"" + coord(kMarginLeft + pw / 2) + "\" y=\"" + coord(kMarginTop + ph / 2) +
+             "\" text-anchor=\"middle\" font-size=\"16\" fill=\"#888\">no data</text>\n</svg>\n";
+        return o;
+    }
+    AxisLayout xa = x_.categories.empty() ? layout_axis(x_, data.xlo, data.xhi, 7) : AxisLayout{};
+    if (!x_.categories.empty()) {
+        xa.lo = -0.5;
+        xa.hi = double(x_.categories.size()) - 0.5;
+        for (size_t i = 0; i < x_.categories.size(); ++i) xa.ticks.push_back(double(i));
+    }
+    const PlotMapping mapping(std::move(xa), layout_axis(y_, data.ylo, data.yhi, 6), x_.scale, y_.scale, pw, ph);
+    append_x_ticks(o, mapping, x_);
+    append_y_ticks(o, mapping);
+    for (size_t si = 0; si < series_.size(); ++si) append_series(o, mapping, series_[si], data.prepared[si], colors[si]);
+    if (!legend.entries.empty()) append_legend(o, legend, legend_outside_, pw);
+    o += "</svg>\n";
+    return o;
+}
+
+// The <svg> element's start, the title, the notes (with the count of points not drawn), the
+// plot area's frame and the axis titles: what even a plot without data shows.
+std::string SvgPlot::svg_frame(bool standalone, size_t skipped, double pw, double ph) const {
     std::string o;
     o += "<svg";
     if (standalone) o += " xmlns=\"http://www.w3.org/2000/svg\"";
@@ -330,121 +503,6 @@ std::string SvgPlot::to_svg(bool standalone) const {
          "\" text-anchor=\"middle\">" + xml_escape(x_.title()) + "</text>\n";
     o += "<text class=\"ylabel\" x=\"16\" y=\"" + coord(kMarginTop + ph / 2) + "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " +
          coord(kMarginTop + ph / 2) + ")\">" + xml_escape(y_.title()) + "</text>\n";
-    if (drawn == 0) {
-        o += "<text class=\"nodata\" x=\"" + coord(kMarginLeft + pw / 2) + "\" y=\"" + coord(kMarginTop + ph / 2) +
-             "\" text-anchor=\"middle\" font-size=\"16\" fill=\"#888\">no data</text>\n</svg>\n";
-        return o;
-    }
-    const bool categorical = !x_.categories.empty();
-    AxisLayout xa = categorical ? AxisLayout{} : layout_axis(x_, xlo, xhi, 7);
-    if (categorical) {
-        xa.lo = -0.5;
-        xa.hi = double(x_.categories.size()) - 0.5;
-        for (size_t i = 0; i < x_.categories.size(); ++i) xa.ticks.push_back(double(i));
-    }
-    const AxisLayout ya = layout_axis(y_, ylo, yhi, 6);
-    const double txlo = axis_t(xa.lo, x_.scale), txhi = axis_t(xa.hi, x_.scale);
-    const double tylo = axis_t(ya.lo, y_.scale), tyhi = axis_t(ya.hi, y_.scale);
-    auto px = [&](double x) { return kMarginLeft + (axis_t(x, x_.scale) - txlo) / (txhi - txlo) * pw; };
-    auto py = [&](double y) { return kMarginTop + ph - (axis_t(y, y_.scale) - tylo) / (tyhi - tylo) * ph; };
-    auto inside = [&](double x, double y) {
-        const double u = axis_t(x, x_.scale), v = axis_t(y, y_.scale);
-        const double ex = (txhi - txlo) * 1e-9, ey = (tyhi - tylo) * 1e-9;
-        return u >= txlo - ex && u <= txhi + ex && v >= tylo - ey && v <= tyhi + ey;
-    };
-
-    o += "<g class=\"xticks\" text-anchor=\"middle\">\n";
-    // Room for a category's name: its share of the width at ~6.5 px per character of 12 px text.
-    const size_t name_room = categorical ? std::max<size_t>(4, size_t(pw / double(x_.categories.size()) / 6.5)) : 0;
-    for (size_t ti = 0; ti < xa.ticks.size(); ++ti) {
-        const double t = xa.ticks[ti];
-        const std::string x = coord(px(t));
-        o += "<line x1=\"" + x + "\" y1=\"" + coord(kMarginTop) + "\" x2=\"" + x + "\" y2=\"" + coord(kMarginTop + ph) +
-             "\" stroke=\"#e4e4e4\"/><line x1=\"" + x + "\" y1=\"" + coord(kMarginTop + ph) + "\" x2=\"" + x + "\" y2=\"" +
-             coord(kMarginTop + ph + 5) + "\" stroke=\"#444\"/><text x=\"" + x + "\" y=\"" + coord(kMarginTop + ph + 18) +
-             "\">";
-        if (categorical) {
-            const std::string& name = x_.categories[ti];
-            o += "<title>" + xml_escape(name) + "</title>" + xml_escape(shorten_utf8(name, name_room)) + "</text>\n";
-        } else {
-            o += xml_escape(format_number(t, 4)) + "</text>\n";
-        }
-    }
-    o += "</g>\n<g class=\"yticks\" text-anchor=\"end\">\n";
-    for (double t : ya.ticks) {
-        const std::string y = coord(py(t));
-        o += "<line x1=\"" + coord(kMarginLeft) + "\" y1=\"" + y + "\" x2=\"" + coord(kMarginLeft + pw) + "\" y2=\"" + y +
-             "\" stroke=\"#e4e4e4\"/><line x1=\"" + coord(kMarginLeft - 5) + "\" y1=\"" + y + "\" x2=\"" + coord(kMarginLeft) +
-             "\" y2=\"" + y + "\" stroke=\"#444\"/><text x=\"" + coord(kMarginLeft - 8) + "\" y=\"" + coord(py(t) + 4) + "\">" +
-             xml_escape(format_number(t, 4)) + "</text>\n";
-    }
-    o += "</g>\n";
-
-    size_t palette_index = 0;
-    for (size_t si = 0; si < series_.size(); ++si) {
-        const PlotSeries& s = series_[si];
-        const std::string color = valid_color(s.color) ? s.color : kPalette[palette_index++ % kPalette.size()];
-        o += "<g class=\"series\" fill=\"" + color + "\" stroke=\"" + color + "\">\n";
-        const auto& runs = prepared[si].runs;
-        if (s.style == SeriesStyle::Bars) {
-            const double base = y_.scale == AxisScale::Log10 ? ya.lo : std::clamp(0.0, ya.lo, ya.hi);
-            for (size_t i = 0; i + 1 < runs[0].size(); i += 2) {
-                const double x0 = px(std::clamp(runs[0][i].first, xa.lo, xa.hi));
-                const double x1 = px(std::clamp(runs[0][i + 1].first, xa.lo, xa.hi));
-                const double y = py(std::clamp(runs[0][i].second, ya.lo, ya.hi)), y0 = py(base);
-                o += "<rect x=\"" + coord(std::min(x0, x1)) + "\" y=\"" + coord(std::min(y, y0)) + "\" width=\"" +
-                     coord(std::abs(x1 - x0)) + "\" height=\"" + coord(std::abs(y0 - y)) +
-                     "\" fill-opacity=\"0.75\" stroke=\"#ffffff\" stroke-width=\"0.5\"/>\n";
-            }
-        } else if (s.style == SeriesStyle::Line) {
-            for (const auto& run : runs) {
-                // Points outside a fixed axis range break the line rather than being clamped.
-                std::string pts;
-                size_t count = 0;
-                double last_x = 0, last_y = 0;
-                auto flush = [&] {
-                    if (count >= 2)
-                        o += "<polyline fill=\"none\" stroke-width=\"1.8\" points=\"" + pts + "\"/>\n";
-                    else if (count == 1)  // an isolated point of a broken line stays visible
-                        o += "<circle r=\"2\" cx=\"" + coord(last_x) + "\" cy=\"" + coord(last_y) + "\"/>\n";
-                    pts.clear();
-                    count = 0;
-                };
-                for (auto [x, y] : run) {
-                    if (!inside(x, y)) {
-                        flush();
-                        continue;
-                    }
-                    last_x = px(x), last_y = py(y);
-                    pts += coord(last_x) + "," + coord(last_y) + " ";
-                    ++count;
-                }
-                flush();
-            }
-        } else if (s.style == SeriesStyle::Dots) {
-            for (auto [x, y] : runs[0])
-                if (inside(x, y))
-                    o += "<circle r=\"5.5\" cx=\"" + coord(px(x)) + "\" cy=\"" + coord(py(y)) +
-                         "\" stroke=\"#ffffff\" stroke-width=\"1.5\"/>\n";
-        } else {
-            for (auto [x, y] : runs[0])
-                if (inside(x, y))
-                    o += "<circle r=\"2.6\" cx=\"" + coord(px(x)) + "\" cy=\"" + coord(py(y)) + "\" fill-opacity=\"0.8\" stroke=\"none\"/>\n";
-        }
-        o += "</g>\n";
-    }
-    if (!legend.empty()) {
-        const double lx = legend_outside_ ? kMarginLeft + pw + 8 : kMarginLeft + pw - lw - 6, ly = kMarginTop + 6;
-        o += "<g class=\"legend\"><rect x=\"" + coord(lx) + "\" y=\"" + coord(ly) + "\" width=\"" + coord(lw) + "\" height=\"" +
-             coord(lh) + "\" fill=\"#ffffff\" fill-opacity=\"0.85\" stroke=\"#bbb\"/>\n";
-        for (size_t i = 0; i < legend.size(); ++i) {
-            const double y = ly + 14 + 16.0 * double(i);
-            o += "<rect x=\"" + coord(lx + 6) + "\" y=\"" + coord(y - 8) + "\" width=\"14\" height=\"8\" fill=\"" + legend[i].second +
-                 "\"/><text x=\"" + coord(lx + 26) + "\" y=\"" + coord(y) + "\">" + xml_escape(legend[i].first) + "</text>\n";
-        }
-        o += "</g>\n";
-    }
-    o += "</svg>\n";
     return o;
 }
 

@@ -85,8 +85,6 @@ class SvgPlot {
     // A series whose x and y differ in length is truncated to the shorter (Bars: n + 1 edges
     // for n counts; extra values ignored) and the difference is counted as skipped points.
     SvgPlot& add_series(PlotSeries series);
-    // A line of small red text under the title (e.g. what was left out and why).
-    SvgPlot& add_note(std::string text);
     // The legend beside the plot area, right of it, instead of inside its top-right corner
     // (where it can hide data, as in a dot plot whose values reach the top). The drawing keeps
     // its size; the plot area narrows by the legend's width.
@@ -104,11 +102,13 @@ class SvgPlot {
     const std::string& title() const { return title_; }
 
   private:
+    std::string svg_frame(bool standalone, size_t skipped, double pw, double ph) const;
+
     std::string title_;
     PlotAxis x_, y_;
     int width_ = 640, height_ = 400;
     std::vector<PlotSeries> series_;
-    std::vector<std::string> notes_;
+    std::vector<std::string> notes_;  // small red lines under the title (histogram_plot's counts)
     size_t extra_skipped_ = 0;  // values a builder (histogram_plot) dropped before the series
     bool legend_outside_ = false;
 
