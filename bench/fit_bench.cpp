@@ -303,50 +303,54 @@ std::vector<const Outcome*> pareto_front(const std::vector<const Outcome*>& poin
     return front;
 }
 
-// Log-log scatter: x wall time (s), y held-out log-RMSE / noise floor. Drawn with OpenCV (the
-// render module's image library already), so the bench needs nothing else.
-void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
-    const int width = 1000, height = 700, left = 110, right = 220, top = 50, bottom = 90;
-    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-    std::vector<const Outcome*> ok;
-    for (const auto& o : outcomes)
-        if (o.ok && o.noise_floor > 0) ok.push_back(&o);
-    if (ok.empty()) return;
+// The Pareto plot's frame: log axes over the points' range in wall time and error ratio.
+struct ParetoFrame {
+    static constexpr int width = 1000, height = 700, left = 110, right = 220, top = 50, bottom = 90;
+    double lx0 = 0, lx1 = 1, ly0 = 0, ly1 = 1;  // decades of the axes
+
+    int px(double t) const { return left + int((std::log10(t) - lx0) / std::max(lx1 - lx0, 1.0) * (width - left - right)); }
+    int py(double r) const {
+        return height - bottom - int((std::log10(r) - ly0) / std::max(ly1 - ly0, 1.0) * (height - top - bottom));
+    }
+};
+
+ParetoFrame pareto_frame(const std::vector<const Outcome*>& ok) {
     double tmin = 1e300, tmax = 0, rmin = 1e300, rmax = 0;
     for (auto* o : ok) {
         tmin = std::min(tmin, o->seconds), tmax = std::max(tmax, o->seconds);
         rmin = std::min(rmin, o->ratio()), rmax = std::max(rmax, o->ratio());
     }
-    const double lx0 = std::floor(std::log10(std::max(tmin, 1e-2))), lx1 = std::ceil(std::log10(tmax * 1.01));
-    const double ly0 = std::floor(std::log10(std::min(rmin, 1.0))), ly1 = std::ceil(std::log10(rmax * 1.01));
-    auto px = [&](double t) {
-        return left + int((std::log10(t) - lx0) / std::max(lx1 - lx0, 1.0) * (width - left - right));
-    };
-    auto py = [&](double r) {
-        return height - bottom - int((std::log10(r) - ly0) / std::max(ly1 - ly0, 1.0) * (height - top - bottom));
-    };
+    ParetoFrame f;
+    f.lx0 = std::floor(std::log10(std::max(tmin, 1e-2))), f.lx1 = std::ceil(std::log10(tmax * 1.01));
+    f.ly0 = std::floor(std::log10(std::min(rmin, 1.0))), f.ly1 = std::ceil(std::log10(rmax * 1.01));
+    return f;
+}
+
+// Grid lines per 1..9 × decade, labels, the frame, the target lines and the titles.
+void draw_pareto_axes(cv::Mat& img, const ParetoFrame& f) {
+    const int width = f.width, height = f.height, left = f.left, right = f.right, top = f.top, bottom = f.bottom;
     const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
     const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    for (double e = lx0; e <= lx1; ++e)
+    for (double e = f.lx0; e <= f.lx1; ++e)
         for (int m = 1; m < 10; ++m) {
             const double t = m * std::pow(10.0, e);
-            if (std::log10(t) > lx1) break;
-            cv::line(img, {px(t), top}, {px(t), height - bottom}, m == 1 ? grey : cv::Scalar(235, 235, 235));
-            if (m == 1) cv::putText(img, cv::format("%g", t), {px(t) - 15, height - bottom + 25}, font, 0.5, black);
+            if (std::log10(t) > f.lx1) break;
+            cv::line(img, {f.px(t), top}, {f.px(t), height - bottom}, m == 1 ? grey : cv::Scalar(235, 235, 235));
+            if (m == 1) cv::putText(img, cv::format("%g", t), {f.px(t) - 15, height - bottom + 25}, font, 0.5, black);
         }
-    for (double e = ly0; e <= ly1; ++e)
+    for (double e = f.ly0; e <= f.ly1; ++e)
         for (int m = 1; m < 10; ++m) {
             const double r = m * std::pow(10.0, e);
-            if (std::log10(r) > ly1) break;
-            cv::line(img, {left, py(r)}, {width - right, py(r)}, m == 1 ? grey : cv::Scalar(235, 235, 235));
+            if (std::log10(r) > f.ly1) break;
+            cv::line(img, {left, f.py(r)}, {width - right, f.py(r)}, m == 1 ? grey : cv::Scalar(235, 235, 235));
             if (m == 1 || m == 2 || m == 5)
-                cv::putText(img, cv::format("%g", r), {left - 50, py(r) + 5}, font, 0.5, black);
+                cv::putText(img, cv::format("%g", r), {left - 50, f.py(r) + 5}, font, 0.5, black);
         }
     cv::rectangle(img, {left, top}, {width - right, height - bottom}, black);
     // Target lines of docs/fitting.md (ratio 1.5 balanced, 1.25 accurate).
     for (double target : {1.25, 1.5})
-        if (std::log10(target) > ly0 && std::log10(target) < ly1)
-            cv::line(img, {left, py(target)}, {width - right, py(target)}, cv::Scalar(120, 120, 255), 1, cv::LINE_AA);
+        if (std::log10(target) > f.ly0 && std::log10(target) < f.ly1)
+            cv::line(img, {left, f.py(target)}, {width - right, f.py(target)}, cv::Scalar(120, 120, 255), 1, cv::LINE_AA);
     cv::putText(img, "wall time of the fit (s), 2 cores", {left + 180, height - 30}, font, 0.6, black, 1, cv::LINE_AA);
     cv::Mat label(30, 420, CV_8UC3, cv::Scalar(255, 255, 255));
     cv::putText(label, "held-out log-RMSE / noise floor (1)", {5, 20}, font, 0.6, black, 1, cv::LINE_AA);
@@ -354,17 +358,28 @@ void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
     label.copyTo(img(cv::Rect(10, top + 40, label.cols, label.rows)));
     cv::putText(img, "brdfkit fit: pearl-colorshift, random plan, 10 % held out (red lines: targets 1.25, 1.5)",
                 {left, 30}, font, 0.5, black, 1, cv::LINE_AA);
+}
 
-    const std::map<std::string, cv::Scalar> colour = {
+const std::map<std::string, cv::Scalar>& preset_colours() {
+    static const std::map<std::string, cv::Scalar> colour = {
         {"fast", {40, 160, 40}}, {"balanced", {200, 120, 0}}, {"accurate", {30, 30, 200}}};
+    return colour;
+}
+
+// One marker per noise level: circle, square, triangle.
+void draw_noise_marker(cv::Mat& img, cv::Point c, size_t noise_index, cv::Scalar col) {
+    if (noise_index == 0) cv::circle(img, c, 6, col, 2, cv::LINE_AA);
+    else if (noise_index == 1) cv::rectangle(img, c - cv::Point(5, 5), c + cv::Point(5, 5), col, 2);
+    else cv::drawMarker(img, c, col, cv::MARKER_TRIANGLE_UP, 14, 2);
+}
+
+// Per noise level its Pareto front as a grey line, then every fit as a marker in its preset's
+// colour labelled with its sample count (or plan).
+void draw_pareto_points(cv::Mat& img, const ParetoFrame& f, const std::vector<const Outcome*>& ok) {
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
     auto colour_of = [&](const std::string& p) {
-        auto it = colour.find(p);
-        return it == colour.end() ? cv::Scalar(100, 100, 100) : it->second;
-    };
-    auto marker = [&](cv::Point c, size_t noise_index, cv::Scalar col) {
-        if (noise_index == 0) cv::circle(img, c, 6, col, 2, cv::LINE_AA);
-        else if (noise_index == 1) cv::rectangle(img, c - cv::Point(5, 5), c + cv::Point(5, 5), col, 2);
-        else cv::drawMarker(img, c, col, cv::MARKER_TRIANGLE_UP, 14, 2);
+        auto it = preset_colours().find(p);
+        return it == preset_colours().end() ? cv::Scalar(100, 100, 100) : it->second;
     };
     const auto& levels = noise_levels();
     for (size_t n = 0; n < levels.size(); ++n) {
@@ -373,34 +388,59 @@ void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
             if (o->config.noise.name == levels[n].name) same.push_back(o);
         const auto front = pareto_front(same);
         for (size_t i = 1; i < front.size(); ++i)
-            cv::line(img, {px(front[i - 1]->seconds), py(front[i - 1]->ratio())},
-                     {px(front[i]->seconds), py(front[i]->ratio())}, cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
+            cv::line(img, {f.px(front[i - 1]->seconds), f.py(front[i - 1]->ratio())},
+                     {f.px(front[i]->seconds), f.py(front[i]->ratio())}, cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
         for (auto* o : same) {
-            const cv::Point c(px(o->seconds), py(o->ratio()));
-            marker(c, n, colour_of(o->config.preset));
+            const cv::Point c(f.px(o->seconds), f.py(o->ratio()));
+            draw_noise_marker(img, c, n, colour_of(o->config.preset));
             cv::putText(img, o->config.uniform() ? o->config.plan()
                              : o->config.count >= 1000 ? cv::format("%dk", o->config.count / 1000) : cv::format("%d", o->config.count),
                         c + cv::Point(8, -6), font, 0.4, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
         }
     }
-    int y = top + 10;
-    for (const auto& [name, col] : colour) {
+}
+
+void draw_pareto_legend(cv::Mat& img, const ParetoFrame& f) {
+    const int width = f.width, right = f.right;
+    const cv::Scalar black(0, 0, 0);
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    int y = f.top + 10;
+    for (const auto& [name, col] : preset_colours()) {
         cv::line(img, {width - right + 20, y}, {width - right + 45, y}, col, 3);
         cv::putText(img, name, {width - right + 55, y + 5}, font, 0.5, black, 1, cv::LINE_AA);
         y += 25;
     }
     y += 10;
+    const auto& levels = noise_levels();
     for (size_t n = 0; n < levels.size(); ++n) {
-        marker({width - right + 32, y}, n, black);
+        draw_noise_marker(img, {width - right + 32, y}, n, black);
         cv::putText(img, levels[n].name + " noise", {width - right + 55, y + 5}, font, 0.5, black, 1, cv::LINE_AA);
         y += 25;
     }
     cv::putText(img, "grey: Pareto front", {width - right + 20, y + 10}, font, 0.45, black, 1, cv::LINE_AA);
     cv::putText(img, "labels: sample count", {width - right + 20, y + 35}, font, 0.45, black, 1, cv::LINE_AA);
+}
+
+void write_png(const cv::Mat& img, const std::string& path) {
     std::filesystem::create_directories(std::filesystem::path(path).parent_path().empty()
                                             ? std::filesystem::path(".")
                                             : std::filesystem::path(path).parent_path());
     if (!cv::imwrite(path, img)) std::fprintf(stderr, "fit_bench: could not write the plot %s\n", path.c_str());
+}
+
+// Log-log scatter: x wall time (s), y held-out log-RMSE / noise floor. Drawn with OpenCV (the
+// render module's image library already), so the bench needs nothing else.
+void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
+    std::vector<const Outcome*> ok;
+    for (const auto& o : outcomes)
+        if (o.ok && o.noise_floor > 0) ok.push_back(&o);
+    if (ok.empty()) return;
+    const ParetoFrame frame = pareto_frame(ok);
+    cv::Mat img(frame.height, frame.width, CV_8UC3, cv::Scalar(255, 255, 255));
+    draw_pareto_axes(img, frame);
+    draw_pareto_points(img, frame, ok);
+    draw_pareto_legend(img, frame);
+    write_png(img, path);
 }
 
 // --json=FILE: one object per fit — its configuration, wall time and peak RSS measured from
@@ -523,92 +563,272 @@ struct HuePanel {
     std::vector<HuePathPoint> table_at_measured;
 };
 
-// a*b* plot, one panel per incidence: measured points (black, labelled with γ), the table's
-// path (blue) and the single-lobe baseline's (orange) over the measured γ range.
-void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& title, const std::string& path) {
-    if (panels.empty()) return;
-    const int pw = 620, ph = 620, left = 80, bottom = 70, top = 70, right = 20;
-    const int width = int(panels.size()) * (pw + left + right), height = ph + top + bottom + 40;
-    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255), grey(215, 215, 215);
-    // One common, square scale for every panel (a* and b* in the same units): the extent of all
-    // points with some margin, rounded to 5 units.
-    // Points brighter than the white (L* > 100: the specular highlight, a reflectance factor
-    // above 1) are not drawn: CIELAB's a*, b* grow with lightness there and would set the scale.
-    auto drawn = [](const HuePathPoint& h) { return h.lab.l <= 100; };
+// Points brighter than the white (L* > 100: the specular highlight, a reflectance factor
+// above 1) are not drawn: CIELAB's a*, b* grow with lightness there and would set the scale.
+bool drawn_in_hue_plot(const HuePathPoint& h) { return h.lab.l <= 100; }
+
+// One common, square scale for every panel (a* and b* in the same units): the extent of all
+// drawn points with some margin, rounded to 5 units.
+std::pair<double, double> hue_plot_range(const std::vector<HuePanel>& panels) {
     double lo = -5, hi = 5;
     for (const auto& p : panels)
         for (const auto* v : {&p.measured, &p.table_dense, &p.single_dense})
             for (const auto& h : *v) {
-                if (!drawn(h)) continue;
+                if (!drawn_in_hue_plot(h)) continue;
                 lo = std::min({lo, h.lab.a, h.lab.b});
                 hi = std::max({hi, h.lab.a, h.lab.b});
             }
-    lo = 5 * std::floor((lo - 2) / 5), hi = 5 * std::ceil((hi + 2) / 5);
-    cv::putText(img, title, {left, 30}, font, 0.6, black, 1, cv::LINE_AA);
-    for (size_t k = 0; k < panels.size(); ++k) {
-        const HuePanel& p = panels[k];
-        const int x0 = int(k) * (pw + left + right) + left, y0 = top;
-        auto at = [&](const Lab& l) {
-            return cv::Point(x0 + int((l.a - lo) / (hi - lo) * pw), y0 + ph - int((l.b - lo) / (hi - lo) * ph));
-        };
-        const double step = hi - lo > 60 ? 10 : 5;
-        for (double v = lo; v <= hi + 1e-9; v += step) {
-            const cv::Point a = at({0, v, lo}), b = at({0, v, hi}), c = at({0, lo, v}), d = at({0, hi, v});
-            const bool zero = std::abs(v) < 1e-9;
-            cv::line(img, a, b, zero ? cv::Scalar(150, 150, 150) : grey, 1);
-            cv::line(img, c, d, zero ? cv::Scalar(150, 150, 150) : grey, 1);
-            cv::putText(img, cv::format("%g", v), {a.x - 12, y0 + ph + 20}, font, 0.45, black, 1, cv::LINE_AA);
-            cv::putText(img, cv::format("%g", v), {x0 - 40, c.y + 5}, font, 0.45, black, 1, cv::LINE_AA);
-        }
-        cv::rectangle(img, {x0, y0}, {x0 + pw, y0 + ph}, black);
-        cv::putText(img, "a* (CIELAB, D65)", {x0 + pw / 2 - 70, y0 + ph + 48}, font, 0.55, black, 1, cv::LINE_AA);
-        cv::Mat label(26, 200, CV_8UC3, cv::Scalar(255, 255, 255));
-        cv::putText(label, "b* (CIELAB, D65)", {5, 18}, font, 0.55, black, 1, cv::LINE_AA);
-        cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-        label.copyTo(img(cv::Rect(x0 - 72, y0 + ph / 2 - 100, label.cols, label.rows)));
-        cv::putText(img, cv::format("incidence sigma = %g deg, in-plane aspecular path", p.sigma_deg), {x0, y0 - 12}, font,
-                    0.55, black, 1, cv::LINE_AA);
-        auto polyline = [&](const std::vector<HuePathPoint>& v, cv::Scalar col, int thick) {
-            for (size_t i = 1; i < v.size(); ++i)
-                if (drawn(v[i - 1]) && drawn(v[i])) cv::line(img, at(v[i - 1].lab), at(v[i].lab), col, thick, cv::LINE_AA);
-        };
-        polyline(p.single_dense, orange, 2);
-        polyline(p.table_dense, blue, 2);
-        const HuePathPoint* prev = nullptr;
-        for (size_t i = 0; i < p.measured.size(); ++i) {
-            if (!drawn(p.measured[i])) continue;
-            const cv::Point m = at(p.measured[i].lab);
-            if (prev) cv::line(img, at(prev->lab), m, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
-            prev = &p.measured[i];
-            if (i < p.table_at_measured.size() && drawn(p.table_at_measured[i])) {
-                cv::line(img, m, at(p.table_at_measured[i].lab), cv::Scalar(230, 160, 120), 1, cv::LINE_AA);
-                cv::circle(img, at(p.table_at_measured[i].lab), 3, blue, cv::FILLED, cv::LINE_AA);
-            }
-            cv::circle(img, m, 5, black, cv::FILLED, cv::LINE_AA);
-            cv::putText(img, cv::format("%.0f", p.measured[i].aspecular_deg), m + cv::Point(7, -5), font, 0.4,
-                        cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
-        }
-        // Legend.
-        int y = y0 + 20;
-        cv::circle(img, {x0 + 20, y}, 5, black, cv::FILLED, cv::LINE_AA);
-        cv::putText(img, "measured (held out), label: aspecular angle (deg)", {x0 + 35, y + 5}, font, 0.45, black, 1,
-                    cv::LINE_AA);
-        y += 22;
-        cv::line(img, {x0 + 10, y}, {x0 + 30, y}, blue, 2, cv::LINE_AA);
-        cv::putText(img, "fitted table (dots: at the measured angles)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
-        y += 22;
-        cv::line(img, {x0 + 10, y}, {x0 + 30, y}, orange, 2, cv::LINE_AA);
-        cv::putText(img, "best single analytic lobe (libbsdf-like)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
-        y += 22;
-        cv::putText(img, "not drawn: L* > 100 (the specular highlight)", {x0 + 10, y + 5}, font, 0.45,
-                    cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    return {5 * std::floor((lo - 2) / 5), 5 * std::ceil((hi + 2) / 5)};
+}
+
+// One panel of the a*b* plot: its place in the image and its mapping of (a*, b*) to pixels.
+struct HuePanelFrame {
+    static constexpr int pw = 620, ph = 620, left = 80, bottom = 70, top = 70, right = 20;
+    int x0 = 0, y0 = top;
+    double lo = 0, hi = 1;
+
+    cv::Point at(const Lab& l) const {
+        return cv::Point(x0 + int((l.a - lo) / (hi - lo) * pw), y0 + ph - int((l.b - lo) / (hi - lo) * ph));
     }
-    std::filesystem::create_directories(std::filesystem::path(path).parent_path().empty()
-                                            ? std::filesystem::path(".")
-                                            : std::filesystem::path(path).parent_path());
-    if (!cv::imwrite(path, img)) std::fprintf(stderr, "fit_bench: could not write the plot %s\n", path.c_str());
+};
+
+void draw_hue_panel_axes(cv::Mat& img, const HuePanelFrame& f, double sigma_deg) {
+    const int pw = f.pw, ph = f.ph, x0 = f.x0, y0 = f.y0;
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    const cv::Scalar black(0, 0, 0), grey(215, 215, 215);
+    const double lo = f.lo, hi = f.hi;
+    const double step = hi - lo > 60 ? 10 : 5;
+    for (double v = lo; v <= hi + 1e-9; v += step) {
+        const cv::Point a = f.at({0, v, lo}), b = f.at({0, v, hi}), c = f.at({0, lo, v}), d = f.at({0, hi, v});
+        const bool zero = std::abs(v) < 1e-9;
+        cv::line(img, a, b, zero ? cv::Scalar(150, 150, 150) : grey, 1);
+        cv::line(img, c, d, zero ? cv::Scalar(150, 150, 150) : grey, 1);
+        cv::putText(img, cv::format("%g", v), {a.x - 12, y0 + ph + 20}, font, 0.45, black, 1, cv::LINE_AA);
+        cv::putText(img, cv::format("%g", v), {x0 - 40, c.y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+    }
+    cv::rectangle(img, {x0, y0}, {x0 + pw, y0 + ph}, black);
+    cv::putText(img, "a* (CIELAB, D65)", {x0 + pw / 2 - 70, y0 + ph + 48}, font, 0.55, black, 1, cv::LINE_AA);
+    cv::Mat label(26, 200, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(label, "b* (CIELAB, D65)", {5, 18}, font, 0.55, black, 1, cv::LINE_AA);
+    cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
+    label.copyTo(img(cv::Rect(x0 - 72, y0 + ph / 2 - 100, label.cols, label.rows)));
+    cv::putText(img, cv::format("incidence sigma = %g deg, in-plane aspecular path", sigma_deg), {x0, y0 - 12}, font,
+                0.55, black, 1, cv::LINE_AA);
+}
+
+// The models' dense paths, then the measured points (labelled with γ) joined to the table's
+// values at the same angles.
+void draw_hue_panel_paths(cv::Mat& img, const HuePanelFrame& f, const HuePanel& p) {
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255);
+    auto polyline = [&](const std::vector<HuePathPoint>& v, cv::Scalar col, int thick) {
+        for (size_t i = 1; i < v.size(); ++i)
+            if (drawn_in_hue_plot(v[i - 1]) && drawn_in_hue_plot(v[i]))
+                cv::line(img, f.at(v[i - 1].lab), f.at(v[i].lab), col, thick, cv::LINE_AA);
+    };
+    polyline(p.single_dense, orange, 2);
+    polyline(p.table_dense, blue, 2);
+    const HuePathPoint* prev = nullptr;
+    for (size_t i = 0; i < p.measured.size(); ++i) {
+        if (!drawn_in_hue_plot(p.measured[i])) continue;
+        const cv::Point m = f.at(p.measured[i].lab);
+        if (prev) cv::line(img, f.at(prev->lab), m, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+        prev = &p.measured[i];
+        if (i < p.table_at_measured.size() && drawn_in_hue_plot(p.table_at_measured[i])) {
+            cv::line(img, m, f.at(p.table_at_measured[i].lab), cv::Scalar(230, 160, 120), 1, cv::LINE_AA);
+            cv::circle(img, f.at(p.table_at_measured[i].lab), 3, blue, cv::FILLED, cv::LINE_AA);
+        }
+        cv::circle(img, m, 5, black, cv::FILLED, cv::LINE_AA);
+        cv::putText(img, cv::format("%.0f", p.measured[i].aspecular_deg), m + cv::Point(7, -5), font, 0.4,
+                    cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+    }
+}
+
+void draw_hue_panel_legend(cv::Mat& img, const HuePanelFrame& f) {
+    const int x0 = f.x0;
+    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255);
+    int y = f.y0 + 20;
+    cv::circle(img, {x0 + 20, y}, 5, black, cv::FILLED, cv::LINE_AA);
+    cv::putText(img, "measured (held out), label: aspecular angle (deg)", {x0 + 35, y + 5}, font, 0.45, black, 1,
+                cv::LINE_AA);
+    y += 22;
+    cv::line(img, {x0 + 10, y}, {x0 + 30, y}, blue, 2, cv::LINE_AA);
+    cv::putText(img, "fitted table (dots: at the measured angles)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+    y += 22;
+    cv::line(img, {x0 + 10, y}, {x0 + 30, y}, orange, 2, cv::LINE_AA);
+    cv::putText(img, "best single analytic lobe (libbsdf-like)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+    y += 22;
+    cv::putText(img, "not drawn: L* > 100 (the specular highlight)", {x0 + 10, y + 5}, font, 0.45,
+                cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+}
+
+// a*b* plot, one panel per incidence: measured points (black, labelled with γ), the table's
+// path (blue) and the single-lobe baseline's (orange) over the measured γ range.
+void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& title, const std::string& path) {
+    if (panels.empty()) return;
+    using F = HuePanelFrame;
+    const int width = int(panels.size()) * (F::pw + F::left + F::right), height = F::ph + F::top + F::bottom + 40;
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(img, title, {F::left, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    const auto [lo, hi] = hue_plot_range(panels);
+    for (size_t k = 0; k < panels.size(); ++k) {
+        HuePanelFrame frame;
+        frame.x0 = int(k) * (F::pw + F::left + F::right) + F::left;
+        frame.lo = lo;
+        frame.hi = hi;
+        draw_hue_panel_axes(img, frame, panels[k].sigma_deg);
+        draw_hue_panel_paths(img, frame, panels[k]);
+        draw_hue_panel_legend(img, frame);
+    }
+    write_png(img, path);
+}
+
+// The measured file read and reduced to `bands_name` (the fit would do the same), so the
+// measured colours go through the same bands as the fit's. 0, or the exit code after a message.
+int read_hue_study_input(const std::string& file, const std::string& bands_name, SampleSet& set) {
+    auto raw = read_measured(file);
+    if (!raw) {
+        std::fprintf(stderr, "fit_bench: %s\n", raw.error().to_string().c_str());
+        return 1;
+    }
+    auto bands = parse_fit_bands(bands_name);
+    if (!bands) {
+        std::fprintf(stderr, "fit_bench: %s\n", bands.error().message.c_str());
+        return 2;
+    }
+    set = std::move(*raw);
+    if (*bands != FitBands::Input) {
+        auto r = reduce_bands(set, *bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+        if (!r) {
+            std::fprintf(stderr, "fit_bench: %s\n", r.error().message.c_str());
+            return 1;
+        }
+        set = std::move(*r);
+    }
+    return 0;
+}
+
+// The measured in-plane path at each incidence, printed; `on_path` marks its samples.
+std::vector<HuePanel> measured_panels(const SampleSet& set, const BandColor& color, const std::vector<double>& sigmas_deg,
+                                      std::vector<bool>& on_path) {
+    std::vector<HuePanel> panels;
+    on_path.assign(set.samples.size(), false);
+    for (double s : sigmas_deg) {
+        HuePanel p;
+        p.sigma_deg = s;
+        p.measured = measured_hue_path(set, color, s);
+        for (const auto& h : p.measured) on_path[h.sample] = true;
+        std::printf("sigma %g deg: %zu in-plane samples, aspecular %.1f .. %.1f deg, measured h_ab range %.1f deg\n", s,
+                    p.measured.size(), p.measured.empty() ? 0.0 : p.measured.front().aspecular_deg,
+                    p.measured.empty() ? 0.0 : p.measured.back().aspecular_deg, hue_range_deg(p.measured));
+        // (h_ab range over the points with C*ab >= 5; the dark end turns through every hue from noise.)
+        for (const auto& h : p.measured)
+            std::printf("  %7.1f  L* %6.2f a* %7.2f b* %7.2f  C* %6.2f h %7.1f\n", h.aspecular_deg, h.lab.l, h.lab.a, h.lab.b,
+                        h.chroma(), h.hue_deg());
+        panels.push_back(std::move(p));
+    }
+    return panels;
+}
+
+// The fit's summary line and its JSON (without the panels).
+nlohmann::json hue_fit_summary(const std::string& preset, const FitReport& r, double seconds) {
+    std::printf("%s %s: %.1f s; held-out relative error (f > 3 eps, %lld values) table median %.1f %% p95 %.1f %%, "
+                "single lobe %.1f %% / %.1f %%; held-out dE00 median table %.2f, single lobe %.2f\n",
+                preset.c_str(), r.grid.c_str(), seconds, (long long)r.heldout_relative.values,
+                100 * r.heldout_relative.median, 100 * r.heldout_relative.p95,
+                100 * r.single_lobe.heldout_relative.median, 100 * r.single_lobe.heldout_relative.p95,
+                r.heldout_delta_e00_median, r.single_lobe.heldout_delta_e00_median);
+    return {{"preset", preset},
+            {"grid", r.grid},
+            {"wall_s", seconds},
+            {"heldout_relative_values", r.heldout_relative.values},
+            {"heldout_relative", {{"table_median", r.heldout_relative.median}, {"table_p95", r.heldout_relative.p95},
+                                  {"single_lobe_median", r.single_lobe.heldout_relative.median},
+                                  {"single_lobe_p95", r.single_lobe.heldout_relative.p95}}},
+            {"heldout_dE00_median", {{"table", r.heldout_delta_e00_median},
+                                     {"single_lobe", r.single_lobe.heldout_delta_e00_median}}},
+            {"panels", nlohmann::json::array()}};
+}
+
+// The fitted models, each as a BandEvaluator.
+struct HueModels {
+    BandEvaluator table, single, prior;
+};
+
+HueModels hue_models(const FitResult& fit, int nb) {
+    const BrdfTable* table = &fit.table;
+    const AnalyticPrior* single = &*fit.single_lobe;
+    const AnalyticPrior* prior = &fit.prior;
+    return {[table, tv = std::vector<float>(static_cast<size_t>(nb))](const SpecularCoordsd& c, std::span<double> f) mutable {
+                table->eval(c, std::span<float>(tv));
+                for (size_t b = 0; b < tv.size(); ++b) f[b] = tv[b];
+            },
+            [single](const SpecularCoordsd& c, std::span<double> f) { single->eval(c, f); },
+            [prior](const SpecularCoordsd& c, std::span<double> f) { prior->eval(c, f); }};
+}
+
+// Each model's path against the measured one at a panel's incidence, printed and as JSON; the
+// table's path at the measured angles and both dense paths into the panel, for the plot.
+nlohmann::json compare_panel(HuePanel& p, const HueModels& models, int nb, const BandColor& color) {
+    nlohmann::json panel = {{"sigma_deg", p.sigma_deg},
+                            {"measured_points", p.measured.size()},
+                            {"aspecular_min_deg", p.measured.front().aspecular_deg},
+                            {"aspecular_max_deg", p.measured.back().aspecular_deg},
+                            {"measured_hue_range_deg", hue_range_deg(p.measured)},
+                            {"models", nlohmann::json::array()}};
+    for (auto [name, eval] : {std::pair{"table", &models.table}, {"single-lobe", &models.single}, {"prior", &models.prior}}) {
+        const auto path = model_hue_path(*eval, nb, color, p.measured);
+        const HueTravelComparison c = compare_hue_paths(p.measured, path);
+        std::printf("  %-6g %-12s %6d %9.2f %11.2f %8.2f %10.1f %10.1f %12.1f\n", p.sigma_deg, name, c.points,
+                    c.mean_delta_e00, c.median_delta_e00, c.max_delta_e00, c.model_hue_range_deg,
+                    c.reference_hue_range_deg, c.mean_abs_hue_difference_deg);
+        panel["models"].push_back({{"model", name},
+                                   {"points", c.points},
+                                   {"dE00_mean", c.mean_delta_e00},
+                                   {"dE00_median", c.median_delta_e00},
+                                   {"dE00_max", c.max_delta_e00},
+                                   {"hue_range_deg", c.model_hue_range_deg},
+                                   {"reference_hue_range_deg", c.reference_hue_range_deg},
+                                   {"mean_abs_hue_difference_deg", c.mean_abs_hue_difference_deg}});
+        if (std::string(name) == "table") p.table_at_measured = path;
+    }
+    std::vector<double> dense;
+    for (double g = p.measured.front().aspecular_deg; g <= p.measured.back().aspecular_deg; g += 0.5) dense.push_back(g);
+    p.table_dense = model_hue_path(models.table, nb, color, p.sigma_deg, dense);
+    p.single_dense = model_hue_path(models.single, nb, color, p.sigma_deg, dense);
+    return panel;
+}
+
+// One preset's fit of `input` with the single-lobe baseline, compared on every panel. 0, or the
+// exit code after a message.
+int hue_study_fit(const std::string& preset, const SampleSet& input, const BandColor& color, int threads,
+                  const std::map<std::string, double>& overrides, std::vector<HuePanel>& panels, nlohmann::json& fit_json) {
+    auto o = fit_options_for_preset(preset);
+    if (!o) {
+        std::fprintf(stderr, "fit_bench: %s\n", o.error().message.c_str());
+        return 2;
+    }
+    o->bands = FitBands::Input;  // already reduced
+    o->threads = threads;
+    o->single_lobe_baseline = true;
+    if (!apply_overrides(*o, overrides)) return 2;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto fit = fit_brdf(input, *o);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!fit) {
+        std::fprintf(stderr, "fit_bench: %s\n", fit.error().to_string().c_str());
+        return 1;
+    }
+    fit_json = hue_fit_summary(preset, fit->report, seconds);
+    const int nb = int(input.bands.size());
+    const HueModels models = hue_models(*fit, nb);
+    std::printf("  %-6s %-12s %6s %9s %11s %8s %10s %10s %12s\n", "sigma", "model", "points", "dE00mean", "dE00median",
+                "dE00max", "h_range", "meas_range", "mean|dh|");
+    for (HuePanel& p : panels)
+        if (!p.measured.empty()) fit_json["panels"].push_back(compare_panel(p, models, nb, color));
+    std::fflush(stdout);
+    return 0;
 }
 
 int hue_study_main(const std::string& file, const std::vector<std::string>& presets, const std::string& bands_name,
@@ -622,26 +842,8 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
                           {"path_in_training", path_in_training},
                           {"threads", threads},
                           {"fits", nlohmann::json::array()}};
-    auto raw = read_measured(file);
-    if (!raw) {
-        std::fprintf(stderr, "fit_bench: %s\n", raw.error().to_string().c_str());
-        return 1;
-    }
-    auto bands = parse_fit_bands(bands_name);
-    if (!bands) {
-        std::fprintf(stderr, "fit_bench: %s\n", bands.error().message.c_str());
-        return 2;
-    }
-    // Reduce here (the fit would do the same) so the measured colours go through the same bands.
-    SampleSet set = std::move(*raw);
-    if (*bands != FitBands::Input) {
-        auto r = reduce_bands(set, *bands == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
-        if (!r) {
-            std::fprintf(stderr, "fit_bench: %s\n", r.error().message.c_str());
-            return 1;
-        }
-        set = std::move(*r);
-    }
+    SampleSet set;
+    if (const int rc = read_hue_study_input(file, bands_name, set); rc != 0) return rc;
     std::vector<TableBand> tbands;
     for (const Band& b : set.bands) tbands.push_back({b.name, b.center_nm});
     auto color = BandColor::create(tbands);
@@ -649,22 +851,8 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
         std::fprintf(stderr, "fit_bench: %s\n", color.error().message.c_str());
         return 1;
     }
-    std::vector<HuePanel> panels;
-    std::vector<bool> on_path(set.samples.size(), false);
-    for (double s : sigmas_deg) {
-        HuePanel p;
-        p.sigma_deg = s;
-        p.measured = measured_hue_path(set, *color, s);
-        for (const auto& h : p.measured) on_path[h.sample] = true;
-        std::printf("sigma %g deg: %zu in-plane samples, aspecular %.1f .. %.1f deg, measured h_ab range %.1f deg\n", s,
-                    p.measured.size(), p.measured.empty() ? 0.0 : p.measured.front().aspecular_deg,
-                    p.measured.empty() ? 0.0 : p.measured.back().aspecular_deg, hue_range_deg(p.measured));
-        // (h_ab range over the points with C*ab >= 5; the dark end turns through every hue from noise.)
-        for (const auto& h : p.measured)
-            std::printf("  %7.1f  L* %6.2f a* %7.2f b* %7.2f  C* %6.2f h %7.1f\n", h.aspecular_deg, h.lab.l, h.lab.a, h.lab.b,
-                        h.chroma(), h.hue_deg());
-        panels.push_back(std::move(p));
-    }
+    std::vector<bool> on_path;
+    std::vector<HuePanel> panels = measured_panels(set, *color, sigmas_deg, on_path);
     SampleSet input = set;
     if (!path_in_training) {
         input.samples.clear();
@@ -677,85 +865,9 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
     out["samples"] = set.samples.size();
     out["training_samples"] = input.samples.size();
     out["colour"] = color->observer_note();
-    const int nb = int(set.bands.size());
     for (const std::string& preset : presets) {
-        auto o = fit_options_for_preset(preset);
-        if (!o) {
-            std::fprintf(stderr, "fit_bench: %s\n", o.error().message.c_str());
-            return 2;
-        }
-        o->bands = FitBands::Input;  // already reduced above
-        o->threads = threads;
-        o->single_lobe_baseline = true;
-        if (!apply_overrides(*o, overrides)) return 2;
-        const auto t0 = std::chrono::steady_clock::now();
-        auto fit = fit_brdf(input, *o);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (!fit) {
-            std::fprintf(stderr, "fit_bench: %s\n", fit.error().to_string().c_str());
-            return 1;
-        }
-        const FitReport& r = fit->report;
-        std::printf("%s %s: %.1f s; held-out relative error (f > 3 eps, %lld values) table median %.1f %% p95 %.1f %%, "
-                    "single lobe %.1f %% / %.1f %%; held-out dE00 median table %.2f, single lobe %.2f\n",
-                    preset.c_str(), r.grid.c_str(), seconds, (long long)r.heldout_relative.values,
-                    100 * r.heldout_relative.median, 100 * r.heldout_relative.p95,
-                    100 * r.single_lobe.heldout_relative.median, 100 * r.single_lobe.heldout_relative.p95,
-                    r.heldout_delta_e00_median, r.single_lobe.heldout_delta_e00_median);
-        nlohmann::json fit_json = {
-            {"preset", preset},
-            {"grid", r.grid},
-            {"wall_s", seconds},
-            {"heldout_relative_values", r.heldout_relative.values},
-            {"heldout_relative", {{"table_median", r.heldout_relative.median}, {"table_p95", r.heldout_relative.p95},
-                                  {"single_lobe_median", r.single_lobe.heldout_relative.median},
-                                  {"single_lobe_p95", r.single_lobe.heldout_relative.p95}}},
-            {"heldout_dE00_median", {{"table", r.heldout_delta_e00_median},
-                                     {"single_lobe", r.single_lobe.heldout_delta_e00_median}}},
-            {"panels", nlohmann::json::array()}};
-        const BrdfTable& table = fit->table;
-        const AnalyticPrior& single = *fit->single_lobe;
-        const AnalyticPrior& prior = fit->prior;
-        std::vector<float> tv(static_cast<size_t>(nb));
-        const BandEvaluator table_eval = [&](const SpecularCoordsd& c, std::span<double> f) {
-            table.eval(c, std::span<float>(tv));
-            for (int b = 0; b < nb; ++b) f[size_t(b)] = tv[size_t(b)];
-        };
-        const BandEvaluator single_eval = [&](const SpecularCoordsd& c, std::span<double> f) { single.eval(c, f); };
-        const BandEvaluator prior_eval = [&](const SpecularCoordsd& c, std::span<double> f) { prior.eval(c, f); };
-        std::printf("  %-6s %-12s %6s %9s %11s %8s %10s %10s %12s\n", "sigma", "model", "points", "dE00mean", "dE00median",
-                    "dE00max", "h_range", "meas_range", "mean|dh|");
-        for (HuePanel& p : panels) {
-            if (p.measured.empty()) continue;
-            nlohmann::json panel = {{"sigma_deg", p.sigma_deg},
-                                    {"measured_points", p.measured.size()},
-                                    {"aspecular_min_deg", p.measured.front().aspecular_deg},
-                                    {"aspecular_max_deg", p.measured.back().aspecular_deg},
-                                    {"measured_hue_range_deg", hue_range_deg(p.measured)},
-                                    {"models", nlohmann::json::array()}};
-            for (auto [name, eval] : {std::pair{"table", &table_eval}, {"single-lobe", &single_eval}, {"prior", &prior_eval}}) {
-                const auto path = model_hue_path(*eval, nb, *color, p.measured);
-                const HueTravelComparison c = compare_hue_paths(p.measured, path);
-                std::printf("  %-6g %-12s %6d %9.2f %11.2f %8.2f %10.1f %10.1f %12.1f\n", p.sigma_deg, name, c.points,
-                            c.mean_delta_e00, c.median_delta_e00, c.max_delta_e00, c.model_hue_range_deg,
-                            c.reference_hue_range_deg, c.mean_abs_hue_difference_deg);
-                panel["models"].push_back({{"model", name},
-                                           {"points", c.points},
-                                           {"dE00_mean", c.mean_delta_e00},
-                                           {"dE00_median", c.median_delta_e00},
-                                           {"dE00_max", c.max_delta_e00},
-                                           {"hue_range_deg", c.model_hue_range_deg},
-                                           {"reference_hue_range_deg", c.reference_hue_range_deg},
-                                           {"mean_abs_hue_difference_deg", c.mean_abs_hue_difference_deg}});
-                if (std::string(name) == "table") p.table_at_measured = path;
-            }
-            fit_json["panels"].push_back(std::move(panel));
-            std::vector<double> dense;
-            for (double g = p.measured.front().aspecular_deg; g <= p.measured.back().aspecular_deg; g += 0.5) dense.push_back(g);
-            p.table_dense = model_hue_path(table_eval, nb, *color, p.sigma_deg, dense);
-            p.single_dense = model_hue_path(single_eval, nb, *color, p.sigma_deg, dense);
-        }
-        std::fflush(stdout);
+        nlohmann::json fit_json;
+        if (const int rc = hue_study_fit(preset, input, *color, threads, overrides, panels, fit_json); rc != 0) return rc;
         if (!plot_path.empty() && &preset == &presets.front()) {
             const std::string title = "Hue travel, " + std::filesystem::path(file).filename().string() + ": fit `" + preset +
                                       "` (" + bands_name + " bands; " + color->observer_note() + ")";
@@ -774,7 +886,8 @@ int hue_study_main(const std::string& file, const std::vector<std::string>& pres
     return 0;
 }
 
-int bench_main(int argc, char** argv) {
+// What the command line asks for (the usage text of bench_main lists the options).
+struct BenchArgs {
     std::vector<std::string> presets = {"fast", "balanced", "accurate"};
     std::vector<int> counts = {1000, 5000, 20000, 100000};
     std::vector<std::string> noises = {"low", "realistic", "high"};
@@ -788,117 +901,130 @@ int bench_main(int argc, char** argv) {
     std::vector<double> hue_sigmas = {40, 50};
     std::map<std::string, double> overrides;
     bool verbose = false, path_in_training = false, presets_given = false;
-    // Numbers in the options go through std::sto*, which throw on text that is not a number.
-    try {
-        for (int i = 1; i < argc; ++i) {
-            const std::string a = argv[i];
-            const size_t eq = a.find('=');
-            const std::string key = a.substr(0, eq), v = eq == std::string::npos ? "" : a.substr(eq + 1);
-            if (key == "--presets") {
-                presets = split(v, ',');
-                presets_given = true;
-            }
-            else if (key == "--counts") {
-                counts.clear();
-                for (const auto& s : split(v, ',')) counts.push_back(std::stoi(s));
-            } else if (key == "--noise") noises = split(v, ',');
-            else if (key == "--timeout") timeout_s = std::stod(v);
-            else if (key == "--threads") threads = std::stoi(v);
-            else if (key == "--csv") csv_path = v;
-            else if (key == "--plot") plot_path = v;
-            else if (key == "--bands-study") bands_study = v;
-            else if (key == "--hue-study") hue_study = v;
-            else if (key == "--bands") {
-                bands_name = v;
-                bands_given = true;
-            }
-            else if (key == "--json") json_path = v;
-            else if (key == "--measured") measured = split(v, ',');
-            else if (key == "--single-lobe") single_lobe = true;
-            else if (key == "--plans") {
-                for (const auto& item : split(v, ',')) {
-                    const size_t colon = item.find(':');
-                    std::array<int, 3> n{0, 0, 0};
-                    char tail = 0;
-                    if (colon == std::string::npos ||
-                        std::sscanf(item.c_str() + colon + 1, "%dx%dx%d%c", &n[0], &n[1], &n[2], &tail) != 3 ||
-                        n[0] < 1 || n[1] < 1 || n[2] < 1 || n[0] > 1024 || n[1] > 1024 || n[2] > 1024) {
-                        std::fprintf(stderr, "fit_bench: --plans wants PRESET:SIGMAxVARTHETAxPHI (each 1..1024), got '%s'\n",
-                                     item.c_str());
-                        return 2;
-                    }
-                    plans.push_back({item.substr(0, colon), n});
-                }
-            }
-            else if (key == "--hue-sigmas") {
-                hue_sigmas.clear();
-                for (const auto& x : split(v, ',')) hue_sigmas.push_back(std::stod(x));
-            } else if (key == "--path-in-training") path_in_training = true;
-            else if (key == "--set") {
-                const size_t e = v.find('=');
-                if (e == std::string::npos) {
-                    std::fprintf(stderr, "fit_bench: --set=KEY=VALUE\n");
-                    return 2;
-                }
-                overrides[v.substr(0, e)] = std::stod(v.substr(e + 1));
-            }
-            else if (key == "--verbose") verbose = true;
-            else {
-                std::fprintf(stderr,
-                             "usage: fit_bench [--presets=fast,balanced,accurate] [--counts=1000,5000,20000,100000]\n"
-                             "                 [--noise=low,realistic,high] [--timeout=S] [--threads=N] [--csv=F] [--plot=F.png]\n"
-                             "       fit_bench --bands-study=MEASURED_FILE [--presets=...] [--timeout=S]\n"
-                             "       fit_bench --hue-study=MEASURED_FILE [--presets=fast] [--bands=rgb|xyz|input]\n"
-                             "                 [--hue-sigmas=40,50] [--path-in-training] [--plot=F.png] [--set=KEY=VALUE]\n"
-                             "       fit_bench --measured=FILE[,FILE...] [--presets=...] [--bands=rgb|xyz|input]\n"
-                             "       fit_bench --plans=PRESET:SxVxP[,...] [--noise=...] [--single-lobe]\n"
-                             "       every mode: [--json=F] (machine-readable results, for bench/run)\n");
-                return 2;
-            }
+};
+
+void print_usage() {
+    std::fprintf(stderr,
+                 "usage: fit_bench [--presets=fast,balanced,accurate] [--counts=1000,5000,20000,100000]\n"
+                 "                 [--noise=low,realistic,high] [--timeout=S] [--threads=N] [--csv=F] [--plot=F.png]\n"
+                 "       fit_bench --bands-study=MEASURED_FILE [--presets=...] [--timeout=S]\n"
+                 "       fit_bench --hue-study=MEASURED_FILE [--presets=fast] [--bands=rgb|xyz|input]\n"
+                 "                 [--hue-sigmas=40,50] [--path-in-training] [--plot=F.png] [--set=KEY=VALUE]\n"
+                 "       fit_bench --measured=FILE[,FILE...] [--presets=...] [--bands=rgb|xyz|input]\n"
+                 "       fit_bench --plans=PRESET:SxVxP[,...] [--noise=...] [--single-lobe]\n"
+                 "       every mode: [--json=F] (machine-readable results, for bench/run)\n");
+}
+
+// --plans=PRESET:SxVxP,...; false (with a message) on a malformed item.
+bool parse_plans(const std::string& v, std::vector<std::pair<std::string, std::array<int, 3>>>& plans) {
+    for (const auto& item : split(v, ',')) {
+        const size_t colon = item.find(':');
+        std::array<int, 3> n{0, 0, 0};
+        char tail = 0;
+        if (colon == std::string::npos ||
+            std::sscanf(item.c_str() + colon + 1, "%dx%dx%d%c", &n[0], &n[1], &n[2], &tail) != 3 || n[0] < 1 ||
+            n[1] < 1 || n[2] < 1 || n[0] > 1024 || n[1] > 1024 || n[2] > 1024) {
+            std::fprintf(stderr, "fit_bench: --plans wants PRESET:SIGMAxVARTHETAxPHI (each 1..1024), got '%s'\n",
+                         item.c_str());
+            return false;
         }
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "fit_bench: bad option value (%s)\n", e.what());
-        return 2;
+        plans.push_back({item.substr(0, colon), n});
     }
-    if (!hue_study.empty()) {
-        if (!presets_given) presets = {"fast"};
-        return hue_study_main(hue_study, presets, bands_name, hue_sigmas, path_in_training, threads, plot_path, overrides,
-                              json_path);
+    return true;
+}
+
+// One option KEY=VALUE into `args`; false (with a message) when the option is unknown or bad.
+// Numbers go through std::sto*, which throw on text that is not a number.
+bool parse_option(const std::string& key, const std::string& v, BenchArgs& args) {
+    if (key == "--presets") {
+        args.presets = split(v, ',');
+        args.presets_given = true;
+    } else if (key == "--counts") {
+        args.counts.clear();
+        for (const auto& s : split(v, ',')) args.counts.push_back(std::stoi(s));
+    } else if (key == "--noise") args.noises = split(v, ',');
+    else if (key == "--timeout") args.timeout_s = std::stod(v);
+    else if (key == "--threads") args.threads = std::stoi(v);
+    else if (key == "--csv") args.csv_path = v;
+    else if (key == "--plot") args.plot_path = v;
+    else if (key == "--bands-study") args.bands_study = v;
+    else if (key == "--hue-study") args.hue_study = v;
+    else if (key == "--bands") {
+        args.bands_name = v;
+        args.bands_given = true;
+    } else if (key == "--json") args.json_path = v;
+    else if (key == "--measured") args.measured = split(v, ',');
+    else if (key == "--single-lobe") args.single_lobe = true;
+    else if (key == "--plans") return parse_plans(v, args.plans);
+    else if (key == "--hue-sigmas") {
+        args.hue_sigmas.clear();
+        for (const auto& x : split(v, ',')) args.hue_sigmas.push_back(std::stod(x));
+    } else if (key == "--path-in-training") args.path_in_training = true;
+    else if (key == "--set") {
+        const size_t e = v.find('=');
+        if (e == std::string::npos) {
+            std::fprintf(stderr, "fit_bench: --set=KEY=VALUE\n");
+            return false;
+        }
+        args.overrides[v.substr(0, e)] = std::stod(v.substr(e + 1));
+    } else if (key == "--verbose") args.verbose = true;
+    else {
+        print_usage();
+        return false;
     }
-    if (!bands_study.empty()) return bands_study_main(bands_study, presets, threads, timeout_s, verbose, json_path);
-    if (!measured.empty())
-        return measured_main(measured, presets, bands_given ? bands_name : "rgb", threads, timeout_s, verbose, json_path);
-    std::vector<Config> configs;
-    for (const auto& noise_name : noises) {
+    return true;
+}
+
+// The sweep's configurations: each noise level × (the plans, or presets × counts). False (with
+// a message) for an unknown noise level.
+bool sweep_configs(const BenchArgs& args, std::vector<Config>& configs) {
+    for (const auto& noise_name : args.noises) {
         auto level = std::find_if(noise_levels().begin(), noise_levels().end(),
                                   [&](const NoiseLevel& l) { return l.name == noise_name; });
         if (level == noise_levels().end()) {
             std::fprintf(stderr, "fit_bench: unknown noise level '%s' (low, realistic, high)\n", noise_name.c_str());
-            return 2;
+            return false;
         }
-        if (!plans.empty()) {
-            for (const auto& [p, n] : plans) {
+        if (!args.plans.empty()) {
+            for (const auto& [p, n] : args.plans) {
                 Config c{p, 0, *level};
                 std::copy(n.begin(), n.end(), c.lattice);
-                c.overrides = overrides;
-                c.single_lobe = single_lobe;
+                c.overrides = args.overrides;
+                c.single_lobe = args.single_lobe;
                 configs.push_back(c);
             }
             continue;
         }
-        for (const auto& p : presets)
-            for (int n : counts) {
+        for (const auto& p : args.presets)
+            for (int n : args.counts) {
                 Config c{p, n, *level};
-                c.overrides = overrides;
-                c.single_lobe = single_lobe;
+                c.overrides = args.overrides;
+                c.single_lobe = args.single_lobe;
                 configs.push_back(c);
             }
     }
+    return true;
+}
+
+void write_csv(const std::vector<Outcome>& outcomes, const std::string& path) {
+    std::ofstream csv(path);
+    csv << "preset,samples,noise,time_s,peak_mib,heldout_log_rmse,noise_floor,ratio,max_delta_e00,max_albedo,converged,failure\n";
+    for (const auto& o : outcomes)
+        csv << o.config.preset << ',' << o.config.plan() << ',' << o.config.noise.name << ',' << o.seconds << ','
+            << o.peak_mib << ',' << o.heldout << ',' << o.noise_floor << ',' << o.ratio() << ',' << o.max_delta_e << ','
+            << o.max_albedo << ',' << (o.converged ? 1 : 0) << ',' << o.failure << '\n';
+    if (!csv) std::fprintf(stderr, "fit_bench: could not write %s\n", path.c_str());
+}
+
+// The sweep (or the plans): every configuration fitted in a child, one printed row each.
+int sweep_main(const BenchArgs& args) {
+    std::vector<Config> configs;
+    if (!sweep_configs(args, configs)) return 2;
     std::printf("%-9s %9s %-9s %9s %9s %10s %10s %7s %7s %6s %s\n", "preset", "samples", "noise", "time_s", "peak_MiB",
                 "heldout", "floor", "ratio", "dE00max", "albedo", "converged");
     std::vector<Outcome> outcomes;
     for (const auto& c : configs) {
-        outcomes.push_back(run(c, threads, timeout_s, verbose));
+        outcomes.push_back(run(c, args.threads, args.timeout_s, args.verbose));
         const Outcome& o = outcomes.back();
         if (o.ok)
             std::printf("%-9s %9s %-9s %9.2f %9.0f %10.4f %10.4f %7.2f %7.2f %6.3f %s\n", c.preset.c_str(), c.plan().c_str(),
@@ -908,17 +1034,35 @@ int bench_main(int argc, char** argv) {
             std::printf("%-9s %9s %-9s %s\n", c.preset.c_str(), c.plan().c_str(), c.noise.name.c_str(), o.failure.c_str());
         std::fflush(stdout);
     }
-    if (!csv_path.empty()) {
-        std::ofstream csv(csv_path);
-        csv << "preset,samples,noise,time_s,peak_mib,heldout_log_rmse,noise_floor,ratio,max_delta_e00,max_albedo,converged,failure\n";
-        for (const auto& o : outcomes)
-            csv << o.config.preset << ',' << o.config.plan() << ',' << o.config.noise.name << ',' << o.seconds << ','
-                << o.peak_mib << ',' << o.heldout << ',' << o.noise_floor << ',' << o.ratio() << ',' << o.max_delta_e
-                << ',' << o.max_albedo << ',' << (o.converged ? 1 : 0) << ',' << o.failure << '\n';
-        if (!csv) std::fprintf(stderr, "fit_bench: could not write %s\n", csv_path.c_str());
+    if (!args.csv_path.empty()) write_csv(outcomes, args.csv_path);
+    if (!args.plot_path.empty()) write_plot(outcomes, args.plot_path);
+    return write_json(outcomes, args.plans.empty() ? "sweep" : "plans", args.threads, args.json_path) ? 0 : 1;
+}
+
+int bench_main(int argc, char** argv) {
+    BenchArgs args;
+    try {
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i];
+            const size_t eq = a.find('=');
+            const std::string key = a.substr(0, eq), v = eq == std::string::npos ? "" : a.substr(eq + 1);
+            if (!parse_option(key, v, args)) return 2;
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "fit_bench: bad option value (%s)\n", e.what());
+        return 2;
     }
-    if (!plot_path.empty()) write_plot(outcomes, plot_path);
-    return write_json(outcomes, plans.empty() ? "sweep" : "plans", threads, json_path) ? 0 : 1;
+    if (!args.hue_study.empty()) {
+        if (!args.presets_given) args.presets = {"fast"};
+        return hue_study_main(args.hue_study, args.presets, args.bands_name, args.hue_sigmas, args.path_in_training,
+                              args.threads, args.plot_path, args.overrides, args.json_path);
+    }
+    if (!args.bands_study.empty())
+        return bands_study_main(args.bands_study, args.presets, args.threads, args.timeout_s, args.verbose, args.json_path);
+    if (!args.measured.empty())
+        return measured_main(args.measured, args.presets, args.bands_given ? args.bands_name : "rgb", args.threads,
+                             args.timeout_s, args.verbose, args.json_path);
+    return sweep_main(args);
 }
 
 }  // namespace
