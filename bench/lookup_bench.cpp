@@ -1,6 +1,7 @@
 // Speed of the per-sample hot paths: the (σ, ϑ, φ) mapping, table lookups per grid preset, MERL
 // lookups and analytic paint evaluation. Run: scripts/bench.sh (results in docs/performance.md).
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/merl.h>
@@ -18,8 +19,8 @@ std::vector<DirectionPair<double>> random_pairs(size_t n) {
     std::uniform_real_distribution<double> u(0, 1);
     std::vector<DirectionPair<double>> pairs(n);
     for (auto& p : pairs) {
-        p.wi = spherical_direction(std::acos(u(rng)), 6.283185307179586 * u(rng));
-        p.wo = spherical_direction(std::acos(u(rng)), 6.283185307179586 * u(rng));
+        p.wi = spherical_direction(std::acos(u(rng)), 2 * kPi * u(rng));
+        p.wo = spherical_direction(std::acos(u(rng)), 2 * kPi * u(rng));
     }
     return pairs;
 }
