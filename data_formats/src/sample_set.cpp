@@ -418,8 +418,6 @@ std::string SampleSet::to_string() const {
     return s + "]}";
 }
 
-std::string SampleSet::header_row() const { return header_row_for(bands); }
-
 void fill_specular_coords(Sample& s) {
     const Vec3d wi = spherical_direction(s.theta_i_deg / kDegPerRad, s.phi_i_deg / kDegPerRad);
     const Vec3d wo = spherical_direction(s.theta_o_deg / kDegPerRad, s.phi_o_deg / kDegPerRad);

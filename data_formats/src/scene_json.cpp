@@ -24,12 +24,16 @@ Result<void> check_keys(const Ctx& ctx, const json& obj, const std::string& path
     return {};
 }
 
+namespace {
+
 Result<double> get_number(const Ctx& ctx, const json& v, const std::string& path) {
     if (!v.is_number()) return ctx.error(ErrorCode::Malformed, path, "expected a number, got " + v.dump());
     const double d = v.get<double>();
     if (!std::isfinite(d)) return ctx.error(ErrorCode::InvalidArgument, path, "must be finite");
     return d;
 }
+
+}  // namespace
 
 Result<double> get_number_in(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi,
                              bool lo_open) {

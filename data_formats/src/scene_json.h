@@ -34,8 +34,7 @@ std::string join(const std::vector<std::string>& v);
 Result<void> check_keys(const Ctx& ctx, const json& obj, const std::string& path,
                         const std::vector<std::string>& valid);
 
-Result<double> get_number(const Ctx& ctx, const json& v, const std::string& path);
-// A number in [lo, hi], or (lo, hi] when `lo_open`.
+// A finite number in [lo, hi], or (lo, hi] when `lo_open`.
 Result<double> get_number_in(const Ctx& ctx, const json& v, const std::string& path, double lo, double hi,
                              bool lo_open = false);
 Result<int> get_int_in(const Ctx& ctx, const json& v, const std::string& path, int lo, int hi);

@@ -88,8 +88,6 @@ struct SampleSet {
 
     // One line: band names, sample count, metadata keys.
     std::string to_string() const;
-    // The header row for these bands (no trailing newline).
-    std::string header_row() const;
 };
 
 struct SampleReadReport {
