@@ -31,6 +31,15 @@ std::array<double, 3> truth_at(const AnalyticBrdf* truth, const FitSamples& s, s
     return f;
 }
 
+// Relative errors summarised as their median and 95th percentile (ranks ⌊q·n⌋).
+RelativeError relative_error_of(std::vector<double> errors) {
+    RelativeError r;
+    r.values = int64_t(errors.size());
+    r.median = quantile(errors, 0.5);
+    r.p95 = quantile(std::move(errors), 0.95);
+    return r;
+}
+
 }  // namespace
 
 SamplePredictor table_predictor(const BrdfTable& table) {
@@ -50,14 +59,6 @@ SamplePredictor truth_predictor(const AnalyticBrdf& truth) {
         const Rgb f = truth.eval(s.wi[i], s.wo[i]);
         out[0] = f.r, out[1] = f.g, out[2] = f.b;
     };
-}
-
-RelativeError relative_error_of(std::vector<double> errors) {
-    RelativeError r;
-    r.values = int64_t(errors.size());
-    r.median = quantile(errors, 0.5);
-    r.p95 = quantile(std::move(errors), 0.95);
-    return r;
 }
 
 FitValidation::FitValidation(const SampleSet& set, const FitSamples& held_out, std::vector<double> eps,

@@ -76,7 +76,4 @@ class FitValidation {
     std::optional<BandColor> color_;
 };
 
-// Relative errors summarised as their median and 95th percentile (ranks ⌊q·n⌋).
-RelativeError relative_error_of(std::vector<double> errors);
-
 }  // namespace brdfkit::internal
