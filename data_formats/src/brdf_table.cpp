@@ -1,6 +1,7 @@
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 
@@ -11,7 +12,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
@@ -20,7 +20,6 @@ constexpr Logger kLog("data_formats");
 constexpr char kMagic[8] = {'\x89', 'B', 'K', 'T', '\r', '\n', '\x1a', '\n'};
 constexpr uint32_t kVersion = 1;
 constexpr uint32_t kMaxHeaderBytes = 16u << 20;
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 static_assert(std::endian::native == std::endian::little,
               "the .bkt reader and writer assume a little-endian host");
@@ -54,7 +53,7 @@ const char* warp_name(AxisWarp w) { return w == AxisWarp::Square ? "square" : "l
 
 nlohmann::json axis_json(const TableAxis& a) {
     return {{"count", a.count},
-            {"max_deg", a.max_rad * kRadToDeg},
+            {"max_deg", a.max_rad * kDegPerRad},
             {"warp", warp_name(a.warp)},
             {"node_formula", a.warp == AxisWarp::Square ? "angle = max * (i/(count-1))^2"
                                                         : "angle = max * i/(count-1)"}};
@@ -85,7 +84,7 @@ Result<TableAxis> axis_from_json(const nlohmann::json& header, const char* name,
     if (warp != "linear" && warp != "square")
         return unexpected(ErrorCode::Unsupported, std::string(file) + ": header axis '" + name +
                                                       "' has unknown warp '" + warp + "'");
-    return TableAxis{int(count), max_deg / kRadToDeg,
+    return TableAxis{int(count), max_deg / kDegPerRad,
                      warp == "square" ? AxisWarp::Square : AxisWarp::Linear};
 }
 
@@ -115,6 +114,37 @@ Result<void> validate(const TableGrid& g, const std::vector<TableBand>& bands, s
     return {};
 }
 
+// The grid cell around a point and the point's place in it: the lower corner (iσ, iϑ, iφ) and
+// the fractions (tσ, tϑ, tφ) in [0, 1], with φ folded by isotropy and σ, ϑ clamped to the grid.
+// Corner k (0..7) is the lower corner plus (k & 1, k >> 1 & 1, k >> 2 & 1); its trilinear
+// weight the product of t or 1 − t per axis. The one home of that arithmetic: eval() and
+// TableGrid::corners() (the fitter's weights) both use it.
+struct TableCell {
+    int is = 0, iv = 0, ip = 0;
+    double ts = 0, tv = 0, tp = 0;
+
+    double weight(int corner) const {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        return (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+    }
+    int64_t node(const TableGrid& g, int corner) const {
+        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
+        return g.node_id(is + ds, iv + dv, ip + dp);
+    }
+};
+
+TableCell cell_of(const TableGrid& g, const SpecularCoordsd& c) {
+    const double fs = g.sigma.continuous_index(c.sigma);
+    const double fv = g.vartheta.continuous_index(c.vartheta);
+    const double fp = g.phi.continuous_index(fold_phi(c.phi));
+    TableCell cell;
+    cell.is = std::min(int(fs), g.sigma.count - 2);
+    cell.iv = std::min(int(fv), g.vartheta.count - 2);
+    cell.ip = std::min(int(fp), g.phi.count - 2);
+    cell.ts = fs - cell.is, cell.tv = fv - cell.iv, cell.tp = fp - cell.ip;
+    return cell;
+}
+
 }  // namespace
 
 double TableAxis::node(int i) const {
@@ -128,6 +158,16 @@ double TableAxis::continuous_index(double angle) const {
     return u * double(count - 1);
 }
 
+TableCorners TableGrid::corners(const SpecularCoordsd& c) const {
+    const TableCell cell = cell_of(*this, c);
+    TableCorners out;
+    for (int corner = 0; corner < 8; ++corner) {
+        out.weight[size_t(corner)] = cell.weight(corner);
+        out.node[size_t(corner)] = cell.node(*this, corner);
+    }
+    return out;
+}
+
 std::string TableGrid::to_string() const {
     std::string s = std::to_string(sigma.count) + "x" + std::to_string(vartheta.count) + "x" +
                     std::to_string(phi.count);
@@ -138,9 +178,9 @@ std::string TableGrid::to_string() const {
 
 namespace {
 TableGrid grid_of(int ns, int nv, int np) {
-    return {TableAxis{ns, std::numbers::pi / 2, AxisWarp::Linear},
-            TableAxis{nv, std::numbers::pi, AxisWarp::Square},
-            TableAxis{np, std::numbers::pi, AxisWarp::Linear}};
+    return {TableAxis{ns, kPi / 2, AxisWarp::Linear},
+            TableAxis{nv, kPi, AxisWarp::Square},
+            TableAxis{np, kPi, AxisWarp::Linear}};
 }
 }  // namespace
 
@@ -198,20 +238,15 @@ Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands
 
 void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
     BRDFKIT_CHECK(int(out.size()) == band_count());
-    const double fs = grid_.sigma.continuous_index(c.sigma);
-    const double fv = grid_.vartheta.continuous_index(c.vartheta);
-    const double fp = grid_.phi.continuous_index(fold_phi(c.phi));
-    const int is = std::min(int(fs), grid_.sigma.count - 2);
-    const int iv = std::min(int(fv), grid_.vartheta.count - 2);
-    const int ip = std::min(int(fp), grid_.phi.count - 2);
-    const double ts = fs - is, tv = fv - iv, tp = fp - ip;
+    // TableGrid::corners' weights, the node of a corner computed only where its weight is not
+    // 0: this is the renderer's hot path, and listing all 8 first cost a third more time.
+    const TableCell cell = cell_of(grid_, c);
     const int nb = band_count();
     for (int b = 0; b < nb; ++b) out[size_t(b)] = 0;
     for (int corner = 0; corner < 8; ++corner) {
-        const int ds = corner & 1, dv = (corner >> 1) & 1, dp = (corner >> 2) & 1;
-        const double w = (ds ? ts : 1 - ts) * (dv ? tv : 1 - tv) * (dp ? tp : 1 - tp);
+        const double w = cell.weight(corner);
         if (w == 0) continue;
-        const float* v = values_.data() + index(is + ds, iv + dv, ip + dp, 0);
+        const float* v = values_.data() + cell.node(grid_, corner) * nb;
         for (int b = 0; b < nb; ++b) out[size_t(b)] += float(w * v[b]);
     }
 }
@@ -285,103 +320,152 @@ std::string serialize_brdf_table(const BrdfTable& table) {
     return out;
 }
 
-Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
-    const std::string file(name);
+namespace {
+
+// The bytes of a .bkt file being parsed, and how its errors are worded.
+class TableParser {
+  public:
+    TableParser(std::string_view bytes, std::string_view name) : bytes_(bytes), file_(name) {}
+
+    std::string_view bytes() const { return bytes_; }
+    const std::string& file() const { return file_; }
+    Unexpected malformed(const std::string& what) const {
+        return unexpected(ErrorCode::Malformed, file_ + ": " + what + checksum_note_);
+    }
+    Unexpected fail(ErrorCode code, const std::string& what) const { return unexpected(code, file_ + ": " + what); }
     // Set once the preamble is read: whether the trailing CRC-32 covers the file as it is. A
     // damaged header usually fails a structure check before the checksum would be compared, so
     // such errors also say that the checksum fails — which tells corruption from a writer's bug.
-    std::string checksum_note;
-    auto malformed = [&](const std::string& what) {
-        return unexpected(ErrorCode::Malformed, file + ": " + what + checksum_note);
-    };
-    if (bytes.empty()) return malformed("empty file, not a brdfkit table");
+    void note_checksum() {
+        if (get<uint32_t>(bytes_, bytes_.size() - 4) != crc32_of(bytes_.substr(0, bytes_.size() - 4)))
+            checksum_note_ = " (and the file's checksum does not match: it is corrupt or truncated)";
+    }
+    void clear_checksum_note() { checksum_note_.clear(); }
+    const std::string& checksum_note() const { return checksum_note_; }
+
+  private:
+    std::string_view bytes_;
+    std::string file_;
+    std::string checksum_note_;
+};
+
+// Magic, version and header length; the header length, once the file holds the header and the
+// value count after it.
+Result<uint32_t> read_preamble(TableParser& p) {
+    const std::string_view bytes = p.bytes();
+    if (bytes.empty()) return p.malformed("empty file, not a brdfkit table");
     if (bytes.size() < 16) {
         if (std::memcmp(bytes.data(), kMagic, std::min<size_t>(8, bytes.size())) != 0)
-            return malformed("not a brdfkit table (bad magic)");
-        return malformed("truncated: " + std::to_string(bytes.size()) +
-                         " bytes, shorter than the 16-byte preamble");
+            return p.malformed("not a brdfkit table (bad magic)");
+        return p.malformed("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the 16-byte preamble");
     }
-    if (!looks_like_brdf_table(bytes)) return malformed("not a brdfkit table (bad magic)");
-    if (get<uint32_t>(bytes, bytes.size() - 4) != crc32_of(bytes.substr(0, bytes.size() - 4)))
-        checksum_note = " (and the file's checksum does not match: it is corrupt or truncated)";
+    if (!looks_like_brdf_table(bytes)) return p.malformed("not a brdfkit table (bad magic)");
+    p.note_checksum();
     const uint32_t version = get<uint32_t>(bytes, 8);
     if (version != kVersion && __builtin_bswap32(version) == kVersion)
-        return unexpected(ErrorCode::Unsupported,
-                          file + ": table format version field reads " + std::to_string(version) +
-                              ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
+        return p.fail(ErrorCode::Unsupported,
+                      "table format version field reads " + std::to_string(version) +
+                          ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
     if (version != kVersion)
-        return unexpected(ErrorCode::Unsupported, file + ": table format version " +
-                                                      std::to_string(version) + ", this build reads version " +
-                                                      std::to_string(kVersion) + checksum_note);
+        return p.fail(ErrorCode::Unsupported, "table format version " + std::to_string(version) +
+                                                  ", this build reads version " + std::to_string(kVersion) +
+                                                  p.checksum_note());
     const uint32_t header_len = get<uint32_t>(bytes, 12);
     if (header_len > kMaxHeaderBytes)
-        return unexpected(ErrorCode::LimitExceeded, file + ": header length " + std::to_string(header_len) +
-                                                        " exceeds the cap of " + std::to_string(kMaxHeaderBytes) + checksum_note);
-    const size_t header_end = 16 + size_t(header_len);
-    if (bytes.size() < header_end + 8)
-        return malformed("truncated: the header needs " + std::to_string(header_len) +
-                         " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
-    nlohmann::json header = nlohmann::json::parse(bytes.substr(16, header_len), nullptr, false);
-    if (header.is_discarded() || !header.is_object()) return malformed("header is not a JSON object");
+        return p.fail(ErrorCode::LimitExceeded, "header length " + std::to_string(header_len) + " exceeds the cap of " +
+                                                    std::to_string(kMaxHeaderBytes) + p.checksum_note());
+    if (bytes.size() < 16 + size_t(header_len) + 8)
+        return p.malformed("truncated: the header needs " + std::to_string(header_len) +
+                           " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
+    return header_len;
+}
+
+// The JSON header: an object of format brdfkit-table in 1/sr.
+Result<nlohmann::json> read_header(const TableParser& p, uint32_t header_len) {
+    nlohmann::json header = nlohmann::json::parse(p.bytes().substr(16, header_len), nullptr, false);
+    if (header.is_discarded() || !header.is_object()) return p.malformed("header is not a JSON object");
     // Not header.value("format", ""): nlohmann throws type_error when "format" holds a non-string.
     if (!header.contains("format") || header["format"] != "brdfkit-table")
-        return malformed("header 'format' is not 'brdfkit-table'");
+        return p.malformed("header 'format' is not 'brdfkit-table'");
     if (header.contains("units") && header["units"] != "1/sr")
-        return unexpected(ErrorCode::Unsupported, file + ": units " + header["units"].dump() + ", expected \"1/sr\"");
+        return p.fail(ErrorCode::Unsupported, "units " + header["units"].dump() + ", expected \"1/sr\"");
+    return header;
+}
 
-    TableGrid grid;
-    {
-        auto s = axis_from_json(header, "sigma", file);
-        if (!s) return s.error();
-        auto v = axis_from_json(header, "vartheta", file);
-        if (!v) return v.error();
-        auto p = axis_from_json(header, "phi", file);
-        if (!p) return p.error();
-        grid = {*s, *v, *p};
-    }
+Result<TableGrid> grid_from_header(const nlohmann::json& header, const std::string& file) {
+    auto s = axis_from_json(header, "sigma", file);
+    if (!s) return s.error();
+    auto v = axis_from_json(header, "vartheta", file);
+    if (!v) return v.error();
+    auto p = axis_from_json(header, "phi", file);
+    if (!p) return p.error();
+    return TableGrid{*s, *v, *p};
+}
+
+Result<std::vector<TableBand>> bands_from_header(const TableParser& p, const nlohmann::json& header) {
     if (!header.contains("bands") || !header["bands"].is_array() || header["bands"].empty())
-        return malformed("header 'bands' must be a non-empty array");
+        return p.malformed("header 'bands' must be a non-empty array");
     if (header["bands"].size() > size_t(kMaxTableBands))
-        return unexpected(ErrorCode::LimitExceeded, file + ": header lists " +
-                                                        std::to_string(header["bands"].size()) +
-                                                        " bands, cap " + std::to_string(kMaxTableBands));
+        return p.fail(ErrorCode::LimitExceeded, "header lists " + std::to_string(header["bands"].size()) + " bands, cap " +
+                                                    std::to_string(kMaxTableBands));
     std::vector<TableBand> bands;
     for (const nlohmann::json& b : header["bands"]) {
         if (!b.is_object() || !b.contains("name") || !b["name"].is_string())
-            return malformed("header band without a string 'name'");
+            return p.malformed("header band without a string 'name'");
         const double c = b.contains("center_nm") && b["center_nm"].is_number() ? b["center_nm"].get<double>() : 0.0;
         bands.push_back({b["name"].get<std::string>(), c});
     }
-    const int64_t expected = grid.node_count() * int64_t(bands.size());
+    return bands;
+}
+
+// The value count after the header, the file's size and its checksum; the values.
+Result<std::vector<float>> read_values(TableParser& p, size_t header_end, const TableGrid& grid, size_t band_count) {
+    const std::string_view bytes = p.bytes();
+    const int64_t expected = grid.node_count() * int64_t(band_count);
     if (expected > kMaxTableValues)
-        return unexpected(ErrorCode::LimitExceeded, file + ": header describes " + std::to_string(expected) +
-                                                        " values, cap " + std::to_string(kMaxTableValues));
+        return p.fail(ErrorCode::LimitExceeded, "header describes " + std::to_string(expected) + " values, cap " +
+                                                    std::to_string(kMaxTableValues));
     const uint64_t count = get<uint64_t>(bytes, header_end);
     if (count != uint64_t(expected))
-        return malformed("value count " + std::to_string(count) + " disagrees with the header's grid " +
-                         grid.to_string() + " x " + std::to_string(bands.size()) + " bands = " +
-                         std::to_string(expected));
+        return p.malformed("value count " + std::to_string(count) + " disagrees with the header's grid " +
+                           grid.to_string() + " x " + std::to_string(band_count) + " bands = " + std::to_string(expected));
     const size_t values_begin = header_end + 8;
     const size_t total = values_begin + size_t(expected) * 4 + 4;
     if (bytes.size() < total)
-        return malformed("truncated: header says " + std::to_string(expected) + " values (" +
-                         std::to_string(total) + " bytes in all), file holds " + std::to_string(bytes.size()));
-    if (bytes.size() > total)
-        return malformed(std::to_string(bytes.size() - total) + " unexpected bytes after the checksum");
+        return p.malformed("truncated: header says " + std::to_string(expected) + " values (" + std::to_string(total) +
+                           " bytes in all), file holds " + std::to_string(bytes.size()));
+    if (bytes.size() > total) return p.malformed(std::to_string(bytes.size() - total) + " unexpected bytes after the checksum");
     const uint32_t stored_crc = get<uint32_t>(bytes, total - 4);
     const uint32_t crc = crc32_of(bytes.substr(0, total - 4));
     if (crc != stored_crc) {
-        checksum_note.clear();  // this error is the checksum itself
+        p.clear_checksum_note();  // this error is the checksum itself
         char buf[96];
-        std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt",
-                      stored_crc, crc);
-        return malformed(buf);
+        std::snprintf(buf, sizeof buf, "checksum mismatch (stored %08x, computed %08x): the file is corrupt", stored_crc,
+                      crc);
+        return p.malformed(buf);
     }
     std::vector<float> values(static_cast<size_t>(expected));
     std::memcpy(values.data(), bytes.data() + values_begin, values.size() * 4);
-    nlohmann::json provenance = header.contains("provenance") ? header["provenance"] : nlohmann::json::object();
-    auto table = BrdfTable::create(grid, std::move(bands), std::move(values), std::move(provenance));
-    if (!table) return malformed(table.error().message);
+    return values;
+}
+
+}  // namespace
+
+Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
+    TableParser p(bytes, name);
+    auto header_len = read_preamble(p);
+    if (!header_len) return header_len.error();
+    auto header = read_header(p, *header_len);
+    if (!header) return header.error();
+    auto grid = grid_from_header(*header, p.file());
+    if (!grid) return grid.error();
+    auto bands = bands_from_header(p, *header);
+    if (!bands) return bands.error();
+    auto values = read_values(p, 16 + size_t(*header_len), *grid, bands->size());
+    if (!values) return values.error();
+    nlohmann::json provenance = header->contains("provenance") ? (*header)["provenance"] : nlohmann::json::object();
+    auto table = BrdfTable::create(*grid, std::move(*bands), std::move(*values), std::move(provenance));
+    if (!table) return p.malformed(table.error().message);
     return table;
 }
 
