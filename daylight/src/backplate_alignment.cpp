@@ -1,4 +1,6 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/daylight/backplate_alignment.h>
 
@@ -10,14 +12,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <random>
 #include <vector>
 
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 const Logger kLog("daylight");
 
 // The orientation's axes as the columns of a proper rotation: (−right, up, forward) is
@@ -68,7 +68,7 @@ Rotation kabsch(const std::vector<Vec3d>& c, const std::vector<Vec3d>& w, const 
     return out;
 }
 
-double angle_deg(const Vec3d& a, const Vec3d& b) { return angle_between(a, b) / kDeg; }
+double angle_deg(const Vec3d& a, const Vec3d& b) { return angle_between(a, b) / kRadPerDeg; }
 
 // Log luminance stretched between its own percentiles to 8 bits: the matcher sees structure,
 // not exposure. Non-finite and non-positive pixels become the darkest level.
@@ -79,7 +79,7 @@ cv::Mat to_feature_gray(const cv::Mat& rgb32) {
     for (int y = 0; y < rgb32.rows; ++y)
         for (int x = 0; x < rgb32.cols; ++x) {
             const cv::Vec3f p = rgb32.at<cv::Vec3f>(y, x);
-            const double lum = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+            const double lum = rec709_luminance(p[0], p[1], p[2]);
             const float l = std::isfinite(lum) && lum > 0 ? float(std::log(lum)) : -std::numeric_limits<float>::infinity();
             log_y.at<float>(y, x) = l;
             if (std::isfinite(l)) values.push_back(l);
@@ -188,7 +188,7 @@ double rotation_angle_deg(const Rotation& a, const Rotation& b) {
     const double sx = r[2][1] - r[1][2], sy = r[0][2] - r[2][0], sz = r[1][0] - r[0][1];
     const double sin_t = 0.5 * std::sqrt(sx * sx + sy * sy + sz * sz);
     const double cos_t = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0);
-    return std::atan2(sin_t, cos_t) / kDeg;
+    return std::atan2(sin_t, cos_t) / kRadPerDeg;
 }
 
 }  // namespace
@@ -197,7 +197,7 @@ double rotation_angle_deg(const Rotation& a, const Rotation& b) {
 
 CameraOrientation CameraOrientation::from_yaw_pitch_roll(double yaw_deg_, double pitch_deg_, double roll_deg_) {
     BRDFKIT_CHECK(std::abs(pitch_deg_) < 90);  // yaw is undefined looking straight up or down
-    const double y = yaw_deg_ * kDeg, p = pitch_deg_ * kDeg, r = roll_deg_ * kDeg;
+    const double y = yaw_deg_ * kRadPerDeg, p = pitch_deg_ * kRadPerDeg, r = roll_deg_ * kRadPerDeg;
     CameraOrientation o;
     o.forward = {std::cos(p) * std::cos(y), std::cos(p) * std::sin(y), std::sin(p)};
     const Vec3d right0 = normalize(cross(o.forward, Vec3d(0, 0, 1)));
@@ -207,13 +207,13 @@ CameraOrientation CameraOrientation::from_yaw_pitch_roll(double yaw_deg_, double
     return o;
 }
 
-double CameraOrientation::yaw_deg() const { return std::atan2(forward.y, forward.x) / kDeg; }
-double CameraOrientation::pitch_deg() const { return std::atan2(forward.z, std::hypot(forward.x, forward.y)) / kDeg; }
+double CameraOrientation::yaw_deg() const { return std::atan2(forward.y, forward.x) / kRadPerDeg; }
+double CameraOrientation::pitch_deg() const { return std::atan2(forward.z, std::hypot(forward.x, forward.y)) / kRadPerDeg; }
 double CameraOrientation::roll_deg() const {
     // The level frame for this forward direction, and the angle of `up` within it.
     const Vec3d right0 = normalize(cross(forward, Vec3d(0, 0, 1)));
     const Vec3d up0 = cross(right0, forward);
-    return std::atan2(dot(up, right0), dot(up, up0)) / kDeg;
+    return std::atan2(dot(up, right0), dot(up, up0)) / kRadPerDeg;
 }
 
 std::string CameraOrientation::to_string() const {
@@ -226,7 +226,7 @@ double rotation_angle_deg(const CameraOrientation& a, const CameraOrientation& b
     return rotation_angle_deg(rotation_of(a), rotation_of(b));
 }
 
-double ViewCamera::focal_px() const { return 0.5 * double(width) / std::tan(0.5 * hfov_deg * kDeg); }
+double ViewCamera::focal_px() const { return 0.5 * double(width) / std::tan(0.5 * hfov_deg * kRadPerDeg); }
 
 Vec3d ViewCamera::direction(double px, double py) const {
     const double f = focal_px();

@@ -1,5 +1,6 @@
 // cie_sky.cpp — the 15 CIE standard general skies as formulas and as equirect images (see
 // cie_sky.h for the formulas, the units and how the sun disc is put into pixels).
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/daylight/cie_sky.h>
@@ -11,7 +12,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <unordered_map>
 #include <vector>
 
@@ -19,8 +19,6 @@ namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("daylight");
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // ISO 15469:2004 / CIE S 011/E:2003, Table 1 (docs/sky.md, "The skies"): a, b, c, d, e per type.
 constexpr CieSkyCoefficients kCoefficients[kCieSkyTypes] = {
@@ -183,7 +181,7 @@ double cie_sky_horizontal_illuminance_ratio(const CieSkyCoefficients& k, const V
 }
 
 double clear_sky_zenith_luminance(double sun_elevation_rad, double turbidity) {
-    const double h = std::clamp(sun_elevation_rad, 0.0, 80.0 * kDeg);
+    const double h = std::clamp(sun_elevation_rad, 0.0, 80.0 * kRadPerDeg);
     return 1000.0 * ((1.376 * turbidity - 1.81) * std::tan(h) + 0.38);
 }
 
@@ -216,7 +214,7 @@ std::string CieSkyImage::to_string() const {
     std::snprintf(buf, sizeof buf,
                   "%dx%d CIE sky, sun elevation %.4f deg azimuth %.4f deg, Lz %.6g cd/m2, %s, E_sun %.6g lx "
                   "(horizontal), E_sky %.6g lx, ground %.6g cd/m2, dynamic range %.6g",
-                  image.width, image.height, a.elevation_rad / kDeg, a.azimuth_rad / kDeg, zenith_luminance_cd_m2,
+                  image.width, image.height, a.elevation_rad / kRadPerDeg, a.azimuth_rad / kRadPerDeg, zenith_luminance_cd_m2,
                   has_sun_disc ? ("sun disc " + std::to_string(sun_luminance_cd_m2) + " cd/m2").c_str() : "no sun disc",
                   sun_horizontal_lux, sky_horizontal_lux, ground_luminance_cd_m2, dynamic_range);
     return buf;
@@ -228,7 +226,7 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     const CieSkyCoefficients k = *coeffs;
     const double h = o.sun_elevation_rad;
     if (!(h >= 0 && h <= kPi / 2 + 1e-12))
-        return invalid(str("sun elevation ", h / kDeg,
+        return invalid(str("sun elevation ", h / kRadPerDeg,
                            " deg is outside [0, 90]: the standard skies are defined for a sun above the horizon"));
     if (!std::isfinite(o.sun_azimuth_rad)) return invalid("sun azimuth is not finite");
     if (o.width < 8 || o.width > 23170 || o.width % 2 != 0)
@@ -262,9 +260,9 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     } else if (o.ies_levels || cls == SkyClass::PartlyCloudy) {
         out.zenith_luminance_cd_m2 = ies.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(k, sun);
     } else if (cls == SkyClass::Clear) {
-        if (h > 80 * kDeg)
+        if (h > 80 * kRadPerDeg)
             kLog.warning(str("CIE sky: the clear-sky zenith luminance formula diverges toward a zenith sun; "
-                             "evaluated at 80 deg instead of ", h / kDeg, " deg"));
+                             "evaluated at 80 deg instead of ", h / kRadPerDeg, " deg"));
         out.zenith_luminance_cd_m2 = clear_sky_zenith_luminance(h, o.turbidity);
     } else {
         out.zenith_luminance_cd_m2 = overcast_sky_zenith_luminance(h);
@@ -302,7 +300,7 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     // point energies Q_i = L dω_i so that Σ Q_i cos α_i = E_n exactly (the grid's ragged edge
     // would otherwise miss the disc's area by O(1/n)), and splat each Q_i bilinearly in (u, v).
     if (out.has_sun_disc) {
-        const double r = kSunAngularRadiusDeg * kDeg;
+        const double r = kSunAngularRadiusDeg * kRadPerDeg;
         const double sin_r = std::sin(r);
         out.sun_luminance_cd_m2 = out.sun_normal_lux / (kPi * sin_r * sin_r);
         const Vec3d helper = std::abs(sun.z) < 0.9 ? Vec3d{0, 0, 1} : Vec3d{1, 0, 0};

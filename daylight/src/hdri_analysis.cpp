@@ -1,7 +1,9 @@
 // hdri_analysis.cpp — the HDRI fitness report of hdri_analysis.h and its overlay image.
 #include <brdfkit/daylight/hdri_analysis.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/daylight/sun_correction.h>
 
@@ -13,14 +15,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 
 namespace brdfkit {
 
 namespace {
 
 const Logger kLog("daylight");
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::string fmt(double v, const char* f = "%.3g") {
     char buf[64];
@@ -102,7 +102,7 @@ Result<HdriAnalysis> analyze_hdri(const HdrImage& image, const HdriAnalysisOptio
         a.sky_error = "not classified";
     }
     if (a.sky) {
-        if (a.has_sun) a.model = daylight_model_target(a.sky->sky_class, a.sun_elevation_deg * kDeg, o.day_of_year);
+        if (a.has_sun) a.model = daylight_model_target(a.sky->sky_class, a.sun_elevation_deg * kRadPerDeg, o.day_of_year);
         a.required_dynamic_range = a.sky->sky_class == SkyClass::Clear          ? 1e6
                                    : a.sky->sky_class == SkyClass::PartlyCloudy ? 1e5
                                                                                : 0;
@@ -185,7 +185,7 @@ std::string HdriAnalysis::to_text() const {
         const BrightSource& b = sources[i];
         line(str("  #", i, i == 0 && has_sun ? " sun" : "", ": elevation ", fmt(b.elevation_deg, "%.2f"), "°, azimuth ",
                  fmt(b.azimuth_deg, "%.2f"), "° (u ", fmt(b.u_deg, "%.1f"), "°), E_perp ", fmt(b.irradiance_y * nits_scale),
-                 " lx, radius ", fmt(b.angular_radius_rad / kDeg, "%.2f"), "°, ", b.pixel_count, " px",
+                 " lx, radius ", fmt(b.angular_radius_rad / kRadPerDeg, "%.2f"), "°, ", b.pixel_count, " px",
                  b.hit_max_radius ? ", reached the max radius" : ""));
     }
     if (has_sun)
@@ -219,7 +219,7 @@ std::string HdriAnalysis::to_json() const {
                        {"irradiance_perp_lux", b.irradiance_y * nits_scale},
                        {"irradiance_rgb", {b.irradiance.r, b.irradiance.g, b.irradiance.b}},
                        {"horizontal_lux", b.horizontal_y * nits_scale},
-                       {"angular_radius_deg", b.angular_radius_rad / kDeg},
+                       {"angular_radius_deg", b.angular_radius_rad / kRadPerDeg},
                        {"pixels", b.pixel_count},
                        {"peak_cd_m2", b.peak_y_value * nits_scale},
                        {"segment", b.segment},
@@ -299,11 +299,7 @@ Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a
             for (int c = 0; c < 3; ++c) small.at(x, y, c) = float(acc[c] / std::max(n, 1));
             if (y < h / 2) upper.push_back(0.2126 * acc[0] / n + 0.7152 * acc[1] / n + 0.0722 * acc[2] / n);
         }
-    double median = 1;
-    if (!upper.empty()) {
-        std::nth_element(upper.begin(), upper.begin() + ptrdiff_t(upper.size() / 2), upper.end());
-        median = upper[upper.size() / 2];
-    }
+    const double median = upper.empty() ? 1 : upper_median(std::move(upper));
     ToneMapOptions tm;
     tm.exposure_ev = median > 0 ? std::log2(0.18 / median) : 0;
     const std::vector<uint8_t> rgb = tone_map_srgb8(small, tm);
@@ -341,7 +337,7 @@ Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a
             const BrightSource& b = a.sources[i];
             auto [u, v] = equirect_uv(b.direction);
             const cv::Point c(int(u * w), int(v * h));
-            const int r = std::max(8 * thick, int(std::lround(b.angular_radius_rad / kDeg * w / 360.0 * 3)));
+            const int r = std::max(8 * thick, int(std::lround(b.angular_radius_rad / kRadPerDeg * w / 360.0 * 3)));
             const bool sun = i == 0 && a.has_sun;
             cv::circle(mat, c, r, sun ? yellow : red, thick + 1, cv::LINE_AA);
             cv::putText(mat, sun ? "sun" : "#" + std::to_string(i), {c.x + r + 2, c.y - r}, cv::FONT_HERSHEY_SIMPLEX, font,

@@ -1,6 +1,8 @@
 // sky_classify.cpp — fits the 15 CIE standard general skies to an HDRI's sky luminance (see
 // sky_classify.h for the method and its error measure).
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/daylight/sky_classify.h>
 
@@ -11,7 +13,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <numbers>
 #include <numeric>
 #include <vector>
 
@@ -19,8 +20,6 @@ namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("daylight");
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 constexpr int kMinCells = 30;
 
 // One bin of the sky: solid-angle-weighted mean luminance, its solid angle, mean direction.
@@ -61,8 +60,7 @@ std::vector<Cell> bin_sky(const HdrImage& img, const std::optional<Vec3d>& sun, 
         for (int x = 0; x < img.width; ++x) {
             const Vec3d d = equirect_direction((x + 0.5) / img.width, v);
             if (sun && dot(d, *sun) > cos_exclude) continue;
-            const double lum =
-                0.2126 * img.at(x, y, 0) + 0.7152 * img.at(x, y, 1) + 0.0722 * img.at(x, y, 2);
+            const double lum = rec709_luminance(img.at(x, y, 0), img.at(x, y, 1), img.at(x, y, 2));
             if (!(lum > 0) || !std::isfinite(lum)) continue;
             double phi = std::atan2(d.y, d.x);
             if (phi < 0) phi += 2 * kPi;
@@ -225,13 +223,13 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
         sun_dir = *sun_dir / len;
         // A sun on the horizon may be found a fraction of a degree below it (its centroid, the
         // horizon row); the formulas are smooth there, so up to 1° below is accepted.
-        if (sun_dir->z < -std::sin(1.0 * kDeg))
-            return invalid(str("the given sun is ", -std::asin(sun_dir->z) / kDeg,
+        if (sun_dir->z < -std::sin(1.0 * kRadPerDeg))
+            return invalid(str("the given sun is ", -std::asin(sun_dir->z) / kRadPerDeg,
                                " deg below the horizon (at most 1 deg below is accepted)"));
     }
 
-    std::vector<Cell> cells = bin_sky(image, sun_dir, exclude_deg * kDeg, options.min_elevation_deg * kDeg,
-                                      options.cell_deg * kDeg);
+    std::vector<Cell> cells = bin_sky(image, sun_dir, exclude_deg * kRadPerDeg, options.min_elevation_deg * kRadPerDeg,
+                                      options.cell_deg * kRadPerDeg);
     if (int(cells.size()) < kMinCells)
         return unexpected(ErrorCode::Unsupported,
                           str("sky classification: only ", cells.size(), " sky cells of ", options.cell_deg,
@@ -240,14 +238,14 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
     // With a trial sun the exclusion works on whole cells: at least a cell's size, so the
     // cell that holds the trial sun is always left out.
     const double trial_exclude = exclude_deg > 0 ? std::max(exclude_deg, options.cell_deg) : 0.0;
-    const SkyFitter fitter(std::move(cells), trial_exclude * kDeg);
+    const SkyFitter fitter(std::move(cells), trial_exclude * kRadPerDeg);
     // The coarse sun grid is scored on cells twice as large (4× fewer): it only has to land
     // in the right basin; the pattern search then works on the full cells.
     std::optional<SkyFitter> coarse;
     if (!sun_dir) {
         const double coarse_cell = std::min(2 * options.cell_deg, 15.0);
-        coarse.emplace(bin_sky(image, std::nullopt, 0.0, options.min_elevation_deg * kDeg, coarse_cell * kDeg),
-                       (exclude_deg > 0 ? std::max(exclude_deg, coarse_cell) : 0.0) * kDeg);
+        coarse.emplace(bin_sky(image, std::nullopt, 0.0, options.min_elevation_deg * kRadPerDeg, coarse_cell * kRadPerDeg),
+                       (exclude_deg > 0 ? std::max(exclude_deg, coarse_cell) : 0.0) * kRadPerDeg);
     }
 
     SkyClassification out;
@@ -268,7 +266,7 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
         }
     } else {
         // Coarse grid over the upper hemisphere, scored for every sun-dependent type at once.
-        const double step = options.search_grid_deg * kDeg;
+        const double step = options.search_grid_deg * kRadPerDeg;
         const int n_el = int(std::lround(90.0 / options.search_grid_deg));
         const int n_az = int(std::lround(360.0 / options.search_grid_deg));
         struct Best {
@@ -308,7 +306,7 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
                 best.error = fitter.score(t, sun_at(best.elevation, best.phi), true).first;
                 // Pattern search in (elevation, azimuth), the azimuth step widened by 1/cos(el)
                 // so both move the sun by about `s`; halve the step when no neighbour improves.
-                for (double s = step / 2; s >= 0.05 * kDeg;) {
+                for (double s = step / 2; s >= 0.05 * kRadPerDeg;) {
                     bool moved = false;
                     const double s_az = s / std::max(std::cos(best.elevation), 0.05);
                     for (int di = -1; di <= 1; ++di)

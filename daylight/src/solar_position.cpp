@@ -1,21 +1,19 @@
 // solar_position.cpp — Meeus ch. 7/12/13/25 (the NOAA calculator's algorithm) with SPA's
 // refraction; see solar_position.h for the sources, the accuracy and the frame.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/daylight/solar_position.h>
 
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
-double sind(double deg) { return std::sin(deg * kDeg); }
-double cosd(double deg) { return std::cos(deg * kDeg); }
+double sind(double deg) { return std::sin(deg * kRadPerDeg); }
+double cosd(double deg) { return std::cos(deg * kRadPerDeg); }
 // Angle in [0, 360).
 double wrap360(double deg) {
     double r = std::fmod(deg, 360.0);
@@ -85,7 +83,7 @@ std::string DateTime::to_string() const {
     return buf;
 }
 
-Vec3d SolarPosition::direction() const { return horizon_direction(elevation_deg * kDeg, azimuth_deg * kDeg); }
+Vec3d SolarPosition::direction() const { return horizon_direction(elevation_deg * kRadPerDeg, azimuth_deg * kRadPerDeg); }
 
 std::string SolarPosition::to_string() const {
     char buf[160];
@@ -121,10 +119,10 @@ Result<SolarPosition> solar_position(const DateTime& when, const SolarSite& wher
     // Mean obliquity (Meeus eq. 22.2) and the apparent one (eq. 25.8).
     const double eps0 = 23.0 + (26.0 + (21.448 - t * (46.8150 + t * (0.00059 - t * 0.001813))) / 60.0) / 60.0;
     const double eps = eps0 + 0.00256 * cosd(omega);
-    p.right_ascension_deg = wrap360(std::atan2(cosd(eps) * sind(lambda), cosd(lambda)) / kDeg);
+    p.right_ascension_deg = wrap360(std::atan2(cosd(eps) * sind(lambda), cosd(lambda)) / kRadPerDeg);
     // atan2 form of asin(sin ε sin λ): accurate everywhere.
     const double sin_dec = sind(eps) * sind(lambda);
-    p.declination_deg = std::atan2(sin_dec, std::sqrt(std::max(0.0, 1 - sin_dec * sin_dec))) / kDeg;
+    p.declination_deg = std::atan2(sin_dec, std::sqrt(std::max(0.0, 1 - sin_dec * sin_dec))) / kRadPerDeg;
 
     // Nutation in longitude (Meeus ch. 22, the two largest terms) for the apparent sidereal time.
     const double delta_psi = (-17.20 * sind(omega) - 1.32 * sind(2 * l0)) / 3600.0;
@@ -140,16 +138,16 @@ Result<SolarPosition> solar_position(const DateTime& when, const SolarSite& wher
     const double east = -cosd(dec) * sind(h);
     const double north = cosd(phi) * sind(dec) - sind(phi) * cosd(dec) * cosd(h);
     const double up = sind(phi) * sind(dec) + cosd(phi) * cosd(dec) * cosd(h);
-    double elevation = std::atan2(up, std::hypot(east, north)) / kDeg;
+    double elevation = std::atan2(up, std::hypot(east, north)) / kRadPerDeg;
     // Topocentric parallax: the sun's horizontal parallax 8.794" / R lowers it by ξ cos e.
     elevation -= 8.794 / 3600.0 / p.earth_sun_distance_au * cosd(elevation);
     p.geometric_elevation_deg = elevation;
-    p.azimuth_deg = wrap360(std::atan2(east, north) / kDeg);
+    p.azimuth_deg = wrap360(std::atan2(east, north) / kRadPerDeg);
     // SPA eq. 42 (Saemundsson, scaled by pressure and temperature); SPA applies it while any part
     // of the sun can be above the refracted horizon, e0 >= −(0.26667° + 0.5667°).
     if (where.refraction && elevation >= -(0.26667 + 0.5667)) {
         elevation += (where.pressure_mbar / 1010.0) * (283.0 / (273.0 + where.temperature_c)) * 1.02 /
-                     (60.0 * std::tan((elevation + 10.3 / (elevation + 5.11)) * kDeg));
+                     (60.0 * std::tan((elevation + 10.3 / (elevation + 5.11)) * kRadPerDeg));
     }
     p.elevation_deg = elevation;
     p.zenith_deg = 90.0 - elevation;

@@ -1,21 +1,21 @@
 // sun_correction.cpp — scaling the extracted sun to a target sun : sky ratio (sun_correction.h).
 #include <brdfkit/daylight/sun_correction.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/statistics.h>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <numbers>
 
 namespace brdfkit {
 
 namespace {
 
 const Logger kLog("daylight");
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 bool parse_positive(std::string_view s, double& out) {
     // std::from_chars for double is in libstdc++ 11+; it does not accept leading '+' or spaces.
@@ -111,10 +111,7 @@ Result<float> saturation_level_for_ratio(const HdrImage& image, double ratio, co
     if (!(ratio > 0))
         return unexpected(ErrorCode::InvalidArgument, str("saturation level: E_sun : E_sky ", ratio, " must be > 0"));
     if (image.pixels.empty()) return unexpected(ErrorCode::InvalidArgument, "saturation level: the image is empty");
-    std::vector<float> values = image.pixels;
-    const auto mid = values.begin() + std::ptrdiff_t(values.size() / 2);
-    std::nth_element(values.begin(), mid, values.end());
-    double lo = std::max(double(*mid), 1e-30);
+    double lo = std::max(double(upper_median(image.pixels)), 1e-30);
     double hi = std::max(double(*std::max_element(image.pixels.begin(), image.pixels.end())), lo);
     for (int i = 0; i < 24; ++i) {
         const double level = std::sqrt(lo * hi);
@@ -144,7 +141,7 @@ Result<SunCorrectionReport> correct_sun(ExtractionResult& x, std::optional<SkyCl
     r.e_sun_y = sun.horizontal_y;
     r.e_sky_y = sky_horizontal_y(x, 0);
     r.found_ratio = r.e_sky_y > 0 ? r.e_sun_y / r.e_sky_y : 0.0;
-    const double h = sun.elevation_deg * kDeg;
+    const double h = sun.elevation_deg * kRadPerDeg;
     SunSkyTarget target;
     switch (o.ratio.mode) {
         case SunRatioMode::None:
@@ -200,7 +197,7 @@ Result<SunCorrectionReport> correct_sun(ExtractionResult& x, std::optional<SkyCl
 
 Result<SkyClassification> classify_for_correction(const ExtractionResult& x, double nits_scale) {
     const bool sun = !x.sources.empty() && x.sources[0].elevation_deg > 0;
-    const double exclude = sun ? std::clamp(4 * x.sources[0].angular_radius_rad / kDeg, 5.0, 20.0) : 5.0;
+    const double exclude = sun ? std::clamp(4 * x.sources[0].angular_radius_rad / kRadPerDeg, 5.0, 20.0) : 5.0;
     std::optional<Vec3d> sun_dir;
     if (sun) sun_dir = x.sources[0].direction;
     return classify_sky(x.clipped, nits_scale, sun_dir, exclude);

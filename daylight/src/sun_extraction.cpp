@@ -1,6 +1,7 @@
 // sun_extraction.cpp — the three-coefficient bright-source extraction of sun_extraction.h.
 #include <brdfkit/daylight/sun_extraction.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -9,18 +10,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace brdfkit {
 
 namespace {
 
 const Logger kLog("daylight");
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 double luminance_at(const HdrImage& img, int x, int y) {
-    return 0.2126 * img.at(x, y, 0) + 0.7152 * img.at(x, y, 1) + 0.0722 * img.at(x, y, 2);
+    return rec709_luminance(img.at(x, y, 0), img.at(x, y, 1), img.at(x, y, 2));
 }
 
 // Per-row and per-column trigonometry of the pixel centres, so directions cost no sin/cos.
@@ -190,7 +188,7 @@ std::string SegmentStats::to_string() const {
 
 std::string BrightSource::to_string() const {
     return str("source{elevation ", elevation_deg, "°, azimuth ", azimuth_deg, "°, E_Y ", irradiance_y, ", radius ",
-               angular_radius_rad / kDeg, "°, ", pixel_count, " px, fill Y ", rec709_luminance(fill), "}");
+               angular_radius_rad / kRadPerDeg, "°, ", pixel_count, " px, fill Y ", rec709_luminance(fill), "}");
 }
 
 std::string ExtractionResult::to_string() const {
@@ -261,7 +259,7 @@ Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const Ext
     // label: 0 free, > 0 source id + 1, -1 a region below the energy floor.
     std::vector<int32_t> label(image.pixel_count(), 0);
     std::vector<int32_t> stamp(image.pixel_count(), 0);  // ring search marks, per region
-    const double cos_r = std::cos(o.max_radius_deg * kDeg);
+    const double cos_r = std::cos(o.max_radius_deg * kRadPerDeg);
     int regions = 0;
     std::vector<int64_t> queue, ring, next, nb, frontier;
     int32_t stamp_id = 0;
@@ -377,7 +375,7 @@ Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const Ext
                 ex[c] = L - std::min(L, fill_c[c]);
                 v_c[c] += d * (ex[c] * dw);
             }
-            const double ey = 0.2126 * ex[0] + 0.7152 * ex[1] + 0.0722 * ex[2];
+            const double ey = rec709_luminance(ex[0], ex[1], ex[2]);
             v_y += d * (ey * dw);
             excess_sum += ey * dw;
             omega += dw;
@@ -397,8 +395,8 @@ Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const Ext
         src.horizontal_y = src.irradiance_y * std::max(0.0, d.z);
         src.region_solid_angle_sr = omega;
         src.pixel_count = int(queue.size());
-        src.elevation_deg = 90.0 - spherical_theta(d) / kDeg;
-        src.azimuth_deg = spherical_phi(d) / kDeg;
+        src.elevation_deg = 90.0 - spherical_theta(d) / kRadPerDeg;
+        src.azimuth_deg = spherical_phi(d) / kRadPerDeg;
         src.u_deg = 360.0 * equirect_uv(d).first;
         double a2 = 0;
         for (const int64_t p : queue) {
@@ -409,13 +407,13 @@ Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const Ext
             for (int c = 0; c < 3; ++c) {
                 const double L = image.at(x, y, c);
                 const double cl = std::min(L, fill_c[c]);
-                ey += (c == 0 ? 0.2126 : c == 1 ? 0.7152 : 0.0722) * (L - cl);
+                ey += kRec709LuminanceWeights[c] * (L - cl);
                 res.clipped.at(x, y, c) = float(cl);
             }
             const double a = angle_between(g.dir(x, y), d);
             a2 += ey * g.d_omega[size_t(y)] * a * a;
         }
-        src.angular_radius_rad = std::max(kSunAngularRadiusDeg * kDeg, std::sqrt(2.0 * a2 / excess_sum));
+        src.angular_radius_rad = std::max(kSunAngularRadiusDeg * kRadPerDeg, std::sqrt(2.0 * a2 / excess_sum));
         src.pixels = queue;
         res.sources.push_back(std::move(src));
     }
@@ -438,7 +436,7 @@ std::string light_json(const BrightSource& s) {
     nlohmann::json j{{"type", "directional"},
                      {"direction", {s.direction.x, s.direction.y, s.direction.z}},
                      {"irradiance", {s.irradiance.r, s.irradiance.g, s.irradiance.b}},
-                     {"angular_radius_deg", s.angular_radius_rad / kDeg}};
+                     {"angular_radius_deg", s.angular_radius_rad / kRadPerDeg}};
     return j.dump();
 }
 
@@ -461,7 +459,7 @@ Result<void> write_lights_json(const std::vector<BrightSource>& sources, const s
                                 {"irradiance_y", s.irradiance_y},
                                 {"horizontal_y", s.horizontal_y},
                                 {"excess_sum_y", s.excess_sum_y},
-                                {"angular_radius_deg", s.angular_radius_rad / kDeg},
+                                {"angular_radius_deg", s.angular_radius_rad / kRadPerDeg},
                                 {"region_solid_angle_sr", s.region_solid_angle_sr},
                                 {"pixels", s.pixel_count},
                                 {"peak", {s.peak_x, s.peak_y}},
