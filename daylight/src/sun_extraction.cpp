@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace brdfkit {
 
@@ -220,12 +221,12 @@ double source_irradiance_y(const BrightSource& s, const Vec3d& normal) {
     return s.irradiance_y * std::max(0.0, dot(normal, s.direction));
 }
 
-Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const ExtractionOptions& o) {
-    BRDFKIT_TRY(o.validate());
-    BRDFKIT_TRY(image.validate());
-    const int W = image.width, H = image.height;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x)
+namespace {
+
+// A map with a negative or non-finite pixel has no defined energy: refused, naming the first.
+Result<void> check_pixels_have_energy(const HdrImage& image) {
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x)
             for (int c = 0; c < 3; ++c) {
                 const float v = image.at(x, y, c);
                 if (!std::isfinite(v) || v < 0)
@@ -233,201 +234,297 @@ Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const Ext
                                       str("sun extraction: pixel (", x, ", ", y, ") channel ", c, " is ", v,
                                           "; a map with negative or non-finite values has no defined energy"));
             }
-    const Geometry g(W, H);
+    return {};
+}
+
+// Σ Y dω over the whole sphere, row by row.
+double map_power_y(const std::vector<float>& lum, const Geometry& g) {
+    double power = 0;
+    for (int y = 0; y < g.h; ++y) {
+        double row = 0;
+        for (int x = 0; x < g.w; ++x) row += lum[size_t(y) * size_t(g.w) + size_t(x)];
+        power += row * g.d_omega[size_t(y)];
+    }
+    return power;
+}
+
+// Seeds: upper-hemisphere pixels above their segment's peak threshold, brightest first.
+std::vector<int64_t> seeds_brightest_first(const std::vector<float>& lum, const Geometry& g,
+                                           const std::vector<SegmentStats>& segments) {
+    std::vector<int64_t> seeds;
+    for (int y = 0; y < g.h; ++y)
+        for (int x = 0; x < g.w; ++x) {
+            const int s = g.segment(x, y);
+            if (s < 0) continue;
+            const float v = lum[size_t(y) * size_t(g.w) + size_t(x)];
+            if (v > 0 && v > segments[size_t(s)].peak_threshold) seeds.push_back(int64_t(y) * g.w + x);
+        }
+    std::stable_sort(seeds.begin(), seeds.end(), [&](int64_t a, int64_t b) { return lum[size_t(a)] > lum[size_t(b)]; });
+    return seeds;
+}
+
+// What a region holds above its fill: the vector sums Σ e ω dω per channel (v_c) and in
+// luminance (v_y), Σ e_Y dω and the region's solid angle.
+struct RegionExcess {
+    Vec3d v_c[3], v_y;
+    double excess_sum = 0, omega = 0;
+};
+
+// The light of a region from its excess (sun_extraction.h, "Light").
+void set_light(BrightSource& src, const RegionExcess& e, int pixel_count) {
+    const Vec3d d = normalize(e.v_y);
+    src.direction = d;
+    src.irradiance_y = dot(e.v_y, d);
+    src.irradiance = {dot(e.v_c[0], d), dot(e.v_c[1], d), dot(e.v_c[2], d)};
+    src.excess_sum_y = e.excess_sum;
+    src.horizontal_y = src.irradiance_y * std::max(0.0, d.z);
+    src.region_solid_angle_sr = e.omega;
+    src.pixel_count = pixel_count;
+    src.elevation_deg = 90.0 - spherical_theta(d) / kRadPerDeg;
+    src.azimuth_deg = spherical_phi(d) / kRadPerDeg;
+    src.u_deg = 360.0 * equirect_uv(d).first;
+}
+
+// Grows, measures and clips the regions of one extraction, seed by seed (sun_extraction.h,
+// "Region", "Energy floor" and "Clipping"). It owns the per-pixel labels and the scratch lists,
+// so a seed allocates nothing once they have grown. label: 0 free, > 0 source id + 1, -1 a
+// region below the energy floor.
+class SourceFinder {
+  public:
+    SourceFinder(const HdrImage& image, const std::vector<float>& lum, const Geometry& g, const ExtractionOptions& o)
+        : image_(image), lum_(lum), g_(g), o_(o), w_(image.width), label_(image.pixel_count(), 0),
+          stamp_(image.pixel_count(), 0), cos_r_(std::cos(o.max_radius_deg * kRadPerDeg)) {}
+
+    // In a source already, or in a region below the energy floor.
+    bool taken(int64_t pixel) const { return label_[size_t(pixel)] != 0; }
+
+    // The source grown from `seed` under label `id`, its pixels clipped in res.clipped; nullopt
+    // when its excess is below `energy_floor` (its pixels are then marked so they seed nothing
+    // more, and res.candidates_below_floor counts it).
+    std::optional<BrightSource> find(int64_t seed, int32_t id, double energy_floor, ExtractionResult& res) {
+        const int sx = int(seed % w_), sy = int(seed / w_);
+        BrightSource src;
+        src.peak_x = sx;
+        src.peak_y = sy;
+        src.peak_y_value = lum_[size_t(seed)];
+        src.segment = g_.segment(sx, sy);
+        src.fill = grow_against_local_sky(seed, id, res.segments[size_t(src.segment)].member_threshold,
+                                          src.hit_max_radius);
+        collect_row_fills();
+        const RegionExcess e = excess_above_fill(src.fill);
+        if (!(e.excess_sum >= energy_floor) || !(length(e.v_y) > 0)) {
+            for (const int64_t p : region_) label_[size_t(p)] = -1;
+            ++res.candidates_below_floor;
+            kLog.debug(str("sun extraction: region at (", sx, ", ", sy, ") of ", region_.size(), " px carries ",
+                           e.excess_sum, " < floor ", energy_floor));
+            return std::nullopt;
+        }
+        set_light(src, e, int(region_.size()));
+        const double a2 = clip_region(src.direction, src.fill, res.clipped);
+        src.angular_radius_rad = std::max(kSunAngularRadiusDeg * kRadPerDeg, std::sqrt(2.0 * a2 / e.excess_sum));
+        src.pixels = region_;
+        return src;
+    }
+
+  private:
+    using PixelIt = std::vector<int64_t>::iterator;
+
+    // Up to three passes: grow the region over pixels >= m within R of the seed, find the
+    // ring around it and its sky level; if member_factor × that local level is above m (a
+    // bright circumsolar sky, a sun low in the bright horizon band, a glow), raise m to it and
+    // grow again, so the region keeps what stands out of its own surroundings and not the
+    // sky around a dim sun that merely stands out of its segment. Returns the ring's fill.
+    Rgb grow_against_local_sky(int64_t seed, int32_t id, double m, bool& hit_max_radius) {
+        const Vec3d seed_dir = g_.dir(int(seed % w_), int(seed / w_));
+        Rgb fill{0, 0, 0};
+        region_.clear();
+        for (int pass = 0; pass < 3; ++pass) {
+            grow_region(seed, seed_dir, id, m, hit_max_radius);
+            collect_ring();
+            fill = ring_.empty() ? Rgb{0, 0, 0} : iqr_mean(ring_.begin(), ring_.end());
+            const double m_local = o_.member_factor * rec709_luminance(fill);
+            if (!(m_local > m * (1 + 1e-6))) break;
+            m = m_local;
+        }
+        return fill;
+    }
+
+    // The flood fill from `seed` over pixels >= m within R of it; the previous pass's region
+    // is freed first.
+    void grow_region(int64_t seed, const Vec3d& seed_dir, int32_t id, double m, bool& hit_max_radius) {
+        for (const int64_t p : region_) label_[size_t(p)] = 0;
+        region_.clear();
+        region_.push_back(seed);
+        label_[size_t(seed)] = id;
+        hit_max_radius = false;
+        for (size_t qi = 0; qi < region_.size(); ++qi) {
+            const int64_t p = region_[qi];
+            g_.neighbours(int(p % w_), int(p / w_), nb_);
+            for (const int64_t q : nb_) {
+                if (label_[size_t(q)] != 0 || lum_[size_t(q)] < m) continue;
+                if (dot(g_.dir(int(q % w_), int(q / w_)), seed_dir) < cos_r_) {
+                    hit_max_radius = true;
+                    continue;
+                }
+                label_[size_t(q)] = id;
+                region_.push_back(q);
+            }
+        }
+    }
+
+    // The ring: free (or below-floor) pixels within fill_ring_px neighbour steps of the region.
+    void collect_ring() {
+        ++stamp_id_;
+        ring_.clear();
+        frontier_ = region_;
+        for (const int64_t p : region_) stamp_[size_t(p)] = stamp_id_;
+        for (int step = 0; step < o_.fill_ring_px && !frontier_.empty(); ++step) {
+            next_.clear();
+            for (const int64_t p : frontier_) {
+                g_.neighbours(int(p % w_), int(p / w_), nb_);
+                for (const int64_t q : nb_) {
+                    if (stamp_[size_t(q)] == stamp_id_ || label_[size_t(q)] > 0) continue;
+                    stamp_[size_t(q)] = stamp_id_;
+                    ring_.push_back(q);
+                    next_.push_back(q);
+                }
+            }
+            frontier_.swap(next_);
+        }
+    }
+
+    // The mean colour of the pixels [first, last) whose luminance lies in their interquartile
+    // range (sorts them by luminance).
+    Rgb iqr_mean(PixelIt first, PixelIt last) const {
+        std::sort(first, last, [&](int64_t a, int64_t b) { return lum_[size_t(a)] < lum_[size_t(b)]; });
+        const size_t n = size_t(last - first);
+        const size_t lo = n >= 4 ? n / 4 : 0, hi = n >= 4 ? n - n / 4 : n;
+        double acc[3] = {0, 0, 0};
+        for (size_t i = lo; i < hi; ++i) {
+            const int x = int(first[ptrdiff_t(i)] % w_), y = int(first[ptrdiff_t(i)] / w_);
+            for (int c = 0; c < 3; ++c) acc[c] += image_.at(x, y, c);
+        }
+        const double k = hi > lo ? double(hi - lo) : 1.0;
+        return Rgb{acc[0] / k, acc[1] / k, acc[2] / k};
+    }
+
+    // Fill levels: per row from the ring pixels in the same row (the sky's strongest
+    // gradient is in elevation, and at the horizon it is the sky/ground edge), else from
+    // the whole ring (fill_of_row). Sorts the ring by row.
+    void collect_row_fills() {
+        std::sort(ring_.begin(), ring_.end(), [&](int64_t a, int64_t b) { return a / w_ < b / w_; });
+        row_fill_.clear();
+        for (auto it = ring_.begin(); it != ring_.end();) {
+            auto stop = it;
+            while (stop != ring_.end() && *stop / w_ == *it / w_) ++stop;
+            if (stop - it >= 2) row_fill_.emplace_back(int(*it / w_), iqr_mean(it, stop));
+            it = stop;
+        }
+    }
+    Rgb fill_of_row(int y, const Rgb& ring_fill) const {
+        auto f = std::lower_bound(row_fill_.begin(), row_fill_.end(), y,
+                                  [](const std::pair<int, Rgb>& e, int row) { return e.first < row; });
+        return f != row_fill_.end() && f->first == y ? f->second : ring_fill;
+    }
+
+    // Excess above the fill and its vector sums, for the energy test and the light.
+    RegionExcess excess_above_fill(const Rgb& ring_fill) const {
+        RegionExcess e;
+        for (const int64_t p : region_) {
+            const int x = int(p % w_), y = int(p / w_);
+            const double dw = g_.d_omega[size_t(y)];
+            const Vec3d d = g_.dir(x, y);
+            const Rgb f = fill_of_row(y, ring_fill);
+            const double fill_c[3] = {f.r, f.g, f.b};
+            double ex[3];
+            for (int c = 0; c < 3; ++c) {
+                const double L = image_.at(x, y, c);
+                ex[c] = L - std::min(L, fill_c[c]);
+                e.v_c[c] += d * (ex[c] * dw);
+            }
+            const double ey = rec709_luminance(ex[0], ex[1], ex[2]);
+            e.v_y += d * (ey * dw);
+            e.excess_sum += ey * dw;
+            e.omega += dw;
+        }
+        return e;
+    }
+
+    // Lowers the region's pixels in `clipped` to their fill, per channel, and returns
+    // Σ e_Y dω α² with α the angle of each pixel centre from `d` (for the angular radius).
+    double clip_region(const Vec3d& d, const Rgb& ring_fill, HdrImage& clipped) const {
+        double a2 = 0;
+        for (const int64_t p : region_) {
+            const int x = int(p % w_), y = int(p / w_);
+            const Rgb f = fill_of_row(y, ring_fill);
+            const double fill_c[3] = {f.r, f.g, f.b};
+            double ey = 0;
+            for (int c = 0; c < 3; ++c) {
+                const double L = image_.at(x, y, c);
+                const double cl = std::min(L, fill_c[c]);
+                ey += kRec709LuminanceWeights[c] * (L - cl);
+                clipped.at(x, y, c) = float(cl);
+            }
+            const double a = angle_between(g_.dir(x, y), d);
+            a2 += ey * g_.d_omega[size_t(y)] * a * a;
+        }
+        return a2;
+    }
+
+    const HdrImage& image_;
+    const std::vector<float>& lum_;
+    const Geometry& g_;
+    const ExtractionOptions& o_;
+    const int w_;
+    std::vector<int32_t> label_;
+    std::vector<int32_t> stamp_;  // ring search marks, one stamp per search
+    int32_t stamp_id_ = 0;
+    const double cos_r_;
+    std::vector<int64_t> region_, ring_, next_, nb_, frontier_;
+    std::vector<std::pair<int, Rgb>> row_fill_;  // (row, fill), sorted by row
+};
+
+// Strongest first; the weakest beyond the cap go back into the map.
+void keep_strongest(ExtractionResult& res, const HdrImage& image, int max_sources) {
+    std::stable_sort(res.sources.begin(), res.sources.end(),
+                     [](const BrightSource& a, const BrightSource& b) { return a.irradiance_y > b.irradiance_y; });
+    while (int(res.sources.size()) > max_sources) {
+        for (const int64_t p : res.sources.back().pixels) {
+            const int x = int(p % image.width), y = int(p / image.width);
+            for (int c = 0; c < 3; ++c) res.clipped.at(x, y, c) = image.at(x, y, c);
+        }
+        res.sources.pop_back();
+        ++res.sources_dropped_by_cap;
+    }
+}
+
+}  // namespace
+
+Result<ExtractionResult> extract_bright_sources(const HdrImage& image, const ExtractionOptions& o) {
+    BRDFKIT_TRY(o.validate());
+    BRDFKIT_TRY(image.validate());
+    BRDFKIT_TRY(check_pixels_have_energy(image));
+    const Geometry g(image.width, image.height);
     const std::vector<float> lum = luminance_of(image);
     ExtractionResult res;
     res.segments = compute_segments(image, lum, g, o);
     res.clipped = image;
-    for (int y = 0; y < H; ++y) {
-        double row = 0;
-        for (int x = 0; x < W; ++x) row += lum[size_t(y) * size_t(W) + size_t(x)];
-        res.map_power_y += row * g.d_omega[size_t(y)];
-    }
+    res.map_power_y = map_power_y(lum, g);
     const double energy_floor = o.min_energy_fraction * res.map_power_y;
-
-    // Seeds: upper-hemisphere pixels above their segment's peak threshold, brightest first.
-    std::vector<int64_t> seeds;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const int s = g.segment(x, y);
-            if (s < 0) continue;
-            const float v = lum[size_t(y) * size_t(W) + size_t(x)];
-            if (v > 0 && v > res.segments[size_t(s)].peak_threshold) seeds.push_back(int64_t(y) * W + x);
-        }
-    std::stable_sort(seeds.begin(), seeds.end(), [&](int64_t a, int64_t b) { return lum[size_t(a)] > lum[size_t(b)]; });
-
-    // label: 0 free, > 0 source id + 1, -1 a region below the energy floor.
-    std::vector<int32_t> label(image.pixel_count(), 0);
-    std::vector<int32_t> stamp(image.pixel_count(), 0);  // ring search marks, per region
-    const double cos_r = std::cos(o.max_radius_deg * kRadPerDeg);
+    SourceFinder finder(image, lum, g, o);
     int regions = 0;
-    std::vector<int64_t> queue, ring, next, nb, frontier;
-    int32_t stamp_id = 0;
-    std::vector<std::pair<int, Rgb>> row_fill;  // (row, fill), sorted by row
-    for (const int64_t seed : seeds) {
-        if (label[size_t(seed)] != 0) continue;
+    for (const int64_t seed : seeds_brightest_first(lum, g, res.segments)) {
+        if (finder.taken(seed)) continue;
         if (regions >= o.max_regions) {
             res.region_cap_reached = true;
             kLog.warning(str("sun extraction: stopped after ", regions, " regions (max_regions)"));
             break;
         }
         ++regions;
-        const int sx = int(seed % W), sy = int(seed / W);
-        const int seg = g.segment(sx, sy);
-        const Vec3d seed_dir = g.dir(sx, sy);
         const int32_t id = int32_t(res.sources.size()) + 1;
-        BrightSource src;
-        src.peak_x = sx;
-        src.peak_y = sy;
-        src.peak_y_value = lum[size_t(seed)];
-        src.segment = seg;
-        auto iqr_mean = [&](std::vector<int64_t>::iterator first, std::vector<int64_t>::iterator last) {
-            std::sort(first, last, [&](int64_t a, int64_t b) { return lum[size_t(a)] < lum[size_t(b)]; });
-            const size_t n = size_t(last - first);
-            const size_t lo = n >= 4 ? n / 4 : 0, hi = n >= 4 ? n - n / 4 : n;
-            double acc[3] = {0, 0, 0};
-            for (size_t i = lo; i < hi; ++i) {
-                const int x = int(first[ptrdiff_t(i)] % W), y = int(first[ptrdiff_t(i)] / W);
-                for (int c = 0; c < 3; ++c) acc[c] += image.at(x, y, c);
-            }
-            const double k = hi > lo ? double(hi - lo) : 1.0;
-            return Rgb{acc[0] / k, acc[1] / k, acc[2] / k};
-        };
-        // Up to three passes: grow the region over pixels >= m within R of the seed, find the
-        // ring around it and its sky level; if member_factor × that local level is above m (a
-        // bright circumsolar sky, a sun low in the bright horizon band, a glow), raise m to it and
-        // grow again, so the region keeps what stands out of its own surroundings and not the
-        // sky around a dim sun that merely stands out of its segment.
-        double m = res.segments[size_t(seg)].member_threshold;
-        Rgb fill{0, 0, 0};
-        queue.clear();
-        for (int pass = 0; pass < 3; ++pass) {
-            for (const int64_t p : queue) label[size_t(p)] = 0;
-            queue.clear();
-            queue.push_back(seed);
-            label[size_t(seed)] = id;
-            src.hit_max_radius = false;
-            for (size_t qi = 0; qi < queue.size(); ++qi) {
-                const int64_t p = queue[qi];
-                g.neighbours(int(p % W), int(p / W), nb);
-                for (const int64_t q : nb) {
-                    if (label[size_t(q)] != 0 || lum[size_t(q)] < m) continue;
-                    if (dot(g.dir(int(q % W), int(q / W)), seed_dir) < cos_r) {
-                        src.hit_max_radius = true;
-                        continue;
-                    }
-                    label[size_t(q)] = id;
-                    queue.push_back(q);
-                }
-            }
-            // The ring: free (or below-floor) pixels within fill_ring_px neighbour steps.
-            ++stamp_id;
-            ring.clear();
-            frontier = queue;
-            for (const int64_t p : queue) stamp[size_t(p)] = stamp_id;
-            for (int step = 0; step < o.fill_ring_px && !frontier.empty(); ++step) {
-                next.clear();
-                for (const int64_t p : frontier) {
-                    g.neighbours(int(p % W), int(p / W), nb);
-                    for (const int64_t q : nb) {
-                        if (stamp[size_t(q)] == stamp_id || label[size_t(q)] > 0) continue;
-                        stamp[size_t(q)] = stamp_id;
-                        ring.push_back(q);
-                        next.push_back(q);
-                    }
-                }
-                frontier.swap(next);
-            }
-            fill = ring.empty() ? Rgb{0, 0, 0} : iqr_mean(ring.begin(), ring.end());
-            const double m_local = o.member_factor * rec709_luminance(fill);
-            if (!(m_local > m * (1 + 1e-6))) break;
-            m = m_local;
-        }
-        src.fill = fill;
-        // Fill levels: per row from the ring pixels in the same row (the sky's strongest
-        // gradient is in elevation, and at the horizon it is the sky/ground edge), else from
-        // the whole ring.
-        std::sort(ring.begin(), ring.end(), [&](int64_t a, int64_t b) { return a / W < b / W; });
-        row_fill.clear();
-        for (auto it = ring.begin(); it != ring.end();) {
-            auto stop = it;
-            while (stop != ring.end() && *stop / W == *it / W) ++stop;
-            if (stop - it >= 2) row_fill.emplace_back(int(*it / W), iqr_mean(it, stop));
-            it = stop;
-        }
-        auto fill_of_row = [&](int y) {
-            auto f = std::lower_bound(row_fill.begin(), row_fill.end(), y,
-                                      [](const std::pair<int, Rgb>& e, int row) { return e.first < row; });
-            return f != row_fill.end() && f->first == y ? f->second : fill;
-        };
-        // Excess above the fill, its vector sums, and the energy test.
-        Vec3d v_c[3], v_y;
-        double excess_sum = 0, omega = 0;
-        for (const int64_t p : queue) {
-            const int x = int(p % W), y = int(p / W);
-            const double dw = g.d_omega[size_t(y)];
-            const Vec3d d = g.dir(x, y);
-            const Rgb f = fill_of_row(y);
-            const double fill_c[3] = {f.r, f.g, f.b};
-            double ex[3];
-            for (int c = 0; c < 3; ++c) {
-                const double L = image.at(x, y, c);
-                ex[c] = L - std::min(L, fill_c[c]);
-                v_c[c] += d * (ex[c] * dw);
-            }
-            const double ey = rec709_luminance(ex[0], ex[1], ex[2]);
-            v_y += d * (ey * dw);
-            excess_sum += ey * dw;
-            omega += dw;
-        }
-        if (!(excess_sum >= energy_floor) || !(length(v_y) > 0)) {
-            for (const int64_t p : queue) label[size_t(p)] = -1;
-            ++res.candidates_below_floor;
-            kLog.debug(str("sun extraction: region at (", sx, ", ", sy, ") of ", queue.size(), " px carries ", excess_sum,
-                           " < floor ", energy_floor));
-            continue;
-        }
-        const Vec3d d = normalize(v_y);
-        src.direction = d;
-        src.irradiance_y = dot(v_y, d);
-        src.irradiance = {dot(v_c[0], d), dot(v_c[1], d), dot(v_c[2], d)};
-        src.excess_sum_y = excess_sum;
-        src.horizontal_y = src.irradiance_y * std::max(0.0, d.z);
-        src.region_solid_angle_sr = omega;
-        src.pixel_count = int(queue.size());
-        src.elevation_deg = 90.0 - spherical_theta(d) / kRadPerDeg;
-        src.azimuth_deg = spherical_phi(d) / kRadPerDeg;
-        src.u_deg = 360.0 * equirect_uv(d).first;
-        double a2 = 0;
-        for (const int64_t p : queue) {
-            const int x = int(p % W), y = int(p / W);
-            const Rgb f = fill_of_row(y);
-            const double fill_c[3] = {f.r, f.g, f.b};
-            double ey = 0;
-            for (int c = 0; c < 3; ++c) {
-                const double L = image.at(x, y, c);
-                const double cl = std::min(L, fill_c[c]);
-                ey += kRec709LuminanceWeights[c] * (L - cl);
-                res.clipped.at(x, y, c) = float(cl);
-            }
-            const double a = angle_between(g.dir(x, y), d);
-            a2 += ey * g.d_omega[size_t(y)] * a * a;
-        }
-        src.angular_radius_rad = std::max(kSunAngularRadiusDeg * kRadPerDeg, std::sqrt(2.0 * a2 / excess_sum));
-        src.pixels = queue;
-        res.sources.push_back(std::move(src));
+        if (auto src = finder.find(seed, id, energy_floor, res)) res.sources.push_back(std::move(*src));
     }
-    // Strongest first; the weakest beyond the cap go back into the map.
-    std::stable_sort(res.sources.begin(), res.sources.end(),
-                     [](const BrightSource& a, const BrightSource& b) { return a.irradiance_y > b.irradiance_y; });
-    while (int(res.sources.size()) > o.max_sources) {
-        for (const int64_t p : res.sources.back().pixels) {
-            const int x = int(p % W), y = int(p / W);
-            for (int c = 0; c < 3; ++c) res.clipped.at(x, y, c) = image.at(x, y, c);
-        }
-        res.sources.pop_back();
-        ++res.sources_dropped_by_cap;
-    }
+    keep_strongest(res, image, o.max_sources);
     kLog.debug(res.to_string());
     return res;
 }
