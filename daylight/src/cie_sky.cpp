@@ -220,10 +220,11 @@ std::string CieSkyImage::to_string() const {
     return buf;
 }
 
-Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
-    auto coeffs = cie_sky_coefficients(o.type);
-    if (!coeffs) return coeffs.error();
-    const CieSkyCoefficients k = *coeffs;
+namespace {
+
+// The options' domains, in the order cie_sky.h lists its errors.
+Result<void> check_sky_options(const CieSkyOptions& o) {
+    if (auto coeffs = cie_sky_coefficients(o.type); !coeffs) return coeffs.error();
     const double h = o.sun_elevation_rad;
     if (!(h >= 0 && h <= kPi / 2 + 1e-12))
         return invalid(str("sun elevation ", h / kRadPerDeg,
@@ -245,38 +246,34 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     if (o.sun_normal_illuminance_lux &&
         !(*o.sun_normal_illuminance_lux >= 0 && std::isfinite(*o.sun_normal_illuminance_lux)))
         return invalid(str("sun illuminance ", *o.sun_normal_illuminance_lux, " lx must be >= 0 and finite"));
-    const bool visible = cie_sky_has_visible_sun(o.type);
-    if (!visible && o.sun_normal_illuminance_lux && *o.sun_normal_illuminance_lux > 0)
+    if (!cie_sky_has_visible_sun(o.type) && o.sun_normal_illuminance_lux && *o.sun_normal_illuminance_lux > 0)
         return invalid(str("type ", o.type, " (", cie_sky_description(o.type),
                            ") has no visible sun, so a sun illuminance cannot be given"));
+    return {};
+}
 
-    CieSkyImage out;
-    const Vec3d sun = normalize(horizon_direction(h, o.sun_azimuth_rad));
-    out.sun_dir = sun;
-    const SkyClass cls = cie_sky_class(o.type);
-    const DaylightAvailability ies = ies_daylight_availability(cls, h, o.day_of_year);
-    if (o.zenith_luminance_cd_m2) {
-        out.zenith_luminance_cd_m2 = *o.zenith_luminance_cd_m2;
-    } else if (o.ies_levels || cls == SkyClass::PartlyCloudy) {
-        out.zenith_luminance_cd_m2 = ies.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(k, sun);
-    } else if (cls == SkyClass::Clear) {
+// The zenith luminance: given, or by the class's rule (CieSkyOptions::zenith_luminance_cd_m2).
+double zenith_luminance(const CieSkyOptions& o, const CieSkyCoefficients& k, const Vec3d& sun, SkyClass cls,
+                        const DaylightAvailability& ies) {
+    const double h = o.sun_elevation_rad;
+    if (o.zenith_luminance_cd_m2) return *o.zenith_luminance_cd_m2;
+    if (o.ies_levels || cls == SkyClass::PartlyCloudy)
+        return ies.diffuse_horizontal_lux / cie_sky_horizontal_illuminance_ratio(k, sun);
+    if (cls == SkyClass::Clear) {
         if (h > 80 * kRadPerDeg)
             kLog.warning(str("CIE sky: the clear-sky zenith luminance formula diverges toward a zenith sun; "
                              "evaluated at 80 deg instead of ", h / kRadPerDeg, " deg"));
-        out.zenith_luminance_cd_m2 = clear_sky_zenith_luminance(h, o.turbidity);
-    } else {
-        out.zenith_luminance_cd_m2 = overcast_sky_zenith_luminance(h);
+        return clear_sky_zenith_luminance(h, o.turbidity);
     }
-    out.sun_normal_lux = visible ? o.sun_normal_illuminance_lux.value_or(ies.direct_normal_lux) : 0.0;
-    out.has_sun_disc = out.sun_normal_lux > 0;
+    return overcast_sky_zenith_luminance(h);
+}
 
-    const int w = o.width, hgt = o.width / 2, sky_rows = hgt / 2;
-    HdrImage img(w, hgt, 3);
-    const double lz = out.zenith_luminance_cd_m2, eff = o.efficacy_lm_per_w;
-    const SkyEvaluator ev(k, sun);
-
-    // Sky layer: the formula at each pixel centre. Rows are independent; the per-row sums are
-    // added in order afterwards so the result does not depend on the thread schedule.
+// Sky layer: the formula at each pixel centre of the upper `sky_rows` rows, returning the
+// layer's horizontal illuminance. Rows are independent; the per-row sums are added in order
+// afterwards so the result does not depend on the thread schedule.
+double paint_sky_layer(HdrImage& img, const CieSkyCoefficients& k, const SkyEvaluator& ev, double lz, double eff,
+                       int sky_rows) {
+    const int w = img.width, hgt = img.height;
     std::vector<double> row_eh(size_t(sky_rows), 0.0);
     tbb::parallel_for(tbb::blocked_range<int>(0, sky_rows), [&](const tbb::blocked_range<int>& r) {
         for (int y = r.begin(); y != r.end(); ++y) {
@@ -293,88 +290,105 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
             row_eh[size_t(y)] = sum;
         }
     });
-    for (double s : row_eh) out.sky_horizontal_lux += s;
+    double total = 0;
+    for (double s : row_eh) total += s;
+    return total;
+}
 
-    // Sun layer: supersample the disc on a symmetric grid in its tangent plane (gnomonic
-    // coordinates x, y; dω = dx dy / (1 + ρ²)^{3/2}, cos α = (1 + ρ²)^{-1/2}), normalise the
-    // point energies Q_i = L dω_i so that Σ Q_i cos α_i = E_n exactly (the grid's ragged edge
-    // would otherwise miss the disc's area by O(1/n)), and splat each Q_i bilinearly in (u, v).
-    if (out.has_sun_disc) {
-        const double r = kSunAngularRadiusDeg * kRadPerDeg;
-        const double sin_r = std::sin(r);
-        out.sun_luminance_cd_m2 = out.sun_normal_lux / (kPi * sin_r * sin_r);
-        const Vec3d helper = std::abs(sun.z) < 0.9 ? Vec3d{0, 0, 1} : Vec3d{1, 0, 0};
-        const Vec3d e1 = normalize(cross(helper, sun)), e2 = cross(sun, e1);
-        const double row_angle = kPi / hgt;
-        // At least 256 × 256: the points inside the circle then match its area to ~1e-3, so the
-        // disc interior has L_sun (the normalisation keeps the total exact in any case).
-        const int n = std::clamp(int(std::ceil(2 * r / (row_angle / 8))), 256, 2048);
-        const double tan_r = std::tan(r);
-        struct Point {
-            double u, v, q;
-        };
-        std::vector<Point> points;
-        double norm = 0;  // Σ dω cos α over the whole disc, hidden part included
-        for (int i = 0; i < n; ++i) {
-            const double px = (-1 + (2 * i + 1.0) / n) * tan_r;
-            for (int j = 0; j < n; ++j) {
-                const double py = (-1 + (2 * j + 1.0) / n) * tan_r;
-                const double rho2 = px * px + py * py;
-                if (rho2 > tan_r * tan_r) continue;
-                const double domega = 1.0 / std::pow(1 + rho2, 1.5);
-                norm += domega / std::sqrt(1 + rho2);
-                const Vec3d d = normalize(sun + px * e1 + py * e2);
-                if (d.z <= 0) continue;  // behind the ground
-                const auto [u, v] = equirect_uv(d);
-                points.push_back({u, v, domega});
-            }
-        }
-        std::unordered_map<size_t, double> energy;  // pixel index -> Q (lux · sr / sr = cd/m² · sr)
-        const double scale = out.sun_normal_lux / norm;
-        for (const Point& p : points) {
-            const double q = p.q * scale;
-            const double fx = p.u * w - 0.5, fy = p.v * hgt - 0.5;
-            const int x0 = int(std::floor(fx));
-            const double tx = fx - x0;
-            int y0 = int(std::floor(fy));
-            double ty = fy - y0;
-            // Keep the splat inside the sky rows: above the first row centre all goes to row 0,
-            // below the last sky row's centre all to that row (never into the ground).
-            if (y0 < 0) {
-                y0 = 0;
-                ty = 0;
-            }
-            if (y0 >= sky_rows - 1) {
-                y0 = sky_rows - 1;
-                ty = 0;
-            }
-            const int xa = ((x0 % w) + w) % w, xb = (xa + 1) % w;
-            const int ya = y0, yb = std::min(y0 + 1, sky_rows - 1);
-            energy[size_t(ya) * size_t(w) + size_t(xa)] += q * (1 - tx) * (1 - ty);
-            energy[size_t(ya) * size_t(w) + size_t(xb)] += q * tx * (1 - ty);
-            energy[size_t(yb) * size_t(w) + size_t(xa)] += q * (1 - tx) * ty;
-            energy[size_t(yb) * size_t(w) + size_t(xb)] += q * tx * ty;
-        }
-        for (const auto& [index, q] : energy) {
-            if (q <= 0) continue;
-            const int x = int(index % size_t(w)), y = int(index / size_t(w));
-            const double omega = equirect_pixel_solid_angle(y, w, hgt);
-            const float add = float(q / omega / eff);
-            const float before = img.at(x, y, 0);
-            const float after = before + add;
-            img.at(x, y, 0) = img.at(x, y, 1) = img.at(x, y, 2) = after;
-            const Vec3d d = equirect_direction((x + 0.5) / w, (y + 0.5) / hgt);
-            // The sun layer as stored (after float rounding), so it matches what a reader finds.
-            out.sun_horizontal_lux += (double(after) - double(before)) * eff * omega * d.z;
+// The sun disc supersampled on a symmetric grid in its tangent plane (gnomonic coordinates
+// x, y; dω = dx dy / (1 + ρ²)^{3/2}, cos α = (1 + ρ²)^{-1/2}): the points in front of the
+// ground with their (u, v) and dω, and Σ dω cos α over the whole disc, hidden part included.
+struct SunDiscGrid {
+    struct Point {
+        double u, v, q;
+    };
+    std::vector<Point> points;
+    double norm = 0;
+};
+
+SunDiscGrid sample_sun_disc(const Vec3d& sun, int hgt) {
+    const double r = kSunAngularRadiusDeg * kRadPerDeg;
+    const Vec3d helper = std::abs(sun.z) < 0.9 ? Vec3d{0, 0, 1} : Vec3d{1, 0, 0};
+    const Vec3d e1 = normalize(cross(helper, sun)), e2 = cross(sun, e1);
+    const double row_angle = kPi / hgt;
+    // At least 256 × 256: the points inside the circle then match its area to ~1e-3, so the
+    // disc interior has L_sun (the normalisation keeps the total exact in any case).
+    const int n = std::clamp(int(std::ceil(2 * r / (row_angle / 8))), 256, 2048);
+    const double tan_r = std::tan(r);
+    SunDiscGrid grid;
+    for (int i = 0; i < n; ++i) {
+        const double px = (-1 + (2 * i + 1.0) / n) * tan_r;
+        for (int j = 0; j < n; ++j) {
+            const double py = (-1 + (2 * j + 1.0) / n) * tan_r;
+            const double rho2 = px * px + py * py;
+            if (rho2 > tan_r * tan_r) continue;
+            const double domega = 1.0 / std::pow(1 + rho2, 1.5);
+            grid.norm += domega / std::sqrt(1 + rho2);
+            const Vec3d d = normalize(sun + px * e1 + py * e2);
+            if (d.z <= 0) continue;  // behind the ground
+            const auto [u, v] = equirect_uv(d);
+            grid.points.push_back({u, v, domega});
         }
     }
+    return grid;
+}
 
-    // Ground: Lambertian under the image's own sky + sun.
-    out.ground_luminance_cd_m2 = o.ground_albedo * (out.sky_horizontal_lux + out.sun_horizontal_lux) / kPi;
-    const float ground = float(out.ground_luminance_cd_m2 / eff);
-    for (int y = sky_rows; y < hgt; ++y)
-        for (int x = 0; x < w; ++x) img.at(x, y, 0) = img.at(x, y, 1) = img.at(x, y, 2) = ground;
+// Each point's energy Q_i = dω_i × `scale` splatted bilinearly in (u, v) into the sky rows:
+// pixel index -> Q (lux · sr / sr = cd/m² · sr).
+std::unordered_map<size_t, double> splat_sun_energy(const SunDiscGrid& grid, double scale, int w, int hgt,
+                                                    int sky_rows) {
+    std::unordered_map<size_t, double> energy;
+    for (const SunDiscGrid::Point& p : grid.points) {
+        const double q = p.q * scale;
+        const double fx = p.u * w - 0.5, fy = p.v * hgt - 0.5;
+        const int x0 = int(std::floor(fx));
+        const double tx = fx - x0;
+        int y0 = int(std::floor(fy));
+        double ty = fy - y0;
+        // Keep the splat inside the sky rows: above the first row centre all goes to row 0,
+        // below the last sky row's centre all to that row (never into the ground).
+        if (y0 < 0) {
+            y0 = 0;
+            ty = 0;
+        }
+        if (y0 >= sky_rows - 1) {
+            y0 = sky_rows - 1;
+            ty = 0;
+        }
+        const int xa = ((x0 % w) + w) % w, xb = (xa + 1) % w;
+        const int ya = y0, yb = std::min(y0 + 1, sky_rows - 1);
+        energy[size_t(ya) * size_t(w) + size_t(xa)] += q * (1 - tx) * (1 - ty);
+        energy[size_t(ya) * size_t(w) + size_t(xb)] += q * tx * (1 - ty);
+        energy[size_t(yb) * size_t(w) + size_t(xa)] += q * (1 - tx) * ty;
+        energy[size_t(yb) * size_t(w) + size_t(xb)] += q * tx * ty;
+    }
+    return energy;
+}
 
+// Sun layer: the disc's points, their energies normalised so that Σ Q_i cos α_i = E_n exactly
+// (the grid's ragged edge would otherwise miss the disc's area by O(1/n)), splatted and added
+// to the sky. Returns the layer's horizontal illuminance as stored (after float rounding), so
+// it matches what a reader of the file finds.
+double add_sun_layer(HdrImage& img, const Vec3d& sun, double sun_normal_lux, double eff, int sky_rows) {
+    const int w = img.width, hgt = img.height;
+    const SunDiscGrid grid = sample_sun_disc(sun, hgt);
+    double sun_horizontal_lux = 0;
+    for (const auto& [index, q] : splat_sun_energy(grid, sun_normal_lux / grid.norm, w, hgt, sky_rows)) {
+        if (q <= 0) continue;
+        const int x = int(index % size_t(w)), y = int(index / size_t(w));
+        const double omega = equirect_pixel_solid_angle(y, w, hgt);
+        const float add = float(q / omega / eff);
+        const float before = img.at(x, y, 0);
+        const float after = before + add;
+        img.at(x, y, 0) = img.at(x, y, 1) = img.at(x, y, 2) = after;
+        const Vec3d d = equirect_direction((x + 0.5) / w, (y + 0.5) / hgt);
+        sun_horizontal_lux += (double(after) - double(before)) * eff * omega * d.z;
+    }
+    return sun_horizontal_lux;
+}
+
+// The extremes over all pixels and the dynamic range they give.
+void set_luminance_range(CieSkyImage& out, const HdrImage& img, double eff) {
     double lo = HUGE_VAL, hi = 0;
     for (size_t i = 0; i < img.pixels.size(); i += 3) {
         lo = std::min(lo, double(img.pixels[i]));
@@ -383,6 +397,38 @@ Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
     out.min_luminance_cd_m2 = lo * eff;
     out.max_luminance_cd_m2 = hi * eff;
     out.dynamic_range = std::max(out.max_luminance_cd_m2, 1.0) / std::max(out.min_luminance_cd_m2, 1.0);
+}
+
+}  // namespace
+
+Result<CieSkyImage> make_cie_sky(const CieSkyOptions& o) {
+    BRDFKIT_TRY(check_sky_options(o));
+    const CieSkyCoefficients k = cie_sky_coefficients(o.type).value();
+    const double h = o.sun_elevation_rad;
+    CieSkyImage out;
+    const Vec3d sun = normalize(horizon_direction(h, o.sun_azimuth_rad));
+    out.sun_dir = sun;
+    const SkyClass cls = cie_sky_class(o.type);
+    const DaylightAvailability ies = ies_daylight_availability(cls, h, o.day_of_year);
+    out.zenith_luminance_cd_m2 = zenith_luminance(o, k, sun, cls, ies);
+    out.sun_normal_lux = cie_sky_has_visible_sun(o.type) ? o.sun_normal_illuminance_lux.value_or(ies.direct_normal_lux) : 0.0;
+    out.has_sun_disc = out.sun_normal_lux > 0;
+
+    const int w = o.width, hgt = o.width / 2, sky_rows = hgt / 2;
+    const double eff = o.efficacy_lm_per_w;
+    HdrImage img(w, hgt, 3);
+    out.sky_horizontal_lux = paint_sky_layer(img, k, SkyEvaluator(k, sun), out.zenith_luminance_cd_m2, eff, sky_rows);
+    if (out.has_sun_disc) {
+        const double sin_r = std::sin(kSunAngularRadiusDeg * kRadPerDeg);
+        out.sun_luminance_cd_m2 = out.sun_normal_lux / (kPi * sin_r * sin_r);
+        out.sun_horizontal_lux = add_sun_layer(img, sun, out.sun_normal_lux, eff, sky_rows);
+    }
+    // Ground: Lambertian under the image's own sky + sun.
+    out.ground_luminance_cd_m2 = o.ground_albedo * (out.sky_horizontal_lux + out.sun_horizontal_lux) / kPi;
+    const float ground = float(out.ground_luminance_cd_m2 / eff);
+    for (int y = sky_rows; y < hgt; ++y)
+        for (int x = 0; x < w; ++x) img.at(x, y, 0) = img.at(x, y, 1) = img.at(x, y, 2) = ground;
+    set_luminance_range(out, img, eff);
     out.image = std::move(img);
     kLog.debug(str("CIE sky type ", o.type, ": ", out.to_string()));
     return out;
