@@ -193,19 +193,9 @@ Vec3d sun_at(double elevation, double phi) {
     return {std::cos(elevation) * std::cos(phi), std::cos(elevation) * std::sin(phi), std::sin(elevation)};
 }
 
-}  // namespace
-
-std::string SkyClassification::to_string() const {
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "CIE type %d (%s), error %.4f; runner-up type %d (%s), error %.4f; %d cells%s",
-                  best_type, brdfkit::to_string(sky_class), best_error, runner_up_type,
-                  runner_up_type ? brdfkit::to_string(cie_sky_class(runner_up_type)) : "-", runner_up_error,
-                  cells_used, sun_searched ? ", sun searched" : ", sun given");
-    return buf;
-}
-
-Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale, std::optional<Vec3d> sun_dir,
-                                       double exclude_deg, const SkyClassifyOptions& options) {
+// The arguments' domains (sky_classify.h); returns the given sun, if any, as a unit vector.
+Result<std::optional<Vec3d>> check_inputs(const HdrImage& image, double nits_scale, std::optional<Vec3d> sun_dir,
+                                          double exclude_deg, const SkyClassifyOptions& options) {
     if (auto v = image.validate(); !v) return invalid(v.error().message);
     if (image.width < 16 || image.height < 8) return invalid(str("image ", image.width, "x", image.height, " is smaller than 16x8"));
     if (!(nits_scale > 0 && std::isfinite(nits_scale)))
@@ -227,7 +217,163 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
             return invalid(str("the given sun is ", -std::asin(sun_dir->z) / kRadPerDeg,
                                " deg below the horizon (at most 1 deg below is accepted)"));
     }
+    return sun_dir;
+}
 
+// Per type: the fit's error, its sun (sun-dependent types only) and its ln k.
+struct TypeScores {
+    std::array<double, kCieSkyTypes> error{};
+    std::array<std::optional<Vec3d>, kCieSkyTypes> sun_of{};
+    std::array<double, kCieSkyTypes> log_k{};
+};
+
+// Every type against the given sun.
+TypeScores score_with_given_sun(const SkyFitter& fitter, const Vec3d& sun) {
+    TypeScores s;
+    for (int t = 1; t <= kCieSkyTypes; ++t) {
+        const bool indep = SkyFitter::sun_independent(fitter.coeffs(t));
+        auto [e, lk] = fitter.score(t, sun, false);
+        s.error[size_t(t - 1)] = e;
+        s.log_k[size_t(t - 1)] = lk;
+        if (!indep) s.sun_of[size_t(t - 1)] = sun;
+    }
+    return s;
+}
+
+// A trial sun and the error of one type under it.
+struct TrialSun {
+    double error = std::numeric_limits<double>::infinity();
+    double elevation = 0, phi = 0;
+};
+
+// The coarse grid over the upper hemisphere (search_grid_deg apart, one point at the zenith),
+// scored for every sun-dependent type at once: per type, the grid's best sun. The rows are
+// scored in parallel, each into its own slot, and reduced in row order.
+std::array<TrialSun, kCieSkyTypes> coarse_grid_best(const SkyFitter& coarse, const SkyClassifyOptions& options) {
+    const double step = options.search_grid_deg * kRadPerDeg;
+    const int n_el = int(std::lround(90.0 / options.search_grid_deg));
+    const int n_az = int(std::lround(360.0 / options.search_grid_deg));
+    std::vector<std::array<TrialSun, kCieSkyTypes>> grid(size_t(n_el) + 1);  // grid[el][type]
+    tbb::parallel_for(tbb::blocked_range<int>(0, n_el + 1), [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i != r.end(); ++i) {
+            const double el = std::min(kPi / 2, i * step);
+            const int azs = i == n_el ? 1 : n_az;
+            std::array<double, kCieSkyTypes> e{};
+            for (int j = 0; j < azs; ++j) {
+                const double phi = j * 2 * kPi / n_az;
+                coarse.score_all(sun_at(el, phi), e);
+                for (size_t t = 0; t < size_t(kCieSkyTypes); ++t) {
+                    TrialSun& b = grid[size_t(i)][t];
+                    if (e[t] < b.error) b = {e[t], el, phi};
+                }
+            }
+        }
+    });
+    std::array<TrialSun, kCieSkyTypes> best{};
+    for (size_t t = 0; t < size_t(kCieSkyTypes); ++t)
+        for (const auto& row : grid)
+            if (row[t].error < best[t].error) best[t] = row[t];
+    return best;
+}
+
+// Pattern search in (elevation, azimuth) from the grid's best sun `start` of type `type`, on
+// the full cells; the azimuth step widened by 1/cos(el) so both move the sun by about `s`;
+// halve the step when no neighbour improves, down to 0.05°.
+TrialSun refine_sun(const SkyFitter& fitter, int type, TrialSun start, double step) {
+    TrialSun best = start;
+    // The grid's error is on the coarse cells; continue on the full ones.
+    best.error = fitter.score(type, sun_at(best.elevation, best.phi), true).first;
+    for (double s = step / 2; s >= 0.05 * kRadPerDeg;) {
+        bool moved = false;
+        const double s_az = s / std::max(std::cos(best.elevation), 0.05);
+        for (int di = -1; di <= 1; ++di)
+            for (int dj = -1; dj <= 1; ++dj) {
+                if (di == 0 && dj == 0) continue;
+                const double el = std::clamp(best.elevation + di * s, 0.0, kPi / 2);
+                const double phi = best.phi + dj * s_az;
+                const double e = fitter.score(type, sun_at(el, phi), true).first;
+                if (e < best.error - 1e-12) {
+                    best = {e, el, phi};
+                    moved = true;
+                }
+            }
+        if (!moved) s /= 2;
+    }
+    return best;
+}
+
+// Every type with its own sun: the coarse grid on `coarse`, then the pattern search on
+// `fitter` (types in parallel); sun-independent types are scored once, without a sun.
+TypeScores score_with_searched_sun(const SkyFitter& fitter, const SkyFitter& coarse, const SkyClassifyOptions& options) {
+    TypeScores s;
+    const std::array<TrialSun, kCieSkyTypes> grid_best = coarse_grid_best(coarse, options);
+    const double step = options.search_grid_deg * kRadPerDeg;
+    tbb::parallel_for(tbb::blocked_range<int>(1, kCieSkyTypes + 1), [&](const tbb::blocked_range<int>& r) {
+        for (int t = r.begin(); t != r.end(); ++t) {
+            const size_t ti = size_t(t - 1);
+            if (SkyFitter::sun_independent(fitter.coeffs(t))) {
+                auto [e, lk] = fitter.score(t, std::nullopt, false);
+                s.error[ti] = e;
+                s.log_k[ti] = lk;
+                continue;
+            }
+            const TrialSun best = refine_sun(fitter, t, grid_best[ti], step);
+            const Vec3d sun = sun_at(best.elevation, best.phi);
+            auto [e, lk] = fitter.score(t, sun, true);
+            s.error[ti] = e;
+            s.log_k[ti] = lk;
+            s.sun_of[ti] = sun;
+        }
+    });
+    return s;
+}
+
+// The per-type fits of `out` from the scores, with each type's zenith luminance.
+void set_fits(SkyClassification& out, const TypeScores& s, const SkyFitter& fitter, double nits_scale) {
+    for (int t = 1; t <= kCieSkyTypes; ++t) {
+        const size_t ti = size_t(t - 1);
+        SkyTypeFit& f = out.fits[ti];
+        f.type = t;
+        f.rms_log_error = s.error[ti];
+        f.sun_dir = s.sun_of[ti];
+        // L = k f(chi) phi(Z)  =>  Lz = k f(Zs) phi(0); without a sun f is 1 (c = e = 0).
+        const CieSkyCoefficients& k = fitter.coeffs(t);
+        const double f_zs = f.sun_dir ? cie_indicatrix(k, angle_between(*f.sun_dir, Vec3d{0, 0, 1})) : 1.0;
+        f.zenith_luminance = std::exp(s.log_k[ti]) * f_zs * cie_gradation(k, 1.0) * nits_scale;
+    }
+}
+
+// The best and runner-up types by error (ties to the lower type), the best type's class and sun.
+void rank_types(SkyClassification& out, const TypeScores& s, const std::optional<Vec3d>& given_sun) {
+    std::array<int, kCieSkyTypes> order{};
+    std::iota(order.begin(), order.end(), 1);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return s.error[size_t(a - 1)] < s.error[size_t(b - 1)]; });
+    out.best_type = order[0];
+    out.runner_up_type = order[1];
+    out.best_error = s.error[size_t(order[0] - 1)];
+    out.runner_up_error = s.error[size_t(order[1] - 1)];
+    out.sky_class = cie_sky_class(out.best_type);
+    out.sun_dir = out.fits[size_t(out.best_type - 1)].sun_dir;
+    if (!out.sun_dir && given_sun) out.sun_dir = given_sun;
+}
+
+}  // namespace
+
+std::string SkyClassification::to_string() const {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "CIE type %d (%s), error %.4f; runner-up type %d (%s), error %.4f; %d cells%s",
+                  best_type, brdfkit::to_string(sky_class), best_error, runner_up_type,
+                  runner_up_type ? brdfkit::to_string(cie_sky_class(runner_up_type)) : "-", runner_up_error,
+                  cells_used, sun_searched ? ", sun searched" : ", sun given");
+    return buf;
+}
+
+Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale, std::optional<Vec3d> sun_dir,
+                                       double exclude_deg, const SkyClassifyOptions& options) {
+    auto checked_sun = check_inputs(image, nits_scale, sun_dir, exclude_deg, options);
+    if (!checked_sun) return checked_sun.error();
+    sun_dir = *checked_sun;
     std::vector<Cell> cells = bin_sky(image, sun_dir, exclude_deg * kRadPerDeg, options.min_elevation_deg * kRadPerDeg,
                                       options.cell_deg * kRadPerDeg);
     if (int(cells.size()) < kMinCells)
@@ -239,119 +385,25 @@ Result<SkyClassification> classify_sky(const HdrImage& image, double nits_scale,
     // cell that holds the trial sun is always left out.
     const double trial_exclude = exclude_deg > 0 ? std::max(exclude_deg, options.cell_deg) : 0.0;
     const SkyFitter fitter(std::move(cells), trial_exclude * kRadPerDeg);
-    // The coarse sun grid is scored on cells twice as large (4× fewer): it only has to land
-    // in the right basin; the pattern search then works on the full cells.
-    std::optional<SkyFitter> coarse;
-    if (!sun_dir) {
-        const double coarse_cell = std::min(2 * options.cell_deg, 15.0);
-        coarse.emplace(bin_sky(image, std::nullopt, 0.0, options.min_elevation_deg * kRadPerDeg, coarse_cell * kRadPerDeg),
-                       (exclude_deg > 0 ? std::max(exclude_deg, coarse_cell) : 0.0) * kRadPerDeg);
-    }
 
     SkyClassification out;
     out.sun_searched = !sun_dir;
     out.cells_used = int(fitter.size());
     out.solid_angle_used_sr = fitter.solid_angle();
-    std::array<double, kCieSkyTypes> error{};
-    std::array<std::optional<Vec3d>, kCieSkyTypes> sun_of{};
-    std::array<double, kCieSkyTypes> log_k{};
-
+    TypeScores scores;
     if (sun_dir) {
-        for (int t = 1; t <= kCieSkyTypes; ++t) {
-            const bool indep = SkyFitter::sun_independent(fitter.coeffs(t));
-            auto [e, lk] = fitter.score(t, sun_dir, false);
-            error[size_t(t - 1)] = e;
-            log_k[size_t(t - 1)] = lk;
-            if (!indep) sun_of[size_t(t - 1)] = *sun_dir;
-        }
+        scores = score_with_given_sun(fitter, *sun_dir);
     } else {
-        // Coarse grid over the upper hemisphere, scored for every sun-dependent type at once.
-        const double step = options.search_grid_deg * kRadPerDeg;
-        const int n_el = int(std::lround(90.0 / options.search_grid_deg));
-        const int n_az = int(std::lround(360.0 / options.search_grid_deg));
-        struct Best {
-            double error = std::numeric_limits<double>::infinity();
-            double elevation = 0, phi = 0;
-        };
-        // grid[el][type]
-        std::vector<std::array<Best, kCieSkyTypes>> grid(size_t(n_el) + 1);
-        tbb::parallel_for(tbb::blocked_range<int>(0, n_el + 1), [&](const tbb::blocked_range<int>& r) {
-            for (int i = r.begin(); i != r.end(); ++i) {
-                const double el = std::min(kPi / 2, i * step);
-                const int azs = i == n_el ? 1 : n_az;
-                std::array<double, kCieSkyTypes> e{};
-                for (int j = 0; j < azs; ++j) {
-                    const double phi = j * 2 * kPi / n_az;
-                    coarse->score_all(sun_at(el, phi), e);
-                    for (size_t t = 0; t < size_t(kCieSkyTypes); ++t) {
-                        Best& b = grid[size_t(i)][t];
-                        if (e[t] < b.error) b = {e[t], el, phi};
-                    }
-                }
-            }
-        });
-        tbb::parallel_for(tbb::blocked_range<int>(1, kCieSkyTypes + 1), [&](const tbb::blocked_range<int>& r) {
-            for (int t = r.begin(); t != r.end(); ++t) {
-                const size_t ti = size_t(t - 1);
-                if (SkyFitter::sun_independent(fitter.coeffs(t))) {
-                    auto [e, lk] = fitter.score(t, std::nullopt, false);
-                    error[ti] = e;
-                    log_k[ti] = lk;
-                    continue;
-                }
-                Best best;
-                for (const auto& row : grid)
-                    if (row[ti].error < best.error) best = row[ti];
-                // The grid's error is on the coarse cells; continue on the full ones.
-                best.error = fitter.score(t, sun_at(best.elevation, best.phi), true).first;
-                // Pattern search in (elevation, azimuth), the azimuth step widened by 1/cos(el)
-                // so both move the sun by about `s`; halve the step when no neighbour improves.
-                for (double s = step / 2; s >= 0.05 * kRadPerDeg;) {
-                    bool moved = false;
-                    const double s_az = s / std::max(std::cos(best.elevation), 0.05);
-                    for (int di = -1; di <= 1; ++di)
-                        for (int dj = -1; dj <= 1; ++dj) {
-                            if (di == 0 && dj == 0) continue;
-                            const double el = std::clamp(best.elevation + di * s, 0.0, kPi / 2);
-                            const double phi = best.phi + dj * s_az;
-                            const double e = fitter.score(t, sun_at(el, phi), true).first;
-                            if (e < best.error - 1e-12) {
-                                best = {e, el, phi};
-                                moved = true;
-                            }
-                        }
-                    if (!moved) s /= 2;
-                }
-                const Vec3d sun = sun_at(best.elevation, best.phi);
-                auto [e, lk] = fitter.score(t, sun, true);
-                error[ti] = e;
-                log_k[ti] = lk;
-                sun_of[ti] = sun;
-            }
-        });
+        // The coarse sun grid is scored on cells twice as large (4× fewer): it only has to land
+        // in the right basin; the pattern search then works on the full cells.
+        const double coarse_cell = std::min(2 * options.cell_deg, 15.0);
+        const SkyFitter coarse(bin_sky(image, std::nullopt, 0.0, options.min_elevation_deg * kRadPerDeg,
+                                       coarse_cell * kRadPerDeg),
+                               (exclude_deg > 0 ? std::max(exclude_deg, coarse_cell) : 0.0) * kRadPerDeg);
+        scores = score_with_searched_sun(fitter, coarse, options);
     }
-
-    for (int t = 1; t <= kCieSkyTypes; ++t) {
-        const size_t ti = size_t(t - 1);
-        SkyTypeFit& f = out.fits[ti];
-        f.type = t;
-        f.rms_log_error = error[ti];
-        f.sun_dir = sun_of[ti];
-        // L = k f(chi) phi(Z)  =>  Lz = k f(Zs) phi(0); without a sun f is 1 (c = e = 0).
-        const CieSkyCoefficients& k = fitter.coeffs(t);
-        const double f_zs = f.sun_dir ? cie_indicatrix(k, angle_between(*f.sun_dir, Vec3d{0, 0, 1})) : 1.0;
-        f.zenith_luminance = std::exp(log_k[ti]) * f_zs * cie_gradation(k, 1.0) * nits_scale;
-    }
-    std::array<int, kCieSkyTypes> order{};
-    std::iota(order.begin(), order.end(), 1);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return error[size_t(a - 1)] < error[size_t(b - 1)]; });
-    out.best_type = order[0];
-    out.runner_up_type = order[1];
-    out.best_error = error[size_t(order[0] - 1)];
-    out.runner_up_error = error[size_t(order[1] - 1)];
-    out.sky_class = cie_sky_class(out.best_type);
-    out.sun_dir = out.fits[size_t(out.best_type - 1)].sun_dir;
-    if (!out.sun_dir && sun_dir) out.sun_dir = sun_dir;
+    set_fits(out, scores, fitter, nits_scale);
+    rank_types(out, scores, sun_dir);
     kLog.debug(out.to_string());
     return out;
 }
