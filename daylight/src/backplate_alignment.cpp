@@ -1,3 +1,5 @@
+// backplate_alignment.cpp — the backplate camera, equirect reprojection and the feature-based
+// alignment of a backplate against its HDRI (backplate_alignment.h).
 #include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/color.h>
@@ -271,41 +273,66 @@ std::string AlignResult::to_string() const {
     return buf;
 }
 
-Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backplate, const AlignOptions& o) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (hdri.width < 8 || hdri.height < 4 || backplate.width < 8 || backplate.height < 8)
-        return unexpected(ErrorCode::InvalidArgument, "align_backplate: empty or tiny image");
-    if (!(o.hfov_deg > 0 && o.hfov_deg <= 179))
-        return unexpected(ErrorCode::InvalidArgument, "align_backplate: the backplate's field of view must be in (0, 179] degrees");
+namespace {
 
-    // The backplate at the HDRI's angular resolution (× oversample); keypoints are mapped back
-    // to the full-size image through cv::resize's pixel-centre convention.
-    const double hdri_px_deg = 360.0 / hdri.width;
-    const int full_w = backplate.width, full_h = backplate.height;
-    const double want_w = o.hfov_deg / hdri_px_deg * o.oversample;
-    const double scale = std::min(1.0, want_w / full_w);
-    const int small_w = std::max(16, int(std::lround(full_w * scale)));
-    const int small_h = std::max(16, int(std::lround(full_h * scale)));
-    cv::Mat plate = to_mat(backplate);
-    if (small_w != full_w) cv::resize(plate, plate, {small_w, small_h}, 0, 0, cv::INTER_AREA);
-    const Features plate_features = detect(to_feature_gray(plate));
-    ViewCamera full_cam{CameraOrientation{}, o.hfov_deg, full_w, full_h};
-    auto plate_dir = [&](const cv::KeyPoint& k) {  // in the proper camera frame
+// The backplate resized to the HDRI's angular resolution (× oversample) and its features;
+// keypoints map back to the full-size image through cv::resize's pixel-centre convention.
+struct PlateAtHdriScale {
+    cv::Mat image;
+    Features features;
+    int full_w = 0, full_h = 0, small_w = 0, small_h = 0;
+    double focal_px = 0;  // of the full-size plate's camera
+
+    // The direction of keypoint `k` in the proper camera frame.
+    Vec3d direction(const cv::KeyPoint& k) const {
         const double px = (k.pt.x + 0.5) * double(full_w) / small_w, py = (k.pt.y + 0.5) * double(full_h) / small_h;
-        const double f = full_cam.focal_px();
+        const double f = focal_px;
         return to_proper(normalize(Vec3d((px - 0.5 * full_w) / f, -(py - 0.5 * full_h) / f, 1.0)));
-    };
-    if (int(plate_features.points.size()) < o.min_inliers)
-        return unexpected(ErrorCode::NotFound,
-                          "backplate alignment: only " + std::to_string(plate_features.points.size()) +
-                              " features in the backplate at the HDRI's resolution (" + std::to_string(small_w) + "x" +
-                              std::to_string(small_h) + " px for a " + std::to_string(int(o.hfov_deg)) +
-                              "° view): it is nearly featureless (sky, fog) or the HDRI is too coarse; give the "
-                              "orientation by hand");
+    }
+};
 
-    // Matches of one HDRI view against the backplate as direction pairs, then the rotation.
-    const double threshold_deg = 2.5 * hdri_px_deg;
-    auto fit_view = [&](const Features& plate_f, const ViewCamera& view, double max_shift_px, int& matches) {
+PlateAtHdriScale plate_at_hdri_scale(const HdrImage& backplate, double hdri_px_deg, const AlignOptions& o) {
+    PlateAtHdriScale p;
+    p.full_w = backplate.width;
+    p.full_h = backplate.height;
+    const double want_w = o.hfov_deg / hdri_px_deg * o.oversample;
+    const double scale = std::min(1.0, want_w / p.full_w);
+    p.small_w = std::max(16, int(std::lround(p.full_w * scale)));
+    p.small_h = std::max(16, int(std::lround(p.full_h * scale)));
+    p.image = to_mat(backplate);
+    if (p.small_w != p.full_w) cv::resize(p.image, p.image, {p.small_w, p.small_h}, 0, 0, cv::INTER_AREA);
+    p.features = detect(to_feature_gray(p.image));
+    p.focal_px = ViewCamera{CameraOrientation{}, o.hfov_deg, p.full_w, p.full_h}.focal_px();
+    return p;
+}
+
+// The coarse search matches against a backplate at the coarse views' scale: its features in
+// small-image coordinates (the plate's own when the coarse views are as fine).
+Features coarse_plate_features(const PlateAtHdriScale& plate, const AlignOptions& o) {
+    if (!(o.coarse_oversample < o.oversample)) return plate.features;
+    double coarse_scale = o.oversample / o.coarse_oversample;  // small-image pixels per coarse-plate pixel
+    cv::Mat shrunk;
+    cv::resize(plate.image, shrunk, {std::max(16, int(std::lround(plate.small_w / coarse_scale))),
+                                     std::max(16, int(std::lround(plate.small_h / coarse_scale)))}, 0, 0, cv::INTER_AREA);
+    coarse_scale = double(plate.small_w) / shrunk.cols;
+    Features coarse = detect(to_feature_gray(shrunk));
+    for (auto& k : coarse.points) {  // into small-image coordinates, centre convention
+        k.pt.x = float((k.pt.x + 0.5) * coarse_scale - 0.5);
+        k.pt.y = float((k.pt.y + 0.5) * coarse_scale - 0.5);
+    }
+    return coarse;
+}
+
+// Matches of one HDRI view against the backplate as direction pairs, then the rotation.
+struct ViewMatcher {
+    const HdrImage& hdri;
+    const PlateAtHdriScale& plate;
+    double threshold_deg;
+    const AlignOptions& o;
+
+    // `plate_f`: the plate's features at the view's scale. Matches whose keypoints lie more than
+    // `max_shift_px` apart are dropped (0: none is); `matches`, if given, gets the count kept.
+    RotationFit fit(const Features& plate_f, const ViewCamera& view, double max_shift_px, int* matches = nullptr) const {
         const HdrImage img = reproject_equirect(hdri, view);
         const Features f = detect(to_feature_gray(to_mat(img)));
         std::vector<Vec3d> cam, world;
@@ -313,79 +340,79 @@ Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backpl
             const cv::KeyPoint& kp = plate_f.points[size_t(m.queryIdx)];
             const cv::KeyPoint& kh = f.points[size_t(m.trainIdx)];
             if (max_shift_px > 0 && std::hypot(kp.pt.x - kh.pt.x, kp.pt.y - kh.pt.y) > max_shift_px) continue;
-            cam.push_back(plate_dir(kp));
+            cam.push_back(plate.direction(kp));
             world.push_back(view.direction(kh.pt.x + 0.5, kh.pt.y + 0.5));
         }
-        matches = int(cam.size());
+        if (matches) *matches = int(cam.size());
         return fit_rotation(cam, world, threshold_deg, o.ransac_iterations, o.seed);
-    };
-
-    // The coarse search matches against a backplate at the coarse views' scale.
-    Features coarse_plate = plate_features;
-    double coarse_scale = 1;  // small-image pixels per coarse-plate pixel
-    if (o.coarse_oversample < o.oversample) {
-        coarse_scale = o.oversample / o.coarse_oversample;
-        cv::Mat shrunk;
-        cv::resize(plate, shrunk, {std::max(16, int(std::lround(small_w / coarse_scale))),
-                                   std::max(16, int(std::lround(small_h / coarse_scale)))}, 0, 0, cv::INTER_AREA);
-        coarse_scale = double(small_w) / shrunk.cols;
-        coarse_plate = detect(to_feature_gray(shrunk));
-        for (auto& k : coarse_plate.points) {  // into small-image coordinates, centre convention
-            k.pt.x = float((k.pt.x + 0.5) * coarse_scale - 0.5);
-            k.pt.y = float((k.pt.y + 0.5) * coarse_scale - 0.5);
-        }
     }
+};
 
+// The coarse search over yaw and pitch: the best rotation, and the best of those more than 3°
+// away from it (an ambiguity if it is nearly as well supported).
+struct CoarseSearch {
     RotationFit best;
-    int best_matches = 0, second_inliers = 0;
+    int second_inliers = 0;
     Rotation second_rotation{};
+};
+
+CoarseSearch coarse_search(const ViewMatcher& matcher, const Features& coarse_plate, double hdri_px_deg) {
+    const AlignOptions& o = matcher.o;
+    const PlateAtHdriScale& plate = matcher.plate;
+    CoarseSearch s;
     const double coarse_fov = std::min(150.0, o.hfov_deg + o.coarse_margin_deg);
     const int coarse_w = std::max(64, int(std::lround(coarse_fov / hdri_px_deg * o.coarse_oversample)));
-    const int coarse_h = std::max(48, int(std::lround(coarse_w * double(small_h) / small_w)));
+    const int coarse_h = std::max(48, int(std::lround(coarse_w * double(plate.small_h) / plate.small_w)));
     for (double pitch : o.coarse_pitches_deg)
         for (double yaw = 0; yaw < 360 - 1e-9; yaw += o.coarse_yaw_step_deg) {
             ViewCamera view{CameraOrientation::from_yaw_pitch_roll(yaw, pitch, 0), coarse_fov, coarse_w, coarse_h};
-            int matches = 0;
-            RotationFit fit = fit_view(coarse_plate, view, 0, matches);
-            if (fit.inliers.size() > best.inliers.size()) {
-                if (!best.inliers.empty() && rotation_angle_deg(best.rotation, fit.rotation) > 3) {
-                    second_inliers = int(best.inliers.size());
-                    second_rotation = best.rotation;
+            RotationFit fit = matcher.fit(coarse_plate, view, 0);
+            if (fit.inliers.size() > s.best.inliers.size()) {
+                if (!s.best.inliers.empty() && rotation_angle_deg(s.best.rotation, fit.rotation) > 3) {
+                    s.second_inliers = int(s.best.inliers.size());
+                    s.second_rotation = s.best.rotation;
                 }
-                best = std::move(fit);
-                best_matches = matches;
-            } else if (int(fit.inliers.size()) > second_inliers && !fit.inliers.empty() &&
-                       rotation_angle_deg(best.rotation, fit.rotation) > 3) {
-                second_inliers = int(fit.inliers.size());
-                second_rotation = fit.rotation;
+                s.best = std::move(fit);
+            } else if (int(fit.inliers.size()) > s.second_inliers && !fit.inliers.empty() &&
+                       rotation_angle_deg(s.best.rotation, fit.rotation) > 3) {
+                s.second_inliers = int(fit.inliers.size());
+                s.second_rotation = fit.rotation;
             }
         }
-    if (int(best.inliers.size()) < o.min_inliers)
+    return s;
+}
+
+// NotFound when the coarse search found too few inliers or two orientations almost equally.
+Result<void> check_coarse_search(const CoarseSearch& s, const HdrImage& hdri, const AlignOptions& o) {
+    if (int(s.best.inliers.size()) < o.min_inliers)
         return unexpected(ErrorCode::NotFound,
-                          "backplate alignment: only " + std::to_string(best.inliers.size()) +
+                          "backplate alignment: only " + std::to_string(s.best.inliers.size()) +
                               " feature matches agree on one rotation (at least " + std::to_string(o.min_inliers) +
                               " needed): the backplate and the HDRI share too little visible structure (a featureless "
                               "sky, fog, or an HDRI too coarse for the view, " +
                               std::to_string(hdri.width) + "x" + std::to_string(hdri.height) +
                               "); give the orientation by hand");
-    if (second_inliers > 0 && double(second_inliers) > 0.8 * double(best.inliers.size()))
+    if (s.second_inliers > 0 && double(s.second_inliers) > 0.8 * double(s.best.inliers.size()))
         return unexpected(ErrorCode::NotFound,
                           "backplate alignment: ambiguous — two orientations " +
-                              std::to_string(int(rotation_angle_deg(best.rotation, second_rotation))) +
-                              "° apart are supported by " + std::to_string(best.inliers.size()) + " and " +
-                              std::to_string(second_inliers) +
+                              std::to_string(int(rotation_angle_deg(s.best.rotation, s.second_rotation))) +
+                              "° apart are supported by " + std::to_string(s.best.inliers.size()) + " and " +
+                              std::to_string(s.second_inliers) +
                               " matches (repetitive structure?); give the orientation by hand");
-    (void)best_matches;
+    return {};
+}
 
-    // Refinement through the backplate's own camera: matched features now nearly coincide, so
-    // matches that moved more than a few pixels are wrong and are dropped before the fit.
-    AlignResult result;
-    Rotation current = best.rotation;
-    RotationFit fit = best;
-    int matches = best_matches;
+// Refinement through the backplate's own camera from the coarse rotation `start`: matched
+// features now nearly coincide, so matches that moved more than a few pixels are wrong and
+// are dropped before the fit. Up to 6 rounds, until the rotation moves less than 0.01°.
+void refine(AlignResult& result, const ViewMatcher& matcher, const RotationFit& start) {
+    const AlignOptions& o = matcher.o;
+    Rotation current = start.rotation;
+    RotationFit fit = start;
+    int matches = 0;
     for (int it = 0; it < 6; ++it) {
-        ViewCamera view{orientation_of(current), o.hfov_deg, small_w, small_h};
-        RotationFit next = fit_view(plate_features, view, std::max(4.0, 3 * o.oversample), matches);
+        ViewCamera view{orientation_of(current), o.hfov_deg, matcher.plate.small_w, matcher.plate.small_h};
+        RotationFit next = matcher.fit(matcher.plate.features, view, std::max(4.0, 3 * o.oversample), &matches);
         ++result.refinements;
         if (int(next.inliers.size()) < o.min_inliers) break;
         const double moved = rotation_angle_deg(current, next.rotation);
@@ -397,6 +424,31 @@ Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backpl
     result.matches = matches;
     result.inliers = int(fit.inliers.size());
     result.rms_residual_deg = fit.rms_deg;
+}
+
+}  // namespace
+
+Result<AlignResult> align_backplate(const HdrImage& hdri, const HdrImage& backplate, const AlignOptions& o) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (hdri.width < 8 || hdri.height < 4 || backplate.width < 8 || backplate.height < 8)
+        return unexpected(ErrorCode::InvalidArgument, "align_backplate: empty or tiny image");
+    if (!(o.hfov_deg > 0 && o.hfov_deg <= 179))
+        return unexpected(ErrorCode::InvalidArgument, "align_backplate: the backplate's field of view must be in (0, 179] degrees");
+
+    const double hdri_px_deg = 360.0 / hdri.width;
+    const PlateAtHdriScale plate = plate_at_hdri_scale(backplate, hdri_px_deg, o);
+    if (int(plate.features.points.size()) < o.min_inliers)
+        return unexpected(ErrorCode::NotFound,
+                          "backplate alignment: only " + std::to_string(plate.features.points.size()) +
+                              " features in the backplate at the HDRI's resolution (" + std::to_string(plate.small_w) +
+                              "x" + std::to_string(plate.small_h) + " px for a " + std::to_string(int(o.hfov_deg)) +
+                              "° view): it is nearly featureless (sky, fog) or the HDRI is too coarse; give the "
+                              "orientation by hand");
+    const ViewMatcher matcher{hdri, plate, 2.5 * hdri_px_deg, o};
+    const CoarseSearch coarse = coarse_search(matcher, coarse_plate_features(plate, o), hdri_px_deg);
+    BRDFKIT_TRY(check_coarse_search(coarse, hdri, o));
+    AlignResult result;
+    refine(result, matcher, coarse.best);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     kLog.info("backplate aligned: " + result.to_string());
     return result;
