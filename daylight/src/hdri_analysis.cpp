@@ -54,46 +54,47 @@ Result<ResolutionCheck> check_resolution(int panorama_width, const ViewSpec& v) 
     return r;
 }
 
-Result<HdriAnalysis> analyze_hdri(const HdrImage& image, const HdriAnalysisOptions& o, ExtractionResult* extraction_out) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!(o.nits_scale > 0 && std::isfinite(o.nits_scale)))
-        return unexpected(ErrorCode::InvalidArgument, str("HDRI analysis: nits scale ", o.nits_scale, " must be > 0"));
-    if (o.day_of_year < 1 || o.day_of_year > 366)
-        return unexpected(ErrorCode::InvalidArgument, str("HDRI analysis: day of year ", o.day_of_year, " is outside 1–366"));
-    BRDFKIT_TRY(image.validate());
-    HdriAnalysis a;
+namespace {
+
+// The image, the luminance rule, the luminance statistics in cd/m² and the dynamic range.
+void set_luminance(HdriAnalysis& a, const HdrImage& image, double nits_scale) {
     a.width = image.width;
     a.height = image.height;
-    a.nits_scale = o.nits_scale;
-    a.nits_rule = o.nits_scale == kRadianceEfficacyLmPerW
+    a.nits_scale = nits_scale;
+    a.nits_rule = nits_scale == kRadianceEfficacyLmPerW
                       ? "L = 179 lm/W × Y (pixels read as radiance in W/(sr·m²), Radiance's efficacy)"
-                      : str("L = ", o.nits_scale, " × Y (given scale)");
+                      : str("L = ", nits_scale, " × Y (given scale)");
     const LuminanceStats st = luminance_stats(image);
-    a.min_cd_m2 = st.min * o.nits_scale;
-    a.max_cd_m2 = st.max * o.nits_scale;
-    a.median_cd_m2 = st.median * o.nits_scale;
+    a.min_cd_m2 = st.min * nits_scale;
+    a.max_cd_m2 = st.max * nits_scale;
+    a.median_cd_m2 = st.median * nits_scale;
     a.nonfinite = st.nonfinite;
     a.negative = st.negative;
     a.dynamic_range = std::max(a.max_cd_m2, 1.0) / std::max(a.min_cd_m2, 1.0);
+}
 
-    auto x = extract_bright_sources(image, o.extraction);
-    if (!x) return x.error();
-    a.segments = x->segments;
-    a.sources = x->sources;
-    a.sources_below_floor = x->candidates_below_floor;
-    a.has_sun = !x->sources.empty() && x->sources[0].elevation_deg > 0;
+// The extracted sources; the strongest is the sun when it is above the horizon. E_sun : E_sky.
+void set_sources(HdriAnalysis& a, const ExtractionResult& x, double nits_scale) {
+    a.segments = x.segments;
+    a.sources = x.sources;
+    a.sources_below_floor = x.candidates_below_floor;
+    a.has_sun = !x.sources.empty() && x.sources[0].elevation_deg > 0;
     if (a.has_sun) {
-        const BrightSource& sun = x->sources[0];
+        const BrightSource& sun = x.sources[0];
         a.sun_elevation_deg = sun.elevation_deg;
         a.sun_azimuth_deg = sun.azimuth_deg;
         a.sun_u_deg = sun.u_deg;
-        a.e_sun_lux = sun.horizontal_y * o.nits_scale;
+        a.e_sun_lux = sun.horizontal_y * nits_scale;
     }
-    a.e_sky_lux = sky_horizontal_y(*x, a.has_sun ? 0 : -1) * o.nits_scale;
+    a.e_sky_lux = sky_horizontal_y(x, a.has_sun ? 0 : -1) * nits_scale;
     a.found_ratio = a.e_sky_lux > 0 ? a.e_sun_lux / a.e_sky_lux : 0.0;
+}
 
+// The sky class (when asked for), the daylight model it gives the sun, the dynamic range the
+// class needs, and whether the sun falls short of the model.
+void set_sky(HdriAnalysis& a, const ExtractionResult& x, const HdriAnalysisOptions& o) {
     if (o.classify) {
-        auto c = classify_for_correction(*x, o.nits_scale);
+        auto c = classify_for_correction(x, o.nits_scale);
         if (c)
             a.sky = *c;
         else
@@ -110,13 +111,10 @@ Result<HdriAnalysis> analyze_hdri(const HdrImage& image, const HdriAnalysisOptio
         a.required_dynamic_range = 1e6;  // unknown class with a sun: hold it to the clear-sky need
     }
     a.sun_underestimated = a.has_sun && a.model.correct && a.found_ratio < 0.5 * a.model.ratio;
-    if (o.view) {
-        auto r = check_resolution(image.width, *o.view);
-        if (!r) return r.error();
-        a.resolution = *r;
-    }
+}
 
-    // Verdict: blocking reasons, reasons a sun correction fixes, and the background check.
+// Verdict: blocking reasons, reasons a sun correction fixes, and the background check.
+void set_verdict(HdriAnalysis& a) {
     std::vector<std::string> block, fixable, notes;
     const std::string cls = a.sky ? str(to_string(a.sky->sky_class), " (CIE type ", a.sky->best_type, ")") : "unknown";
     if (!a.has_sun) {
@@ -165,6 +163,29 @@ Result<HdriAnalysis> analyze_hdri(const HdrImage& image, const HdriAnalysisOptio
         a.reasons.push_back(r);
         a.verdict += "; " + r;
     }
+}
+
+}  // namespace
+
+Result<HdriAnalysis> analyze_hdri(const HdrImage& image, const HdriAnalysisOptions& o, ExtractionResult* extraction_out) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!(o.nits_scale > 0 && std::isfinite(o.nits_scale)))
+        return unexpected(ErrorCode::InvalidArgument, str("HDRI analysis: nits scale ", o.nits_scale, " must be > 0"));
+    if (o.day_of_year < 1 || o.day_of_year > 366)
+        return unexpected(ErrorCode::InvalidArgument, str("HDRI analysis: day of year ", o.day_of_year, " is outside 1–366"));
+    BRDFKIT_TRY(image.validate());
+    HdriAnalysis a;
+    set_luminance(a, image, o.nits_scale);
+    auto x = extract_bright_sources(image, o.extraction);
+    if (!x) return x.error();
+    set_sources(a, *x, o.nits_scale);
+    set_sky(a, *x, o);
+    if (o.view) {
+        auto r = check_resolution(image.width, *o.view);
+        if (!r) return r.error();
+        a.resolution = *r;
+    }
+    set_verdict(a);
     if (extraction_out) *extraction_out = std::move(*x);
     a.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     kLog.debug("HDRI analysis: " + a.verdict);
@@ -277,9 +298,19 @@ std::string HdriAnalysis::to_json() const {
     return j.dump(2);
 }
 
-Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a, const std::filesystem::path& file,
-                                    int max_width) {
-    BRDFKIT_TRY(image.validate());
+namespace {
+
+// The overlay's background: the map box-filtered by k × k (non-finite and negative pixels as
+// 0) to at most max_width columns, and the exposure that puts the median luminance of its
+// upper half at 0.18.
+struct OverlayThumbnail {
+    HdrImage image;
+    int k = 1;
+    double exposure_ev = 0;
+};
+
+OverlayThumbnail overlay_thumbnail(const HdrImage& image, int max_width) {
+    OverlayThumbnail t;
     const int k = max_width > 0 ? std::max(1, (image.width + max_width - 1) / max_width) : 1;
     const int w = std::max(1, image.width / k), h = std::max(1, image.height / k);
     HdrImage small(w, h);
@@ -300,9 +331,61 @@ Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a
             if (y < h / 2) upper.push_back(0.2126 * acc[0] / n + 0.7152 * acc[1] / n + 0.0722 * acc[2] / n);
         }
     const double median = upper.empty() ? 1 : upper_median(std::move(upper));
+    t.image = std::move(small);
+    t.k = k;
+    t.exposure_ev = median > 0 ? std::log2(0.18 / median) : 0;
+    return t;
+}
+
+// Draws on the thumbnail `mat` (BGR, 1/k of a map `image_width` wide): the source regions in
+// red, the segment grid with each segment's mean in cd/m², and a circle (3× the angular
+// radius) with a label for each source, the sun's in yellow.
+void draw_analysis(cv::Mat& mat, const HdriAnalysis& a, int image_width, int k) {
+    const int w = mat.cols, h = mat.rows;
+    for (const BrightSource& b : a.sources)
+        for (const int64_t p : b.pixels) {
+            const int x = int(p % image_width) / k, y = int(p / image_width) / k;
+            if (x < w && y < h) mat.at<cv::Vec3b>(y, x) = cv::Vec3b(0, 0, 255);
+        }
+    const cv::Scalar white(255, 255, 255), yellow(0, 255, 255), red(0, 0, 255);
+    const int thick = std::max(1, w / 1024);
+    for (int i = 1; i < kSegmentsAzimuth; ++i) {
+        const int x = int(std::lround(double(w) * i / kSegmentsAzimuth));
+        cv::line(mat, {x, 0}, {x, h / 2}, white, thick);
+    }
+    cv::line(mat, {0, h / 4}, {w - 1, h / 4}, white, thick);
+    cv::line(mat, {0, h / 2}, {w - 1, h / 2}, white, thick);
+    const double font = std::max(0.3, w / 2800.0);
+    for (const SegmentStats& g : a.segments) {
+        const int x = int(w * g.u0_deg / 360.0) + 4 * thick;
+        const int y = int(h * (90.0 - g.elevation1_deg) / 180.0) + int(14 * font / 0.4);
+        // Dark outline first, so the label reads on bright cloud as on dark ground.
+        cv::putText(mat, fmt(g.mean * a.nits_scale), {x, y}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 0), 3,
+                    cv::LINE_AA);
+        cv::putText(mat, fmt(g.mean * a.nits_scale), {x, y}, cv::FONT_HERSHEY_SIMPLEX, font, white, 1, cv::LINE_AA);
+    }
+    for (size_t i = 0; i < a.sources.size(); ++i) {
+        const BrightSource& b = a.sources[i];
+        auto [u, v] = equirect_uv(b.direction);
+        const cv::Point c(int(u * w), int(v * h));
+        const int r = std::max(8 * thick, int(std::lround(b.angular_radius_rad / kRadPerDeg * w / 360.0 * 3)));
+        const bool sun = i == 0 && a.has_sun;
+        cv::circle(mat, c, r, sun ? yellow : red, thick + 1, cv::LINE_AA);
+        cv::putText(mat, sun ? "sun" : "#" + std::to_string(i), {c.x + r + 2, c.y - r}, cv::FONT_HERSHEY_SIMPLEX, font,
+                    sun ? yellow : red, 1, cv::LINE_AA);
+    }
+}
+
+}  // namespace
+
+Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a, const std::filesystem::path& file,
+                                    int max_width) {
+    BRDFKIT_TRY(image.validate());
+    const OverlayThumbnail thumb = overlay_thumbnail(image, max_width);
+    const int w = thumb.image.width, h = thumb.image.height;
     ToneMapOptions tm;
-    tm.exposure_ev = median > 0 ? std::log2(0.18 / median) : 0;
-    const std::vector<uint8_t> rgb = tone_map_srgb8(small, tm);
+    tm.exposure_ev = thumb.exposure_ev;
+    const std::vector<uint8_t> rgb = tone_map_srgb8(thumb.image, tm);
     try {
         cv::Mat mat(h, w, CV_8UC3);
         for (int y = 0; y < h; ++y)
@@ -310,39 +393,7 @@ Result<void> write_analysis_overlay(const HdrImage& image, const HdriAnalysis& a
                 const uint8_t* p = &rgb[(size_t(y) * size_t(w) + size_t(x)) * 3];
                 mat.at<cv::Vec3b>(y, x) = cv::Vec3b(p[2], p[1], p[0]);
             }
-        // Source regions in red.
-        for (const BrightSource& b : a.sources)
-            for (const int64_t p : b.pixels) {
-                const int x = int(p % image.width) / k, y = int(p / image.width) / k;
-                if (x < w && y < h) mat.at<cv::Vec3b>(y, x) = cv::Vec3b(0, 0, 255);
-            }
-        const cv::Scalar white(255, 255, 255), yellow(0, 255, 255), red(0, 0, 255);
-        const int thick = std::max(1, w / 1024);
-        for (int i = 1; i < kSegmentsAzimuth; ++i) {
-            const int x = int(std::lround(double(w) * i / kSegmentsAzimuth));
-            cv::line(mat, {x, 0}, {x, h / 2}, white, thick);
-        }
-        cv::line(mat, {0, h / 4}, {w - 1, h / 4}, white, thick);
-        cv::line(mat, {0, h / 2}, {w - 1, h / 2}, white, thick);
-        const double font = std::max(0.3, w / 2800.0);
-        for (const SegmentStats& g : a.segments) {
-            const int x = int(w * g.u0_deg / 360.0) + 4 * thick;
-            const int y = int(h * (90.0 - g.elevation1_deg) / 180.0) + int(14 * font / 0.4);
-            // Dark outline first, so the label reads on bright cloud as on dark ground.
-            cv::putText(mat, fmt(g.mean * a.nits_scale), {x, y}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 0), 3,
-                        cv::LINE_AA);
-            cv::putText(mat, fmt(g.mean * a.nits_scale), {x, y}, cv::FONT_HERSHEY_SIMPLEX, font, white, 1, cv::LINE_AA);
-        }
-        for (size_t i = 0; i < a.sources.size(); ++i) {
-            const BrightSource& b = a.sources[i];
-            auto [u, v] = equirect_uv(b.direction);
-            const cv::Point c(int(u * w), int(v * h));
-            const int r = std::max(8 * thick, int(std::lround(b.angular_radius_rad / kRadPerDeg * w / 360.0 * 3)));
-            const bool sun = i == 0 && a.has_sun;
-            cv::circle(mat, c, r, sun ? yellow : red, thick + 1, cv::LINE_AA);
-            cv::putText(mat, sun ? "sun" : "#" + std::to_string(i), {c.x + r + 2, c.y - r}, cv::FONT_HERSHEY_SIMPLEX, font,
-                        sun ? yellow : red, 1, cv::LINE_AA);
-        }
+        draw_analysis(mat, a, image.width, thumb.k);
         std::vector<uint8_t> drawn(rgb.size());
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
