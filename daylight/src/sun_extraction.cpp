@@ -2,7 +2,6 @@
 #include <brdfkit/daylight/sun_extraction.h>
 
 #include <brdfkit/core/angles.h>
-#include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
 
@@ -195,12 +194,6 @@ std::string BrightSource::to_string() const {
 std::string ExtractionResult::to_string() const {
     return str("extraction{", sources.size(), " sources, ", candidates_below_floor, " below the energy floor, map Σ Y dω ",
                map_power_y, "}");
-}
-
-std::vector<SegmentStats> segment_stats(const HdrImage& image, const ExtractionOptions& options) {
-    BRDFKIT_CHECK(image.validate().has_value());
-    const Geometry g(image.width, image.height);
-    return compute_segments(image, luminance_of(image), g, options);
 }
 
 double map_irradiance_y(const HdrImage& image, const Vec3d& normal) {

@@ -120,10 +120,6 @@ struct ExtractionResult {
     std::string to_string() const;
 };
 
-// The 16 segment statistics of `image` with the thresholds of `options`. Non-finite and
-// negative pixels count as 0. The image must be valid (HdrImage::validate()).
-std::vector<SegmentStats> segment_stats(const HdrImage& image, const ExtractionOptions& options = {});
-
 // Finds the sources, clips them and returns the lights. Alpha, if any, is kept unchanged.
 // Errors: InvalidArgument for invalid options, an invalid image, or a non-finite or negative
 // pixel (naming the first: a map that holds them has no defined energy).
