@@ -1,6 +1,7 @@
 // environment.cpp — the environment map and directional lights of environment.h.
 #include <brdfkit/render/environment.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/frame.h>
 #include <brdfkit/core/log.h>
@@ -10,7 +11,6 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
-#include <numbers>
 
 #ifdef __linux__
 #include <sys/mman.h>
@@ -33,10 +33,6 @@ void* allocate_large_table(size_t bytes) {
 }
 
 void free_large_table(void* p) noexcept { std::free(p); }
-
-namespace {
-constexpr double kPi = std::numbers::pi;
-}  // namespace
 
 Rgb Environment::horizontal_irradiance() const {
     if (kind_ == Kind::None) return {};

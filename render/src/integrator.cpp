@@ -2,6 +2,7 @@
 #include <brdfkit/render/integrator.h>
 
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/frame.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/render/rng.h>
@@ -31,7 +32,7 @@ Vec3d v3(const Rgb& c) { return {c.r, c.g, c.b}; }
 Vec3d mul(const Vec3d& a, const Vec3d& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 double max3(const Vec3d& a) { return std::max({a.x, a.y, a.z}); }
 bool finite3(const Vec3d& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
-double lum(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+double lum(const Vec3d& c) { return rec709_luminance(c.x, c.y, c.z); }
 
 double power_heuristic(double pa, double pb) {
     if (std::isinf(pa)) return 1;

@@ -1,6 +1,8 @@
 // material.cpp — analytic and tabulated materials with importance sampling (material.h).
 #include <brdfkit/render/material.h>
 
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/render/table_sampler.h>
@@ -8,13 +10,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 
 namespace brdfkit {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 Vec3d sample_cosine(double u1, double u2) {
     const double r = std::sqrt(u1), phi = 2 * kPi * u2;
@@ -27,7 +27,7 @@ double ggx_g1(double cos_theta, double alpha) {
     return 2 * cos_theta / (cos_theta + std::sqrt(a2 + (1 - a2) * cos_theta * cos_theta));
 }
 
-double luminance(const Rgb& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+double luminance(const Rgb& c) { return rec709_luminance(c.r, c.g, c.b); }
 
 // A mixture of up to three lobes: cosine (alpha 0) or GGX VNDF with the given alpha.
 struct Lobe {

@@ -1,6 +1,7 @@
 // mesh.cpp — built-in shapes with exact normals, OBJ loading (tinyobjloader) and transforms.
 #include <brdfkit/render/mesh.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -11,14 +12,12 @@
 #include <cmath>
 #include <functional>
 #include <map>
-#include <numbers>
 #include <unordered_map>
 
 namespace brdfkit {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 const Logger kLog("render");
 
 Vec3f to_f(const Vec3d& v) { return Vec3f(v); }

@@ -2,6 +2,7 @@
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/render/render_scene.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
@@ -126,8 +127,6 @@ Result<std::vector<DirectionalLight>> extract_environment_lights(HdrImage& image
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
 // The scene's backplate: read, oriented (given or aligned against the HDRI as read; the
 // environment's rotation about z turns the result into the world frame), and scaled.
 Result<BackplateLayer> make_backplate_layer(const SceneDescription& d, const HdrImage* hdri) {
@@ -224,7 +223,7 @@ Result<RenderScene> build_render_scene(const SceneDescription& d, const Progress
         // view, the requested width and the plate's aspect.
         const int w = d.camera.width;
         const int h = std::max(1, int(std::lround(w * double(plate->image.height) / plate->image.width)));
-        const double vfov = 2 * std::atan(std::tan(0.5 * plate->camera.hfov_deg * kDegToRad) * h / w);
+        const double vfov = 2 * std::atan(std::tan(0.5 * plate->camera.hfov_deg * kRadPerDeg) * h / w);
         const CameraOrientation& o = plate->camera.orientation;
         scene->set_camera(PinholeCamera(d.camera.position, d.camera.position + o.forward, o.up, vfov, w, h));
         scene->set_backplate(std::move(*plate));

@@ -1,16 +1,16 @@
 // table_sampler.cpp — per-σ-slice cell distributions of a BRDF table (table_sampler.h).
 #include <brdfkit/render/table_sampler.h>
 
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/coords.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace brdfkit {
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 double one_minus_cos(double a) {
     const double s = std::sin(a / 2);
     return 2 * s * s;
@@ -50,7 +50,7 @@ Result<TableSampler> TableSampler::create(const BrdfTable& table) {
                         const double cos_o = cos_theta_o(c);
                         if (cos_o <= 0) continue;
                         table.eval(c, f);
-                        double y = rgb ? 0.2126 * f[0] + 0.7152 * f[1] + 0.0722 * f[2] : 0.0;
+                        double y = rgb ? rec709_luminance(f[0], f[1], f[2]) : 0.0;
                         if (!rgb) {
                             for (float v : f) y += v;
                             y /= nb;

@@ -688,7 +688,7 @@ TEST(PathSampler, ADiscontinuousIntegrandIsNoNoisierThanWithIndependentSamples) 
     // all samples of a pixel share the offset within their strata and this ratio was ~6.
     auto f = [](double u1, double u2) {
         const uint64_t bucket = uint64_t(u1 * 8192);
-        const double v = double(mix64(bucket) >> 11) * 0x1.0p-53;
+        const double v = double(splitmix64(bucket) >> 11) * 0x1.0p-53;
         return v < 0.2 ? 10 * u2 : v;
     };
     const int pixels = 4000, spp = 64;

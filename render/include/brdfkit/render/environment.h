@@ -113,7 +113,7 @@ class Environment {
     static_assert(sizeof(Texel) == 16);
     // Rec.709 luminance of a texel, in double exactly as from_image() weighted it.
     static double texel_luminance(const Texel& t) {
-        return 0.2126 * double(t.r) + 0.7152 * double(t.g) + 0.0722 * double(t.b);
+        return rec709_luminance(double(t.r), double(t.g), double(t.b));
     }
     // Solid-angle density of mode `mode` (0 Plain, 1 Compensated) at a direction in texel `t`:
     // exactly 0 for the pixels that mode's alias table does not hold, positive for the others.

@@ -5,24 +5,18 @@
 // and PathSampler, which gives a path's first dimensions from an Owen-scrambled Sobol'
 // sequence (stratified across the samples of a pixel) with the same determinism.
 #pragma once
+#include <brdfkit/core/hash.h>
+
 #include <cstdint>
 
 namespace brdfkit {
-
-// SplitMix64 finaliser (Steele et al. 2014): a bijective 64-bit mix.
-constexpr uint64_t mix64(uint64_t z) {
-    z += 0x9e3779b97f4a7c15ull;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
 
 class Pcg32 {
   public:
     // Stream for (seed, pixel, sample): distinct inputs give statistically independent streams.
     static Pcg32 for_sample(uint64_t seed, uint64_t pixel, uint64_t sample) {
-        const uint64_t a = mix64(seed ^ mix64(pixel ^ mix64(sample + 0x632be59bd9b4e019ull)));
-        return Pcg32(a, mix64(a ^ 0xda3e39cb94b95bdbull));
+        const uint64_t a = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample + 0x632be59bd9b4e019ull)));
+        return Pcg32(a, splitmix64(a ^ 0xda3e39cb94b95bdbull));
     }
     Pcg32(uint64_t init_state, uint64_t init_seq) {
         inc_ = (init_seq << 1u) | 1u;
@@ -129,7 +123,7 @@ class PathSampler {
     // comparisons and for tests of the plain Monte Carlo convergence rate).
     PathSampler(uint64_t seed, uint64_t pixel, uint64_t sample, bool stratified = true)
         : rng_(Pcg32::for_sample(seed, pixel, sample)),
-          pixel_seed_(mix64(seed ^ mix64(pixel ^ 0x4f1bbcdcbfa53e0bull))),
+          pixel_seed_(splitmix64(seed ^ splitmix64(pixel ^ 0x4f1bbcdcbfa53e0bull))),
           index_(uint32_t(sample)),
           reversed_index_(reverse_bits32(index_)),
           slot_(stratified ? 0 : kSobolSlots) {}
@@ -151,7 +145,7 @@ class PathSampler {
             u2 = rng_.uniform();
             return;
         }
-        const uint64_t h = slot_hash(), h2 = mix64(h);
+        const uint64_t h = slot_hash(), h2 = splitmix64(h);
         const uint32_t index = reverse_bits32(laine_karras_permutation(reversed_index_, uint32_t(h)));
         u1 = complete(reverse_bits32(laine_karras_permutation(index, uint32_t(h >> 32))));
         u2 = complete(nested_uniform_scramble(sobol_dimension1_fast(index), uint32_t(h2)));
@@ -165,7 +159,7 @@ class PathSampler {
     uint32_t index_, reversed_index_;
     int slot_ = 0;
 
-    uint64_t slot_hash() { return mix64(pixel_seed_ + 0x9e3779b97f4a7c15ull * uint64_t(++slot_)); }
+    uint64_t slot_hash() { return splitmix64(pixel_seed_ + kGoldenGamma * uint64_t(++slot_)); }
     // 32 stratified high bits and 21 random low bits: a 53-bit uniform in [0, 1).
     double complete(uint32_t high) { return double((uint64_t(high) << 21) | (rng_.next_u32() >> 11)) * 0x1.0p-53; }
 };
