@@ -20,6 +20,7 @@
 #include <brdfkit/render/rng.h>
 #include <brdfkit/render/table_sampler.h>
 
+#include "../../render/src/fast_atan2.h"  // internal: the environment lookup's atan2
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -33,6 +34,9 @@
 
 namespace brdfkit {
 namespace {
+
+using internal::fast_atan2;
+using internal::kFastAtan2MaxError;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kSignificance = 1e-3;
