@@ -28,6 +28,7 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include "../render/src/ray_recording.h"  // internal: the tracer's rays, for the bare-Embree run
 #include "rmse_study.h"
 
 #include <algorithm>
@@ -46,6 +47,9 @@
 
 namespace brdfkit {
 namespace {
+
+using internal::record_rays;
+using internal::RecordedRay;
 
 // Triangles of each benchmark scene (reported, not measured).
 size_t g_triangles[2] = {0, 0};

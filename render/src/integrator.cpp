@@ -7,6 +7,8 @@
 #include <brdfkit/core/log.h>
 #include <brdfkit/render/rng.h>
 
+#include "ray_recording.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -44,7 +46,7 @@ struct Tracer {
     const RenderScene& scene;
     const RenderOptions& opt;
     EnvSampling env_mode;
-    std::vector<RecordedRay>* record = nullptr;
+    std::vector<internal::RecordedRay>* record = nullptr;
     Vec3d catcher_irradiance{0, 0, 0};  // unoccluded irradiance on the catcher (catcher_irradiance())
     int64_t rays = 0;
 
@@ -476,6 +478,8 @@ Result<RenderResult> render(const RenderScene& scene, const RenderOptions& optio
     return result;
 }
 
+namespace internal {
+
 std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptions& options, int64_t max_samples) {
     std::vector<RecordedRay> out;
     Tracer tracer{scene, options, env_mode_for(options), &out};
@@ -488,5 +492,7 @@ std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptio
     }
     return out;
 }
+
+}  // namespace internal
 
 }  // namespace brdfkit

@@ -93,14 +93,4 @@ Film make_film(const RenderScene& scene, const RenderOptions& options, TileShare
 // film.spp >= 1 (BRDFKIT_CHECK), and its statistics (stats.seconds = film.seconds).
 RenderResult resolve_film(const Film& film);
 
-// One ray query of a path, recorded for the benchmark of bare Embree against the tracer.
-struct RecordedRay {
-    Vec3f origin, direction;
-    float t_near = 0, t_far = 0;
-    bool shadow = false;  // occluded() rather than intersect()
-};
-// Traces the first `max_samples` camera samples (pixel order, sample 0 of each pixel, then 1,
-// ...) single-threaded and returns every ray query they made, in order.
-std::vector<RecordedRay> record_rays(const RenderScene& scene, const RenderOptions& options, int64_t max_samples);
-
 }  // namespace brdfkit
