@@ -131,11 +131,154 @@ struct Tracer {
         return shadow_factor(o + d * t, rng);
     }
 
-    // `catcher_factor` (camera rays): set to the sample's shadow factor when the camera ray sees
-    // the catcher; left alone otherwise.
-    Vec3d trace(Vec3d o, Vec3d d, PathSampler& rng, Vec3d* catcher_factor = nullptr) {
+    // A path's state between vertices: the ray to cast next, what it has gathered and what it
+    // carries.
+    struct PathState {
+        Vec3d o, d;
         Vec3d L{0, 0, 0}, beta{1, 1, 1};
-        double brdf_pdf = -1;  // the camera ray
+        double brdf_pdf = -1;  // the pdf of the BRDF sample that chose d; -1: the camera ray
+    };
+
+    // Where a path left a surface: the shading frame (the interpolated normal's, or the
+    // geometric one's where the viewer is below the former's horizon), the geometric normal
+    // facing the viewer, the direction to the viewer in the frame, the material, and the
+    // origin of the rays that leave.
+    struct Shading {
+        Framed frame;
+        Vec3d ng, wo_l, origin;
+        const Material* mat = nullptr;
+    };
+
+    struct TriangleIndices {
+        uint32_t i0, i1, i2;
+    };
+    static TriangleIndices triangle_of(const TriangleMesh& mesh, uint32_t primitive) {
+        const size_t t = size_t(primitive) * 3;
+        return {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+    }
+
+    // A ray that crosses the shadow catcher before its hit ends there: at the camera it shows
+    // the background × the shadow factor (reported in `catcher_factor`), later the light it
+    // would have seen escaping × the factor. False when the ray misses the catcher.
+    bool ends_on_catcher(PathState& path, const RayHit& hit, int vertex, PathSampler& rng, Vec3d* catcher_factor) {
+        const auto& catcher = scene.shadow_catcher();
+        double tc = 0;
+        if (!catcher || !catcher->intersect(path.o, path.d, hit.hit ? double(hit.t) : double(kInf), tc)) return false;
+        const Vec3d S = shadow_factor(path.o + path.d * tc, rng);
+        if (vertex == 1) {
+            if (catcher_factor) *catcher_factor = S;
+            path.L = mul(background(path.d), S);
+        } else {
+            path.L += mul(path.beta, mul(escaped(path.d, path.brdf_pdf), S));
+        }
+        return true;
+    }
+
+    // The shading at `hit` of a ray along `d` (its triangle's indices `tri` already loaded).
+    // False where nothing can be shaded: a degenerate triangle, or a viewer below the surface.
+    bool shade(const TriangleMesh& mesh, const TriangleIndices& tri, const RayHit& hit, const Vec3d& d, Shading& s) const {
+        const uint32_t i0 = tri.i0, i1 = tri.i1, i2 = tri.i2;
+        const double b1 = hit.u, b2 = hit.v, b0 = 1 - b1 - b2;
+        const Vec3d p0(mesh.positions[i0]), p1(mesh.positions[i1]), p2(mesh.positions[i2]);
+        // The hit point from barycentrics lies on the triangle's plane (up to double
+        // rounding), unlike o + t·d, whose error grows with t.
+        const Vec3d p = p0 * b0 + p1 * b1 + p2 * b2;
+        const Vec3d wo = -d;
+        Vec3d ng = cross(p1 - p0, p2 - p0);
+        const double ng_len = length_fast(ng);  // a cross product of float edges: no overflow
+        if (!(ng_len > 0)) return false;  // degenerate triangle: Embree should not report it
+        ng = ng / ng_len;
+        if (dot(ng, wo) < 0) ng = -ng;  // two-sided: face the viewer
+        Vec3d ns = ng;
+        if (!mesh.normals.empty()) {
+            const Vec3d n = Vec3d(mesh.normals[i0]) * b0 + Vec3d(mesh.normals[i1]) * b1 + Vec3d(mesh.normals[i2]) * b2;
+            const double nl = length_fast(n);
+            if (nl > 0) ns = n / nl;
+            if (dot(ns, ng) < 0) ns = -ns;
+        }
+        Framed frame = Framed::from_normal(ns);
+        Vec3d wo_l = frame.to_local(wo);
+        if (wo_l.z <= 1e-7) {
+            // The viewer is below the interpolated normal's horizon (silhouettes of coarse
+            // meshes): shade with the geometric normal instead.
+            frame = Framed::from_normal(ng);
+            wo_l = frame.to_local(wo);
+        }
+        if (wo_l.z <= 0) return false;
+        s.frame = frame;
+        s.ng = ng;
+        s.wo_l = wo_l;
+        s.mat = &scene.material_of(hit.geometry);
+        // Offset along the geometric normal toward the side the new ray leaves on (always
+        // the viewer's side here: reflection only), 32 float ulps of the point's largest
+        // coordinate: Embree's float intersection and the float vertices are accurate to a
+        // few ulps, and the offset stays far below the gap of thin geometry (1e-4 m at 5 m
+        // is ~200 ulps).
+        const double extent = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z), 1e-3});
+        s.origin = p + ng * (kOffsetUlps * double(FLT_EPSILON) * extent);
+        return true;
+    }
+
+    // One light sample's contribution at the surface `s`, for the path's throughput.
+    void add_light_sample(const Shading& s, const LightSample& ls, PathSampler& rng, PathState& path) {
+        if (dot(ls.direction, s.ng) <= 0) return;
+        const Vec3d wi_l = s.frame.to_local(ls.direction);
+        if (wi_l.z <= 0) return;
+        const Vec3d f = v3(s.mat->eval(wi_l, s.wo_l));
+        if (max3(f) <= 0) return;
+        if (occluded(s.origin, ls.direction)) return;
+        // Through the catcher the same as a BRDF-sampled ray would see it, so the
+        // two strategies MIS combines estimate the same light.
+        const Vec3d through = catcher_transmittance(s.origin, ls.direction, kInf, rng);
+        if (ls.delta) {
+            path.L += mul(path.beta, mul(mul(f, v3(ls.radiance)), through)) * wi_l.z;  // radiance holds E
+            return;
+        }
+        const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, s.mat->pdf(s.wo_l, wi_l)) : 1.0;
+        path.L += mul(path.beta, mul(mul(f, v3(ls.radiance)), through)) * (wi_l.z * w / ls.pdf);
+    }
+
+    // Next-event estimation: the environment's sample (taken before, see trace) and one
+    // sample of each directional light.
+    void add_direct_light(const Shading& s, const std::optional<LightSample>& env_ls, PathSampler& rng, PathState& path) {
+        if (env_ls) add_light_sample(s, *env_ls, rng, path);
+        for (const DirectionalLight& light : scene.lights()) {
+            double ul1, ul2;
+            rng.next_2d(ul1, ul2);
+            add_light_sample(s, light.sample(ul1, ul2), rng, path);
+        }
+    }
+
+    // Continues the path by sampling the BRDF (then Russian roulette from rr_depth on). False
+    // when the path ends: no sample, a direction below the geometric surface (it would pass
+    // through it), or a throughput that is zero, not finite or lost to the roulette.
+    bool continue_path(const Shading& s, int vertex, PathSampler& rng, PathState& path) {
+        BsdfUniforms bu;
+        bu.select = rng.next_1d();
+        rng.next_2d(bu.u1, bu.u2);
+        bu.v1 = rng.uniform();
+        bu.v2 = rng.uniform();
+        const auto bs = s.mat->sample(s.wo_l, bu);
+        if (!bs) return false;
+        const Vec3d wi = s.frame.from_local(bs->wi);
+        if (dot(wi, s.ng) <= 0) return false;
+        path.beta = mul(path.beta, v3(bs->f)) * (bs->wi.z / bs->pdf);
+        if (!finite3(path.beta) || max3(path.beta) <= 0) return false;
+        path.brdf_pdf = bs->pdf;
+        path.o = s.origin;
+        path.d = wi;
+        if (vertex >= opt.rr_depth) {
+            const double q = std::min(0.95, max3(path.beta));
+            if (rng.next_1d() >= q) return false;
+            path.beta = path.beta / q;
+        }
+        return true;
+    }
+
+    // The radiance along the camera ray (o, d). `catcher_factor` (camera rays): set to the
+    // sample's shadow factor when the camera ray sees the catcher; left alone otherwise.
+    Vec3d trace(Vec3d o, Vec3d d, PathSampler& rng, Vec3d* catcher_factor = nullptr) {
+        PathState path{o, d};
         const Environment& env = scene.environment();
         const bool nee = opt.strategy != LightStrategy::BrdfOnly;
         for (int vertex = 1;; ++vertex) {
@@ -148,118 +291,26 @@ struct Tracer {
                 rng.next_2d(ue1, ue2);
                 env.prefetch_sample(ue1, env_mode);
             }
-            const RayHit hit = intersect(o, d);
-            if (const auto& catcher = scene.shadow_catcher()) {
-                double tc = 0;
-                if (catcher->intersect(o, d, hit.hit ? double(hit.t) : double(kInf), tc)) {
-                    const Vec3d S = shadow_factor(o + d * tc, rng);
-                    if (vertex == 1) {
-                        if (catcher_factor) *catcher_factor = S;
-                        L = mul(background(d), S);
-                    } else {
-                        L += mul(beta, mul(escaped(d, brdf_pdf), S));
-                    }
-                    break;
-                }
-            }
+            const RayHit hit = intersect(path.o, path.d);
+            if (ends_on_catcher(path, hit, vertex, rng, catcher_factor)) break;
             if (!hit.hit) {
-                L += mul(beta, vertex == 1 ? background(d) : escaped(d, brdf_pdf));
+                path.L += mul(path.beta, vertex == 1 ? background(path.d) : escaped(path.d, path.brdf_pdf));
                 break;
             }
             if (vertex > opt.max_depth) break;
             const TriangleMesh& mesh = scene.mesh(hit.geometry);
-            const size_t t = size_t(hit.primitive) * 3;
-            const uint32_t i0 = mesh.indices[t], i1 = mesh.indices[t + 1], i2 = mesh.indices[t + 2];
+            const TriangleIndices tri = triangle_of(mesh, hit.primitive);
             // The environment's light sample needs nothing of the hit point (its numbers were
             // drawn before the ray cast), so it is taken here, where it overlaps the cache
             // misses on the triangle's indices and then its vertices (a 1M-triangle mesh is
             // cold) instead of waiting behind them. The same sample as in the NEE step below.
             const std::optional<LightSample> env_ls = nee ? env.sample(ue1, ue2, env_mode) : std::nullopt;
-            const double b1 = hit.u, b2 = hit.v, b0 = 1 - b1 - b2;
-            const Vec3d p0(mesh.positions[i0]), p1(mesh.positions[i1]), p2(mesh.positions[i2]);
-            // The hit point from barycentrics lies on the triangle's plane (up to double
-            // rounding), unlike o + t·d, whose error grows with t.
-            const Vec3d p = p0 * b0 + p1 * b1 + p2 * b2;
-            const Vec3d wo = -d;
-            Vec3d ng = cross(p1 - p0, p2 - p0);
-            const double ng_len = length_fast(ng);  // a cross product of float edges: no overflow
-            if (!(ng_len > 0)) break;  // degenerate triangle: Embree should not report it
-            ng = ng / ng_len;
-            if (dot(ng, wo) < 0) ng = -ng;  // two-sided: face the viewer
-            Vec3d ns = ng;
-            if (!mesh.normals.empty()) {
-                const Vec3d n = Vec3d(mesh.normals[i0]) * b0 + Vec3d(mesh.normals[i1]) * b1 + Vec3d(mesh.normals[i2]) * b2;
-                const double nl = length_fast(n);
-                if (nl > 0) ns = n / nl;
-                if (dot(ns, ng) < 0) ns = -ns;
-            }
-            Framed frame = Framed::from_normal(ns);
-            Vec3d wo_l = frame.to_local(wo);
-            if (wo_l.z <= 1e-7) {
-                // The viewer is below the interpolated normal's horizon (silhouettes of coarse
-                // meshes): shade with the geometric normal instead.
-                frame = Framed::from_normal(ng);
-                wo_l = frame.to_local(wo);
-            }
-            if (wo_l.z <= 0) break;
-            const Material& mat = scene.material_of(hit.geometry);
-            // Offset along the geometric normal toward the side the new ray leaves on (always
-            // the viewer's side here: reflection only), 32 float ulps of the point's largest
-            // coordinate: Embree's float intersection and the float vertices are accurate to a
-            // few ulps, and the offset stays far below the gap of thin geometry (1e-4 m at 5 m
-            // is ~200 ulps).
-            const double extent = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z), 1e-3});
-            const Vec3d origin = p + ng * (kOffsetUlps * double(FLT_EPSILON) * extent);
-
-            // Next-event estimation.
-            if (nee) {
-                auto add_light = [&](const LightSample& ls) {
-                    if (dot(ls.direction, ng) <= 0) return;
-                    const Vec3d wi_l = frame.to_local(ls.direction);
-                    if (wi_l.z <= 0) return;
-                    const Vec3d f = v3(mat.eval(wi_l, wo_l));
-                    if (max3(f) <= 0) return;
-                    if (occluded(origin, ls.direction)) return;
-                    // Through the catcher the same as a BRDF-sampled ray would see it, so the
-                    // two strategies MIS combines estimate the same light.
-                    const Vec3d through = catcher_transmittance(origin, ls.direction, kInf, rng);
-                    if (ls.delta) {
-                        L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * wi_l.z;  // radiance holds E
-                        return;
-                    }
-                    const double w = opt.strategy == LightStrategy::Mis ? power_heuristic(ls.pdf, mat.pdf(wo_l, wi_l)) : 1.0;
-                    L += mul(beta, mul(mul(f, v3(ls.radiance)), through)) * (wi_l.z * w / ls.pdf);
-                };
-                if (env_ls) add_light(*env_ls);
-                for (const DirectionalLight& light : scene.lights()) {
-                    double ul1, ul2;
-                    rng.next_2d(ul1, ul2);
-                    add_light(light.sample(ul1, ul2));
-                }
-            }
-
-            // Continue the path by sampling the BRDF.
-            BsdfUniforms bu;
-            bu.select = rng.next_1d();
-            rng.next_2d(bu.u1, bu.u2);
-            bu.v1 = rng.uniform();
-            bu.v2 = rng.uniform();
-            const auto bs = mat.sample(wo_l, bu);
-            if (!bs) break;
-            const Vec3d wi = frame.from_local(bs->wi);
-            if (dot(wi, ng) <= 0) break;  // below the geometric surface: would pass through it
-            beta = mul(beta, v3(bs->f)) * (bs->wi.z / bs->pdf);
-            if (!finite3(beta) || max3(beta) <= 0) break;
-            brdf_pdf = bs->pdf;
-            o = origin;
-            d = wi;
-            if (vertex >= opt.rr_depth) {
-                const double q = std::min(0.95, max3(beta));
-                if (rng.next_1d() >= q) break;
-                beta = beta / q;
-            }
+            Shading s;
+            if (!shade(mesh, tri, hit, path.d, s)) break;
+            if (nee) add_direct_light(s, env_ls, rng, path);
+            if (!continue_path(s, vertex, rng, path)) break;
         }
-        return finite3(L) ? L : Vec3d{0, 0, 0};
+        return finite3(path.L) ? path.L : Vec3d{0, 0, 0};
     }
 
     // Camera sample `s` of pixel (x, y): the pixel jitter is the sample's first (stratified)
