@@ -370,8 +370,12 @@ Film make_film(const RenderScene& scene, const RenderOptions& options, TileShare
                         options.keep_variance, scene.shadow_catcher().has_value(), share);
 }
 
-Result<void> render_samples(const RenderScene& scene, const RenderOptions& options, int first_sample,
-                            int end_sample, Film& film, const ProgressCallback& progress) {
+namespace {
+
+// Errors of render_samples(): options out of range, a film of another size, tiling or
+// channels, or samples that do not continue it.
+Result<void> check_pass(const RenderScene& scene, const RenderOptions& options, int first_sample, int end_sample,
+                        const Film& film) {
     BRDFKIT_TRY(check_options(options));
     const PinholeCamera& cam = scene.camera();
     const int W = cam.width(), H = cam.height();
@@ -380,12 +384,79 @@ Result<void> render_samples(const RenderScene& scene, const RenderOptions& optio
         film.keeps_variance() != options.keep_variance || film.has_catcher() != catcher)
         return unexpected(ErrorCode::InvalidArgument, str(film.to_string(), " does not fit the ", W, "x", H,
                                                           " camera, tile size ", options.tile_size, " and channels"));
-    // Each pixel's sums continue in sample order (below), which is what makes any pass split
-    // give the same bits; a pass that does not start where the film ends would break that.
+    // Each pixel's sums continue in sample order (render_pixel), which is what makes any pass
+    // split give the same bits; a pass that does not start where the film ends would break that.
     if (first_sample != film.spp || end_sample <= first_sample)
         return unexpected(ErrorCode::InvalidArgument,
                           str("samples [", first_sample, ", ", end_sample, ") do not continue ", film.to_string()));
-    const Vec3d catcher_e = catcher ? catcher_irradiance(scene) : Vec3d{0, 0, 0};
+    return {};
+}
+
+// Samples [s0, s1) of pixel (x, y) added to the film's sums. They continue the pixel's sums
+// (not a pass-local sum added to them): the float64 additions then run in sample order
+// whatever the pass split, so the result is bit-identical for any split.
+void render_pixel(Tracer& tracer, Film& film, int x, int y, int s0, int s1) {
+    const bool catcher = film.has_catcher(), keep_variance = film.keeps_variance();
+    std::vector<double>& sum = film.radiance_sum;
+    std::vector<double>& sum_y2 = film.luminance_sq_sum;
+    std::vector<double>& sum_shadow = film.shadow_sum;
+    const size_t pix = size_t(y) * size_t(film.width) + size_t(x);
+    Vec3d acc{sum[3 * pix], sum[3 * pix + 1], sum[3 * pix + 2]};
+    Vec3d acc_shadow = catcher ? Vec3d{sum_shadow[3 * pix], sum_shadow[3 * pix + 1], sum_shadow[3 * pix + 2]}
+                               : Vec3d{0, 0, 0};
+    double acc_y2 = keep_variance ? sum_y2[pix] : 0.0;
+    int hits = 0;
+    for (int s = s0; s < s1; ++s) {
+        Vec3d shadow{-1, -1, -1};
+        const Vec3d L = tracer.trace_camera_sample(x, y, s, &shadow);
+        acc += L;
+        acc_y2 += lum(L) * lum(L);
+        if (shadow.x != -1) {
+            acc_shadow += shadow;
+            ++hits;
+        }
+    }
+    sum[3 * pix] = acc.x;
+    sum[3 * pix + 1] = acc.y;
+    sum[3 * pix + 2] = acc.z;
+    if (catcher) {
+        sum_shadow[3 * pix] = acc_shadow.x;
+        sum_shadow[3 * pix + 1] = acc_shadow.y;
+        sum_shadow[3 * pix + 2] = acc_shadow.z;
+        film.catcher_hits[pix] += hits;
+    }
+    if (keep_variance) sum_y2[pix] = acc_y2;
+}
+
+// The progress of one pass, counted in tiles, from any thread. One caller at a time reaches
+// the callback (it need not be thread-safe); a busy lock skips an update, except the last,
+// which waits for it.
+class TileProgress {
+  public:
+    TileProgress(const ProgressCallback& progress, int64_t tiles) : progress_(progress), tiles_(tiles) {}
+    void tile_done() {
+        const int64_t done = ++done_;
+        if (!progress_) return;
+        std::unique_lock lock(mutex_, std::defer_lock);
+        if (done == tiles_) lock.lock();
+        else (void)lock.try_lock();
+        if (lock.owns_lock()) progress_(Progress{"rendering", done, tiles_});
+    }
+
+  private:
+    const ProgressCallback& progress_;
+    const int64_t tiles_;
+    std::mutex mutex_;
+    std::atomic<int64_t> done_{0};
+};
+
+}  // namespace
+
+Result<void> render_samples(const RenderScene& scene, const RenderOptions& options, int first_sample,
+                            int end_sample, Film& film, const ProgressCallback& progress) {
+    BRDFKIT_TRY(check_pass(scene, options, first_sample, end_sample, film));
+    const int W = film.width, H = film.height;
+    const Vec3d catcher_e = film.has_catcher() ? catcher_irradiance(scene) : Vec3d{0, 0, 0};
     const int ts = options.tile_size;
     const int tiles_x = (W + ts - 1) / ts, tiles_y = (H + ts - 1) / ts, tiles = tiles_x * tiles_y;
     // This film's tiles (every tile for the whole share {0, 1}).
@@ -394,71 +465,25 @@ Result<void> render_samples(const RenderScene& scene, const RenderOptions& optio
     const int64_t n_tiles = int64_t(my_tiles.size());
     const EnvSampling env_mode = env_mode_for(options);
     std::atomic<int64_t> rays{0};
-    std::mutex progress_mutex;
-    std::atomic<int64_t> tiles_done{0};
-    std::vector<double>& sum = film.radiance_sum;
-    std::vector<double>& sum_y2 = film.luminance_sq_sum;
-    std::vector<double>& sum_shadow = film.shadow_sum;
-    std::vector<int32_t>& catcher_hits = film.catcher_hits;
+    TileProgress tile_progress(progress, n_tiles);
 
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     const auto start = std::chrono::steady_clock::now();
-    // Samples [s0, s1) of every pixel of the film's tiles.
-    auto run_pass = [&](int s0, int s1) {
-        arena.execute([&] {
-            tbb::parallel_for(tbb::blocked_range<int64_t>(0, n_tiles, 1), [&](const tbb::blocked_range<int64_t>& r) {
-                for (int64_t k = r.begin(); k < r.end(); ++k) {
-                    const int tile = my_tiles[size_t(k)];
-                    Tracer tracer{scene, options, env_mode};
-                    tracer.catcher_irradiance = catcher_e;
-                    const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
-                    for (int y = y0; y < std::min(y0 + ts, H); ++y)
-                        for (int x = x0; x < std::min(x0 + ts, W); ++x) {
-                            const size_t pix = size_t(y) * size_t(W) + size_t(x);
-                            // Continue the pixel's sums (not a pass-local sum added to them):
-                            // the float64 additions then run in sample order whatever the
-                            // pass split, so the result is bit-identical for any split.
-                            Vec3d acc{sum[3 * pix], sum[3 * pix + 1], sum[3 * pix + 2]};
-                            Vec3d acc_shadow = catcher ? Vec3d{sum_shadow[3 * pix], sum_shadow[3 * pix + 1], sum_shadow[3 * pix + 2]}
-                                                       : Vec3d{0, 0, 0};
-                            double acc_y2 = options.keep_variance ? sum_y2[pix] : 0.0;
-                            int hits = 0;
-                            for (int s = s0; s < s1; ++s) {
-                                Vec3d shadow{-1, -1, -1};
-                                const Vec3d L = tracer.trace_camera_sample(x, y, s, &shadow);
-                                acc += L;
-                                acc_y2 += lum(L) * lum(L);
-                                if (shadow.x != -1) {
-                                    acc_shadow += shadow;
-                                    ++hits;
-                                }
-                            }
-                            sum[3 * pix] = acc.x;
-                            sum[3 * pix + 1] = acc.y;
-                            sum[3 * pix + 2] = acc.z;
-                            if (catcher) {
-                                sum_shadow[3 * pix] = acc_shadow.x;
-                                sum_shadow[3 * pix + 1] = acc_shadow.y;
-                                sum_shadow[3 * pix + 2] = acc_shadow.z;
-                                catcher_hits[pix] += hits;
-                            }
-                            if (options.keep_variance) sum_y2[pix] = acc_y2;
-                        }
-                    rays += tracer.rays;
-                    const int64_t done = ++tiles_done;
-                    if (progress) {
-                        // One caller at a time (the callback need not be thread-safe); a busy
-                        // lock skips an update, except the last, which waits for it.
-                        std::unique_lock lock(progress_mutex, std::defer_lock);
-                        if (done == n_tiles) lock.lock();
-                        else (void)lock.try_lock();
-                        if (lock.owns_lock()) progress(Progress{"rendering", done, n_tiles});
-                    }
-                }
-            });
+    // Samples [first_sample, end_sample) of every pixel of the film's tiles.
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int64_t>(0, n_tiles, 1), [&](const tbb::blocked_range<int64_t>& r) {
+            for (int64_t k = r.begin(); k < r.end(); ++k) {
+                const int tile = my_tiles[size_t(k)];
+                Tracer tracer{scene, options, env_mode};
+                tracer.catcher_irradiance = catcher_e;
+                const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
+                for (int y = y0; y < std::min(y0 + ts, H); ++y)
+                    for (int x = x0; x < std::min(x0 + ts, W); ++x) render_pixel(tracer, film, x, y, first_sample, end_sample);
+                rays += tracer.rays;
+                tile_progress.tile_done();
+            }
         });
-    };
-    run_pass(first_sample, end_sample);
+    });
     film.spp = end_sample;
     film.rays += rays.load();
     film.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
