@@ -148,62 +148,74 @@ Result<void> write_film_file(const Film& film, const FilmKey& key, const std::fi
     return write_file_atomic(file, out);
 }
 
-Result<Film> read_film_file(const std::filesystem::path& file, const FilmKey& expected) {
-    const std::string name = file.string();
-    // The largest legal film: 16384² pixels × 8 doubles — within the 2 GiB whole-file cap only
-    // for smaller images, which read_file_bytes reports as LimitExceeded naming the file.
-    auto bytes = read_file_bytes(file);
-    if (!bytes) return unexpected(bytes.error());
-    Reader r{*bytes};
-    auto malformed = [&](const std::string& what) { return unexpected(ErrorCode::Malformed, name + ": " + what); };
-    if (bytes->size() < sizeof kMagic || std::memcmp(bytes->data(), kMagic, sizeof kMagic) != 0)
-        return malformed("not a brdfkit film file (no BKFILM1 magic)");
-    r.pos = sizeof kMagic;
-    const uint32_t hash_len = r.get<uint32_t>();
-    if (!r.ok || hash_len > kMaxHashChars || bytes->size() - r.pos < hash_len) return malformed("truncated header");
+namespace {
+
+Unexpected malformed(const std::string& name, const std::string& what) {
+    return unexpected(ErrorCode::Malformed, name + ": " + what);
+}
+
+// A film file's header: the key, the film's shape and statistics (sums not yet allocated),
+// the start of its sample range, its flags and how many pixels it stores.
+struct FilmHeader {
     FilmKey key;
-    key.scene_hash.assign(bytes->data() + r.pos, hash_len);
+    Film film;
+    int32_t first_sample = 0;
+    uint32_t flags = 0;
+    uint64_t stored_pixels = 0;
+};
+
+// The header after the magic, in file order; false when the bytes end first.
+bool read_header(Reader& r, FilmHeader& h) {
+    const uint32_t hash_len = r.get<uint32_t>();
+    if (!r.ok || hash_len > kMaxHashChars || r.bytes.size() - r.pos < hash_len) return false;
+    h.key.scene_hash.assign(r.bytes.data() + r.pos, hash_len);
     r.pos += hash_len;
-    key.seed = r.get<uint64_t>();
-    key.settings_hash = r.get<uint64_t>();
-    Film f;
+    h.key.seed = r.get<uint64_t>();
+    h.key.settings_hash = r.get<uint64_t>();
+    Film& f = h.film;
     f.width = r.get<int32_t>();
     f.height = r.get<int32_t>();
     f.tile_size = r.get<int32_t>();
     f.share.index = r.get<int32_t>();
     f.share.count = r.get<int32_t>();
-    const int32_t s0 = r.get<int32_t>();
+    h.first_sample = r.get<int32_t>();
     f.spp = r.get<int32_t>();
-    const uint32_t flags = r.get<uint32_t>();
+    h.flags = r.get<uint32_t>();
     f.rays = r.get<int64_t>();
     f.seconds = r.get<double>();
-    const uint64_t stored_pixels = r.get<uint64_t>();
-    if (!r.ok) return malformed("truncated header");
+    h.stored_pixels = r.get<uint64_t>();
+    return r.ok;
+}
+
+// The header's key against the render's, and its values against the format's bounds.
+Result<void> check_header(const FilmHeader& h, const FilmKey& expected, const std::string& name) {
+    const FilmKey& key = h.key;
+    const Film& f = h.film;
     if (key.scene_hash != expected.scene_hash || key.seed != expected.seed)
-        return malformed(str("checkpoint of scene ", key.scene_hash, " seed ", key.seed, ", this render is scene ",
-                             expected.scene_hash, " seed ", expected.seed, " (remove the checkpoint folder or use another)"));
+        return malformed(name, str("checkpoint of scene ", key.scene_hash, " seed ", key.seed, ", this render is scene ",
+                                   expected.scene_hash, " seed ", expected.seed,
+                                   " (remove the checkpoint folder or use another)"));
     if (key.settings_hash != expected.settings_hash)
-        return malformed(str("checkpoint rendered with other settings (", hex(key.settings_hash, 16), ", this render ",
-                             hex(expected.settings_hash, 16), ": image size, depth, light strategy, tiling or ranks "
-                             "differ)"));
+        return malformed(name, str("checkpoint rendered with other settings (", hex(key.settings_hash, 16),
+                                   ", this render ", hex(expected.settings_hash, 16),
+                                   ": image size, depth, light strategy, tiling or ranks differ)"));
     if (f.width < 1 || f.height < 1 || f.width > kMaxFileSide || f.height > kMaxFileSide)
         return unexpected(ErrorCode::LimitExceeded, str(name, ": image ", f.width, "x", f.height, " outside 1..", kMaxFileSide));
-    if (f.tile_size < 1 || f.tile_size > kMaxFileSide) return malformed(str("tile size ", f.tile_size));
+    if (f.tile_size < 1 || f.tile_size > kMaxFileSide) return malformed(name, str("tile size ", f.tile_size));
     if (f.share.count < 1 || f.share.count > kMaxFileTileShares || f.share.index < 0 || f.share.index >= f.share.count)
-        return malformed(str("share ", f.share.index, " of ", f.share.count));
-    if (s0 != 0 || f.spp < 0) return malformed(str("sample range [", s0, ", ", f.spp, ")"));
-    if (flags & ~(kFlagVariance | kFlagCatcher)) return malformed(str("unknown flags ", hex(flags)));
-    if (f.rays < 0 || !(f.seconds >= 0) || !std::isfinite(f.seconds)) return malformed("negative statistics");
-    const bool variance = flags & kFlagVariance, catcher = flags & kFlagCatcher;
-    // The owned pixels (a list bounded by the side caps above); the payload size is checked
-    // against them before the film is allocated.
-    const std::vector<uint32_t> pixels = owned_pixels(f.width, f.height, f.tile_size, f.share);
-    if (stored_pixels != pixels.size())
-        return malformed(str(stored_pixels, " pixels stored, the share owns ", pixels.size()));
-    const uint64_t per_pixel = 24 + (variance ? 8 : 0) + (catcher ? 28 : 0);
-    if (uint64_t(bytes->size() - r.pos) != per_pixel * stored_pixels)
-        return malformed(str("payload of ", bytes->size() - r.pos, " bytes, expected ", per_pixel * stored_pixels,
-                             " (truncated or trailing data)"));
+        return malformed(name, str("share ", f.share.index, " of ", f.share.count));
+    if (h.first_sample != 0 || f.spp < 0) return malformed(name, str("sample range [", h.first_sample, ", ", f.spp, ")"));
+    if (h.flags & ~(kFlagVariance | kFlagCatcher)) return malformed(name, str("unknown flags ", hex(h.flags)));
+    if (f.rays < 0 || !(f.seconds >= 0) || !std::isfinite(f.seconds)) return malformed(name, "negative statistics");
+    return {};
+}
+
+// The sums of the owned `pixels`, in file order: radiance, then luminance² (variance), then
+// shadow factor and catcher hits (catcher). Malformed for a hit count outside [0, spp] or a
+// non-finite sum. `r` holds exactly the payload (checked before).
+Result<Film> read_sums(Reader& r, const FilmHeader& h, const std::vector<uint32_t>& pixels, const std::string& name) {
+    const Film& f = h.film;
+    const bool variance = h.flags & kFlagVariance, catcher = h.flags & kFlagCatcher;
     Film out = Film::create(f.width, f.height, f.tile_size, variance, catcher, f.share);
     out.spp = f.spp;
     out.rays = f.rays;
@@ -219,15 +231,44 @@ Result<Film> read_film_file(const std::filesystem::path& file, const FilmKey& ex
         for (uint32_t p : pixels) {
             out.catcher_hits[p] = r.get<int32_t>();
             if (out.catcher_hits[p] < 0 || out.catcher_hits[p] > out.spp)
-                return malformed(str("pixel ", p, ": ", out.catcher_hits[p], " catcher hits of ", out.spp, " samples"));
+                return malformed(name, str("pixel ", p, ": ", out.catcher_hits[p], " catcher hits of ", out.spp, " samples"));
         }
     }
-    BRDFKIT_CHECK(r.ok && r.pos == bytes->size());
+    BRDFKIT_CHECK(r.ok && r.pos == r.bytes.size());
     if (!std::all_of(out.radiance_sum.begin(), out.radiance_sum.end(), finite_sum) ||
         !std::all_of(out.luminance_sq_sum.begin(), out.luminance_sq_sum.end(), finite_sum) ||
         !std::all_of(out.shadow_sum.begin(), out.shadow_sum.end(), finite_sum))
-        return malformed("non-finite sums");
+        return malformed(name, "non-finite sums");
     return out;
+}
+
+}  // namespace
+
+Result<Film> read_film_file(const std::filesystem::path& file, const FilmKey& expected) {
+    const std::string name = file.string();
+    // The largest legal film: 16384² pixels × 8 doubles — within the 2 GiB whole-file cap only
+    // for smaller images, which read_file_bytes reports as LimitExceeded naming the file.
+    auto bytes = read_file_bytes(file);
+    if (!bytes) return unexpected(bytes.error());
+    Reader r{*bytes};
+    if (bytes->size() < sizeof kMagic || std::memcmp(bytes->data(), kMagic, sizeof kMagic) != 0)
+        return malformed(name, "not a brdfkit film file (no BKFILM1 magic)");
+    r.pos = sizeof kMagic;
+    FilmHeader h;
+    if (!read_header(r, h)) return malformed(name, "truncated header");
+    BRDFKIT_TRY(check_header(h, expected, name));
+    const bool variance = h.flags & kFlagVariance, catcher = h.flags & kFlagCatcher;
+    // The owned pixels (a list bounded by the side caps above); the payload size is checked
+    // against them before the film is allocated.
+    const Film& f = h.film;
+    const std::vector<uint32_t> pixels = owned_pixels(f.width, f.height, f.tile_size, f.share);
+    if (h.stored_pixels != pixels.size())
+        return malformed(name, str(h.stored_pixels, " pixels stored, the share owns ", pixels.size()));
+    const uint64_t per_pixel = 24 + (variance ? 8 : 0) + (catcher ? 28 : 0);
+    if (uint64_t(bytes->size() - r.pos) != per_pixel * h.stored_pixels)
+        return malformed(name, str("payload of ", bytes->size() - r.pos, " bytes, expected ", per_pixel * h.stored_pixels,
+                                   " (truncated or trailing data)"));
+    return read_sums(r, h, pixels, name);
 }
 
 }  // namespace brdfkit
