@@ -62,7 +62,6 @@ struct EmbreeScene::Impl {
     SceneHandle scene;
     bool committed = false;
     size_t triangles = 0;
-    RTCBounds bounds{};
 };
 
 EmbreeScene::EmbreeScene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -115,7 +114,6 @@ Result<void> EmbreeScene::commit() {
     const RTCError err = rtcGetDeviceError(impl_->device.device);
     if (err != RTC_ERROR_NONE)
         return unexpected(ErrorCode::LimitExceeded, str("Embree could not build the scene (error ", int(err), ")"));
-    rtcGetSceneBounds(impl_->scene.scene, &impl_->bounds);
     impl_->committed = true;
     return {};
 }
@@ -173,8 +171,6 @@ bool EmbreeScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t
     return ray.tfar < 0;
 }
 
-Vec3f EmbreeScene::bounds_min() const { return {impl_->bounds.lower_x, impl_->bounds.lower_y, impl_->bounds.lower_z}; }
-Vec3f EmbreeScene::bounds_max() const { return {impl_->bounds.upper_x, impl_->bounds.upper_y, impl_->bounds.upper_z}; }
 size_t EmbreeScene::triangle_count() const { return impl_->triangles; }
 
 }  // namespace brdfkit

@@ -46,9 +46,6 @@ class EmbreeScene {
     // Whether anything is hit with t in [t_near, t_far].
     bool occluded(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
 
-    // Scene bounds after commit() (for the environment's far distance and the ray offsets).
-    Vec3f bounds_min() const;
-    Vec3f bounds_max() const;
     size_t triangle_count() const;
 
   private:
