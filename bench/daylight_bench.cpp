@@ -36,7 +36,9 @@
 // montage per case, PNG_DIR/daylight_render_CASE.png (the same exposure for every panel).
 #include "rmse_study.h"
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/color.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/data_formats/scene.h>
@@ -58,7 +60,6 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
-#include <numbers>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -68,7 +69,6 @@ namespace brdfkit {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNoiseTarget = 0.02;  // "the same noise level": 2 % relative RMSE
 
 using bench::cpu_seconds;
@@ -126,8 +126,8 @@ struct ConfigResult {
 Result<CieSkyImage> model_clear_sky(double elevation_deg, double compass_azimuth_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
-    o.sun_elevation_rad = elevation_deg * kDeg;
-    o.sun_azimuth_rad = compass_azimuth_deg * kDeg;
+    o.sun_elevation_rad = elevation_deg * kRadPerDeg;
+    o.sun_azimuth_rad = compass_azimuth_deg * kRadPerDeg;
     o.width = width;
     o.ground_albedo = 0.2;
     o.ies_levels = true;
@@ -180,10 +180,10 @@ constexpr const char* kRegions[4] = {"image", "umbra", "lit ground", "object"};
 Masks shadow_masks(const RenderScene& s, uint32_t ground, const DirectionalLight& sun, const Case& c) {
     const PinholeCamera& cam = s.camera();
     const Vec3d d = sun.direction();
-    const double radius = std::acos(std::clamp(1.0 - sun.solid_angle() / (2 * std::numbers::pi), -1.0, 1.0));
+    const double radius = std::acos(std::clamp(1.0 - sun.solid_angle() / (2 * kPi), -1.0, 1.0));
     const Vec3d t1 = normalize(std::abs(d.z) < 0.9 ? cross(d, Vec3d{0, 0, 1}) : cross(d, Vec3d{1, 0, 0}));
     const Vec3d t2 = cross(d, t1);
-    const double tr = std::tan(std::max(radius, kSunAngularRadiusDeg * kDeg));
+    const double tr = std::tan(std::max(radius, kSunAngularRadiusDeg * kRadPerDeg));
     const Vec3d sun_points[5] = {d, normalize(d + t1 * tr), normalize(d - t1 * tr), normalize(d + t2 * tr),
                                  normalize(d - t2 * tr)};
     const double offsets[5][2] = {{0.5, 0.5}, {0.15, 0.15}, {0.85, 0.15}, {0.15, 0.85}, {0.85, 0.85}};
@@ -316,8 +316,7 @@ Result<void> write_montage(const std::vector<ConfigResult>& rs, const fs::path& 
     const HdrImage& key = rs.back().reference;
     std::vector<double> y(key.pixel_count());
     for (size_t p = 0; p < y.size(); ++p) y[p] = luminance(key, p);
-    std::nth_element(y.begin(), y.begin() + long(y.size() / 2), y.end());
-    const double median = std::max(y[y.size() / 2], 1e-12);
+    const double median = std::max(upper_median(std::move(y)), 1e-12);
     ToneMapOptions tm;
     tm.exposure_ev = std::log2(0.18 / median);
     const int w = key.width, h = key.height, strip = 22;
@@ -368,7 +367,7 @@ int run(const Options& opt) {
                 std::fprintf(stderr, "%s\n", ok.error().to_string().c_str());
                 return 1;
             }
-        const DaylightAvailability m = ies_daylight_availability(SkyClass::Clear, 30 * kDeg, 172);
+        const DaylightAvailability m = ies_daylight_availability(SkyClass::Clear, 30 * kRadPerDeg, 172);
         std::printf("generated sky: CIE type 12, sun h 30°, compass azimuth 125.87°, 1024x512; E_sun:E_sky true %.4f "
                     "(IES clear-day model %.4f), clipped at %.4g (map units, every channel, the sun's disc is %.4g) -> "
                     "found %.4f\n",

@@ -19,6 +19,7 @@
 // Both modes take --json=FILE: the printed numbers, machine-readable, for bench/run (which writes
 // the tables of docs/performance.md).
 // Results: docs/performance.md.
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/render/integrator.h>
@@ -185,21 +186,17 @@ int ratio_study(int rounds, const std::string& json_path) {
             bare_rate.push_back(double(rays.size()) / t_bare);
             ratios.push_back(tracer_rate.back() / bare_rate.back());
         }
-        auto median = [](std::vector<double> v) {
-            std::sort(v.begin(), v.end());
-            return v[v.size() / 2];
-        };
         std::printf("%-26s %zu rays: tracer %.3f M rays/s, bare Embree %.3f M rays/s (CPU-time medians); ratio median %.3f "
                     "(min %.3f, max %.3f, %d rounds)\n",
-                    big ? "sphere 1M + car + ground" : "sphere + ground", rays.size(), median(tracer_rate) / 1e6,
-                    median(bare_rate) / 1e6, median(ratios), *std::min_element(ratios.begin(), ratios.end()),
+                    big ? "sphere 1M + car + ground" : "sphere + ground", rays.size(), upper_median(tracer_rate) / 1e6,
+                    upper_median(bare_rate) / 1e6, upper_median(ratios), *std::min_element(ratios.begin(), ratios.end()),
                     *std::max_element(ratios.begin(), ratios.end()), rounds);
         j["scenes"].push_back({{"scene", big ? "sphere 1M + car + ground" : "sphere + ground"},
                                {"triangles", g_triangles[big]},
                                {"rays", rays.size()},
-                               {"tracer_rays_per_cpu_s", median(tracer_rate)},
-                               {"bare_embree_rays_per_cpu_s", median(bare_rate)},
-                               {"ratio_median", median(ratios)},
+                               {"tracer_rays_per_cpu_s", upper_median(tracer_rate)},
+                               {"bare_embree_rays_per_cpu_s", upper_median(bare_rate)},
+                               {"ratio_median", upper_median(ratios)},
                                {"ratio_min", *std::min_element(ratios.begin(), ratios.end())},
                                {"ratio_max", *std::max_element(ratios.begin(), ratios.end())}});
     }
