@@ -334,143 +334,181 @@ Result<void> write_montage(const std::vector<ConfigResult>& rs, const fs::path& 
     return {};
 }
 
-int run(const Options& opt) {
-    const fs::path syf = fs::path(BRDFKIT_SHARED_DATA_DIR) / "hdri" / "syferfontein_18d_clear_1k.hdr";
-    std::error_code ec;
-    fs::create_directories(opt.out_dir, ec);
-    if (!opt.png_dir.empty()) fs::create_directories(opt.png_dir, ec);
+// The generated sky of the clipped cases: type 12, sun at 30° in syferfontein's direction
+// (φ = −35.9° from +x, compass 125.9°), so the same cameras see the shadow; 1024×512 like the
+// 1k HDRIs. Writes the sky (the truth) and the sky clipped so that E_sun : E_sky drops to
+// --clip-ratio into --out-dir; nullopt (with a message) when that fails.
+struct GeneratedSky {
+    fs::path clipped, truth;
+};
 
-    // The generated sky: type 12, sun at 30° in syferfontein's direction (φ = −35.9° from +x,
-    // compass 125.9°), so the same cameras see the shadow; 1024×512 like the 1k HDRIs.
-    fs::path clip_hdri, truth_hdri;
-    const bool need_clip = std::any_of(opt.cases.begin(), opt.cases.end(), [](const std::string& n) { return n.rfind("clip", 0) == 0; });
-    if (need_clip) {
-        auto sky = model_clear_sky(30, 125.87, 1024);
-        if (!sky) {
-            std::fprintf(stderr, "generated sky: %s\n", sky.error().to_string().c_str());
-            return 1;
-        }
-        auto level_or = saturation_level_for_ratio(sky->image, opt.clip_ratio);
-        if (!level_or) {
-            std::fprintf(stderr, "generated sky: %s\n", level_or.error().to_string().c_str());
-            return 1;
-        }
-        const float level = *level_or;
-        const HdrImage clipped = saturate_channels(sky->image, level);
-        truth_hdri = opt.out_dir / "daylight_sky_truth.exr";
-        clip_hdri = opt.out_dir / "daylight_sky_clipped.exr";
-        ExrWriteOptions exact;
-        exact.pixel_type = ExrPixelType::Float;  // half would round the sky to 3 digits
-        for (const auto& [img, f] : {std::pair<const HdrImage*, fs::path>{&sky->image, truth_hdri},
-                                     std::pair<const HdrImage*, fs::path>{&clipped, clip_hdri}})
-            if (auto ok = write_exr(*img, f, exact); !ok) {
-                std::fprintf(stderr, "%s\n", ok.error().to_string().c_str());
-                return 1;
-            }
-        const DaylightAvailability m = ies_daylight_availability(SkyClass::Clear, 30 * kRadPerDeg, 172);
-        std::printf("generated sky: CIE type 12, sun h 30°, compass azimuth 125.87°, 1024x512; E_sun:E_sky true %.4f "
-                    "(IES clear-day model %.4f), clipped at %.4g (map units, every channel, the sun's disc is %.4g) -> "
-                    "found %.4f\n",
-                    found_ratio(sky->image), m.ratio(), double(level), sky->sun_luminance_cd_m2 / kRadianceEfficacyLmPerW,
-                    found_ratio(clipped));
+std::optional<GeneratedSky> write_generated_sky(const Options& opt) {
+    auto sky = model_clear_sky(30, 125.87, 1024);
+    if (!sky) {
+        std::fprintf(stderr, "generated sky: %s\n", sky.error().to_string().c_str());
+        return std::nullopt;
     }
+    auto level_or = saturation_level_for_ratio(sky->image, opt.clip_ratio);
+    if (!level_or) {
+        std::fprintf(stderr, "generated sky: %s\n", level_or.error().to_string().c_str());
+        return std::nullopt;
+    }
+    const float level = *level_or;
+    const HdrImage clipped = saturate_channels(sky->image, level);
+    GeneratedSky out{opt.out_dir / "daylight_sky_clipped.exr", opt.out_dir / "daylight_sky_truth.exr"};
+    ExrWriteOptions exact;
+    exact.pixel_type = ExrPixelType::Float;  // half would round the sky to 3 digits
+    for (const auto& [img, f] : {std::pair<const HdrImage*, fs::path>{&sky->image, out.truth},
+                                 std::pair<const HdrImage*, fs::path>{&clipped, out.clipped}})
+        if (auto ok = write_exr(*img, f, exact); !ok) {
+            std::fprintf(stderr, "%s\n", ok.error().to_string().c_str());
+            return std::nullopt;
+        }
+    const DaylightAvailability m = ies_daylight_availability(SkyClass::Clear, 30 * kRadPerDeg, 172);
+    std::printf("generated sky: CIE type 12, sun h 30°, compass azimuth 125.87°, 1024x512; E_sun:E_sky true %.4f "
+                "(IES clear-day model %.4f), clipped at %.4g (map units, every channel, the sun's disc is %.4g) -> "
+                "found %.4f\n",
+                found_ratio(sky->image), m.ratio(), double(level), sky->sun_luminance_cd_m2 / kRadianceEfficacyLmPerW,
+                found_ratio(clipped));
+    return out;
+}
 
+// The case called `name` (syf-sphere, syf-car, clip-sphere, clip-car) and its configurations:
+// (a), (b), (c), and for the clipped sky the truth. nullopt for another name.
+std::optional<Case> make_case(const std::string& name, const Options& opt, const GeneratedSky& sky,
+                              std::vector<Config>& configs) {
     const Config a{"a", "(a) HDRI only", false, "none", false};
     const Config b{"b", "(b) extraction", true, "none", false};
     const Config cc{"c", "(c) extraction + correction", true, "model", false};
     const Config t{"truth", "unclipped sky (truth)", true, "none", true};
+    Case c;
+    c.name = name;
+    const bool car = name.find("car") != std::string::npos;
+    c.scene_file = opt.scenes_dir / (car ? "daylight_car.json" : "daylight_sphere.json");
+    c.object_center = {0, 0, 0};
+    c.r_in = car ? 3.0 : 1.5;
+    c.r_out = car ? 7.0 : 4.0;
+    configs = {a, b, cc};
+    if (name.rfind("syf", 0) == 0) {
+        c.hdri = fs::path(BRDFKIT_SHARED_DATA_DIR) / "hdri" / "syferfontein_18d_clear_1k.hdr";
+        c.title = std::string(car ? "car" : "sphere") + " under syferfontein_18d_clear_1k";
+    } else if (name.rfind("clip", 0) == 0) {
+        c.hdri = sky.clipped;
+        c.truth_hdri = sky.truth;
+        c.title = std::string(car ? "car" : "sphere") + " under the clipped CIE type-12 sky";
+        configs.push_back(t);
+    } else {
+        return std::nullopt;
+    }
+    return c;
+}
+
+// One configuration's noise study, times to 2 % and shadow contrast, as printed lines.
+void print_config_result(const ConfigResult& r) {
+    std::printf("-- %s: %s; build %.2f s CPU; reference %.1f s CPU\n", r.config.label.c_str(), r.lights.c_str(),
+                r.build_cpu_s, r.reference_cpu_s);
+    std::printf("   %6s %10s %10s %10s %10s %10s\n", "spp", "cpu_s", kRegions[0], kRegions[1], "lit", kRegions[3]);
+    for (size_t j = 0; j < r.points[0].size(); ++j)
+        std::printf("   %6d %10.3f %10.5f %10.5f %10.5f %10.5f\n", r.points[0][j].spp, r.points[0][j].seconds,
+                    r.points[0][j].rel_rmse, r.points[1][j].rel_rmse, r.points[2][j].rel_rmse, r.points[3][j].rel_rmse);
+    std::printf("   fit %.4f/sqrt(spp); 2 %% at %.1f spp = %.2f s CPU", r.fit[0].c, r.fit[0].spp_at(kNoiseTarget),
+                r.fit[0].seconds_at(kNoiseTarget));
+    if (r.measured_s) std::printf(" (interpolated %.2f s)", *r.measured_s);
+    std::printf("; shadow contrast %.4f\n   2 %% in CPU s by region:", r.contrast);
+    for (size_t k = 0; k < 4; ++k) std::printf(" %s %.2f (c %.3f)", kRegions[k], r.fit[k].seconds_at(kNoiseTarget), r.fit[k].c);
+    std::printf("\n   2 %% in CPU s from the reference's variance (%.4f s/spp):", r.cpu_per_spp);
+    for (size_t k = 0; k < 4; ++k)
+        std::printf(" %s %.2f (c %.3f)", kRegions[k], std::pow(r.c_var[k] / kNoiseTarget, 2) * r.cpu_per_spp, r.c_var[k]);
+    std::printf("\n");
+}
+
+// The case's table (docs/daylight.md): times to 2 %, CPU s from the reference's variance
+// (c_var), relative to (b), then the study's fit for the image; for the clipped sky also the
+// error of each reference against the truth's.
+void print_case_table(const Case& c, const std::vector<ConfigResult>& rs, const Masks& masks) {
+    const ConfigResult& ref_b = rs[1];
+    std::printf("| %s | config | E_sun:E_sky | CPU s/spp | 2 %%: image | umbra | lit ground | object | image (study fit) | shadow contrast |",
+                c.name.c_str());
+    const bool clip = c.name.rfind("clip", 0) == 0;
+    if (clip) std::printf(" error vs truth, same seed: image | umbra | other seed: image | umbra |");
+    std::printf("\n");
+    for (const ConfigResult& r : rs) {
+        auto t2 = [&](const ConfigResult& x, size_t k) { return std::pow(x.c_var[k] / kNoiseTarget, 2) * x.cpu_per_spp; };
+        std::printf("| | %s | %s | %.4f | %.1f (%.2fx) | %.1f (%.2fx) | %.1f (%.2fx) | %.1f (%.2fx) | %.1f | %.4f |",
+                    r.config.label.c_str(), r.ratio.c_str(), r.cpu_per_spp, t2(r, 0), t2(r, 0) / t2(ref_b, 0), t2(r, 1),
+                    t2(r, 1) / t2(ref_b, 1), t2(r, 2), t2(r, 2) / t2(ref_b, 2), t2(r, 3), t2(r, 3) / t2(ref_b, 3),
+                    r.fit[0].seconds_at(kNoiseTarget), r.contrast);
+        if (clip) {
+            const HdrImage& truth = rs.back().reference;
+            const HdrImage& other = rs.back().independent;
+            std::printf(" %.4f | %.4f | %.4f | %.4f |", bench::relative_rmse(r.reference, truth),
+                        bench::relative_rmse(r.reference, truth, masks.umbra), bench::relative_rmse(r.reference, other),
+                        bench::relative_rmse(r.reference, other, masks.umbra));
+        }
+        std::printf("\n");
+    }
+    std::fflush(stdout);
+}
+
+// A case's configurations ((b) first: the masks come from its extracted sun; then in display
+// order), their results and table, and with --png-dir the montage. 0, or the exit code.
+int run_case(const Case& c, const std::vector<Config>& configs, const Options& opt) {
+    std::printf("\n== %s: %s, %dx? px, reference %d spp, study 1..%d spp, %d thread(s)\n", c.name.c_str(),
+                c.title.c_str(), opt.width, opt.reference_spp, opt.max_spp, opt.threads);
+    std::optional<Masks> masks;
+    std::vector<ConfigResult> rs(configs.size());
+    const size_t order_b_first[] = {1, 0, 2, 3};
+    for (size_t k = 0; k < configs.size(); ++k) {
+        const size_t i = order_b_first[k];
+        auto r = run_config(c, configs[i], opt, masks);
+        if (!r) {
+            std::fprintf(stderr, "%s %s: %s\n", c.name.c_str(), configs[i].key.c_str(), r.error().to_string().c_str());
+            return 1;
+        }
+        rs[i] = std::move(*r);
+    }
+    if (!masks || masks->umbra_count == 0 || masks->lit_count == 0) {
+        std::fprintf(stderr, "%s: no umbra or no lit ground in view (umbra %zu px, lit %zu px)\n", c.name.c_str(),
+                     masks ? masks->umbra_count : size_t(0), masks ? masks->lit_count : size_t(0));
+        return 1;
+    }
+    std::printf("masks: umbra %zu px, lit ground %zu px (ring %.1f-%.1f m)\n", masks->umbra_count, masks->lit_count,
+                c.r_in, c.r_out);
+    for (ConfigResult& r : rs) {
+        r.contrast = shadow_contrast(r.reference, *masks);
+        print_config_result(r);
+    }
+    print_case_table(c, rs, *masks);
+    if (!opt.png_dir.empty()) {
+        const fs::path png = opt.png_dir / ("daylight_render_" + c.name + ".png");
+        if (auto ok = write_montage(rs, png); !ok) {
+            std::fprintf(stderr, "%s\n", ok.error().to_string().c_str());
+            return 1;
+        }
+        std::printf("wrote %s\n", png.string().c_str());
+    }
+    return 0;
+}
+
+int run(const Options& opt) {
+    std::error_code ec;
+    fs::create_directories(opt.out_dir, ec);
+    if (!opt.png_dir.empty()) fs::create_directories(opt.png_dir, ec);
+    GeneratedSky sky;
+    const bool need_clip = std::any_of(opt.cases.begin(), opt.cases.end(), [](const std::string& n) { return n.rfind("clip", 0) == 0; });
+    if (need_clip) {
+        auto written = write_generated_sky(opt);
+        if (!written) return 1;
+        sky = *written;
+    }
     for (const std::string& name : opt.cases) {
-        Case c;
-        c.name = name;
-        const bool car = name.find("car") != std::string::npos;
-        c.scene_file = opt.scenes_dir / (car ? "daylight_car.json" : "daylight_sphere.json");
-        c.object_center = {0, 0, 0};
-        c.r_in = car ? 3.0 : 1.5;
-        c.r_out = car ? 7.0 : 4.0;
-        std::vector<Config> configs{a, b, cc};
-        if (name.rfind("syf", 0) == 0) {
-            c.hdri = syf;
-            c.title = std::string(car ? "car" : "sphere") + " under syferfontein_18d_clear_1k";
-        } else if (name.rfind("clip", 0) == 0) {
-            c.hdri = clip_hdri;
-            c.truth_hdri = truth_hdri;
-            c.title = std::string(car ? "car" : "sphere") + " under the clipped CIE type-12 sky";
-            configs.push_back(t);
-        } else {
+        std::vector<Config> configs;
+        const std::optional<Case> c = make_case(name, opt, sky, configs);
+        if (!c) {
             std::fprintf(stderr, "unknown case '%s' (syf-sphere, syf-car, clip-sphere, clip-car)\n", name.c_str());
             return 2;
         }
-        std::printf("\n== %s: %s, %dx? px, reference %d spp, study 1..%d spp, %d thread(s)\n", c.name.c_str(),
-                    c.title.c_str(), opt.width, opt.reference_spp, opt.max_spp, opt.threads);
-        // Masks from (b) (the extracted sun); run b first, then keep the display order.
-        std::optional<Masks> masks;
-        std::vector<ConfigResult> rs(configs.size());
-        const size_t order_b_first[] = {1, 0, 2, 3};
-        for (size_t k = 0; k < configs.size(); ++k) {
-            const size_t i = order_b_first[k];
-            auto r = run_config(c, configs[i], opt, masks);
-            if (!r) {
-                std::fprintf(stderr, "%s %s: %s\n", c.name.c_str(), configs[i].key.c_str(), r.error().to_string().c_str());
-                return 1;
-            }
-            rs[i] = std::move(*r);
-        }
-        if (!masks || masks->umbra_count == 0 || masks->lit_count == 0) {
-            std::fprintf(stderr, "%s: no umbra or no lit ground in view (umbra %zu px, lit %zu px)\n", c.name.c_str(),
-                         masks ? masks->umbra_count : size_t(0), masks ? masks->lit_count : size_t(0));
-            return 1;
-        }
-        std::printf("masks: umbra %zu px, lit ground %zu px (ring %.1f-%.1f m)\n", masks->umbra_count, masks->lit_count,
-                    c.r_in, c.r_out);
-        for (ConfigResult& r : rs) {
-            r.contrast = shadow_contrast(r.reference, *masks);
-            std::printf("-- %s: %s; build %.2f s CPU; reference %.1f s CPU\n", r.config.label.c_str(), r.lights.c_str(),
-                        r.build_cpu_s, r.reference_cpu_s);
-            std::printf("   %6s %10s %10s %10s %10s %10s\n", "spp", "cpu_s", kRegions[0], kRegions[1], "lit", kRegions[3]);
-            for (size_t j = 0; j < r.points[0].size(); ++j)
-                std::printf("   %6d %10.3f %10.5f %10.5f %10.5f %10.5f\n", r.points[0][j].spp, r.points[0][j].seconds,
-                            r.points[0][j].rel_rmse, r.points[1][j].rel_rmse, r.points[2][j].rel_rmse, r.points[3][j].rel_rmse);
-            std::printf("   fit %.4f/sqrt(spp); 2 %% at %.1f spp = %.2f s CPU", r.fit[0].c, r.fit[0].spp_at(kNoiseTarget),
-                        r.fit[0].seconds_at(kNoiseTarget));
-            if (r.measured_s) std::printf(" (interpolated %.2f s)", *r.measured_s);
-            std::printf("; shadow contrast %.4f\n   2 %% in CPU s by region:", r.contrast);
-            for (size_t k = 0; k < 4; ++k) std::printf(" %s %.2f (c %.3f)", kRegions[k], r.fit[k].seconds_at(kNoiseTarget), r.fit[k].c);
-            std::printf("\n   2 %% in CPU s from the reference's variance (%.4f s/spp):", r.cpu_per_spp);
-            for (size_t k = 0; k < 4; ++k)
-                std::printf(" %s %.2f (c %.3f)", kRegions[k], std::pow(r.c_var[k] / kNoiseTarget, 2) * r.cpu_per_spp, r.c_var[k]);
-            std::printf("\n");
-        }
-        const ConfigResult& ref_b = rs[1];
-        // Times to 2 %: CPU s from the reference's variance (c_var), then the study's fit for the image.
-        std::printf("| %s | config | E_sun:E_sky | CPU s/spp | 2 %%: image | umbra | lit ground | object | image (study fit) | shadow contrast |",
-                    c.name.c_str());
-        const bool clip = c.name.rfind("clip", 0) == 0;
-        if (clip) std::printf(" error vs truth, same seed: image | umbra | other seed: image | umbra |");
-        std::printf("\n");
-        for (const ConfigResult& r : rs) {
-            auto t2 = [&](const ConfigResult& x, size_t k) { return std::pow(x.c_var[k] / kNoiseTarget, 2) * x.cpu_per_spp; };
-            std::printf("| | %s | %s | %.4f | %.1f (%.2fx) | %.1f (%.2fx) | %.1f (%.2fx) | %.1f (%.2fx) | %.1f | %.4f |",
-                        r.config.label.c_str(), r.ratio.c_str(), r.cpu_per_spp, t2(r, 0), t2(r, 0) / t2(ref_b, 0), t2(r, 1),
-                        t2(r, 1) / t2(ref_b, 1), t2(r, 2), t2(r, 2) / t2(ref_b, 2), t2(r, 3), t2(r, 3) / t2(ref_b, 3),
-                        r.fit[0].seconds_at(kNoiseTarget), r.contrast);
-            if (clip) {
-                const HdrImage& truth = rs.back().reference;
-                const HdrImage& other = rs.back().independent;
-                std::printf(" %.4f | %.4f | %.4f | %.4f |", bench::relative_rmse(r.reference, truth),
-                            bench::relative_rmse(r.reference, truth, masks->umbra), bench::relative_rmse(r.reference, other),
-                            bench::relative_rmse(r.reference, other, masks->umbra));
-            }
-            std::printf("\n");
-        }
-        std::fflush(stdout);
-        if (!opt.png_dir.empty()) {
-            const fs::path png = opt.png_dir / ("daylight_render_" + c.name + ".png");
-            if (auto ok = write_montage(rs, png); !ok) {
-                std::fprintf(stderr, "%s\n", ok.error().to_string().c_str());
-                return 1;
-            }
-            std::printf("wrote %s\n", png.string().c_str());
-        }
+        if (const int status = run_case(*c, configs, opt); status != 0) return status;
     }
     return 0;
 }
