@@ -183,9 +183,9 @@ Masks shadow_masks(const RenderScene& s, uint32_t ground, const DirectionalLight
     const double radius = std::acos(std::clamp(1.0 - sun.solid_angle() / (2 * kPi), -1.0, 1.0));
     const Vec3d t1 = normalize(std::abs(d.z) < 0.9 ? cross(d, Vec3d{0, 0, 1}) : cross(d, Vec3d{1, 0, 0}));
     const Vec3d t2 = cross(d, t1);
-    const double tr = std::tan(std::max(radius, kSunAngularRadiusDeg * kRadPerDeg));
-    const Vec3d sun_points[5] = {d, normalize(d + t1 * tr), normalize(d - t1 * tr), normalize(d + t2 * tr),
-                                 normalize(d - t2 * tr)};
+    const double tan_radius = std::tan(std::max(radius, kSunAngularRadiusDeg * kRadPerDeg));
+    const Vec3d sun_points[5] = {d, normalize(d + t1 * tan_radius), normalize(d - t1 * tan_radius),
+                                 normalize(d + t2 * tan_radius), normalize(d - t2 * tan_radius)};
     const double offsets[5][2] = {{0.5, 0.5}, {0.15, 0.15}, {0.85, 0.15}, {0.15, 0.85}, {0.85, 0.85}};
     Masks m;
     const size_t n = size_t(cam.width()) * size_t(cam.height());

@@ -86,8 +86,8 @@ Vec3d TableSampler::sample(const Vec3d& known, double u_slice, double u_cell, do
     const Vec3d r{-known.x, -known.y, known.z};
     const Vec3d t1{cs * cpi, cs * spi, ss};
     const Vec3d t2{-spi, cpi, 0};
-    const double sv = std::sin(vt), cv = std::cos(vt);
-    return normalize(r * cv + (t1 * std::cos(phi) + t2 * std::sin(phi)) * sv);
+    const double sin_vt = std::sin(vt), cos_vt = std::cos(vt);
+    return normalize(r * cos_vt + (t1 * std::cos(phi) + t2 * std::sin(phi)) * sin_vt);
 }
 
 double TableSampler::slice_pdf(int k, int iv, int ip) const {
