@@ -20,6 +20,7 @@
 #include <brdfkit/render/rng.h>
 #include <brdfkit/render/table_sampler.h>
 
+#include "../../render/src/fast_atan2.h"  // internal: the environment lookup's atan2
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -33,6 +34,9 @@
 
 namespace brdfkit {
 namespace {
+
+using internal::fast_atan2;
+using internal::kFastAtan2MaxError;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kSignificance = 1e-3;
@@ -688,7 +692,7 @@ TEST(PathSampler, ADiscontinuousIntegrandIsNoNoisierThanWithIndependentSamples) 
     // all samples of a pixel share the offset within their strata and this ratio was ~6.
     auto f = [](double u1, double u2) {
         const uint64_t bucket = uint64_t(u1 * 8192);
-        const double v = double(mix64(bucket) >> 11) * 0x1.0p-53;
+        const double v = double(splitmix64(bucket) >> 11) * 0x1.0p-53;
         return v < 0.2 ? 10 * u2 : v;
     };
     const int pixels = 4000, spp = 64;
