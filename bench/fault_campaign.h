@@ -218,8 +218,8 @@ inline Result<FaultOutcome> run_fault_case(const FaultCase& fault, const Measure
             ++out.duplicated;
             continue;
         }
-        const DirectionPair<double> d = {spherical_direction(s.theta_i_deg * kDegToRad, s.phi_i_deg * kDegToRad),
-                                         spherical_direction(s.theta_o_deg * kDegToRad, s.phi_o_deg * kDegToRad)};
+        const DirectionPair<double> d = {spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg),
+                                         spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg)};
         bool bad = false;
         for (size_t band = 0; band < s.f.size() && band < 3; ++band) {
             double truth = 0;

@@ -2,7 +2,9 @@
 // u3v_protocol.h; the sensor model is EMVA 1288 as in docs/camera.md ("Sensor model").
 #include <brdfkit/acquisition/camera_sim.h>
 #include <brdfkit/acquisition/device_ids.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
+#include <brdfkit/core/hash.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/core/vec.h>
 
@@ -11,7 +13,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <numbers>
 #include <cstdlib>
 #include <cstring>
 #include <random>
@@ -26,20 +27,12 @@ const Logger kLog("acquisition.camera_sim");
 
 constexpr double kPlanck = 6.62607015e-34;      // J s
 constexpr double kLightSpeed = 299792458.0;     // m/s
-constexpr double kPi = 3.14159265358979323846;
 constexpr uint64_t kSbrmAddress = 0x1000;
 constexpr uint64_t kSirmAddress = 0x2000;
 constexpr uint32_t kSiAlignment = 512;           // SIRM sizes must be multiples of this
 constexpr uint32_t kSiAlignmentLog2 = 9;
 constexpr size_t kLogCapacity = 20000;
 constexpr size_t kLogHead = 64;
-
-uint64_t splitmix64(uint64_t x) {
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
 
 void put_string(std::vector<uint8_t>& image, uint64_t at, const std::string& s) {
     const size_t n = std::min(s.size(), u3v::abrm::kStringSize - 1);
@@ -633,7 +626,7 @@ double CameraSimulator::spot_photon_rate(const DirectionPair<double>& g, int fil
     double f = 0;
     if (slot == SampleSlot::WhiteReference) {
         // The reference tile: a Lambertian standard, spectrally flat (Spectralon-like).
-        f = config_.white_reference_reflectance / std::numbers::pi;
+        f = config_.white_reference_reflectance / kPi;
     } else {
         std::vector<double> bands(truth_->band_names().size());
         truth_->eval(wi, wo, bands);
@@ -694,7 +687,7 @@ void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double ex
     // was set) when a host simulation asked for reproducible streams (set_noise_key).
     const uint64_t stream = noise_key_ ? splitmix64(*noise_key_ ^ 0xD1B54A32D192ED03ull) + frames_since_key_++
                                        : block_id + 1;
-    std::mt19937_64 rng(splitmix64(seed_ * 0x9E3779B97F4A7C15ull + stream));
+    std::mt19937_64 rng(splitmix64(seed_ * kGoldenGamma + stream));
     std::normal_distribution<double> read_noise(0, sm.read_noise_e > 0 ? sm.read_noise_e : 1);
     std::poisson_distribution<int64_t> dark(mu_dark > 0 ? mu_dark : 1);
     for (size_t y = 0; y < h; ++y) {

@@ -1,4 +1,6 @@
 #include <brdfkit/acquisition/capture.h>
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/hash.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/core/vec.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -36,15 +38,10 @@ const char* band_name(ColorFilter f) {
     return "y";
 }
 
-// Measurement keys for the simulated bench's reproducible noise (splitmix-style mixing).
-uint64_t mix(uint64_t h, uint64_t v) {
-    h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-    h *= 0xBF58476D1CE4E5B9ull;
-    return h ^ (h >> 31);
-}
+// Measurement keys for the simulated bench's reproducible noise.
 uint64_t key_of(std::initializer_list<uint64_t> parts) {
     uint64_t h = 0x243F6A8885A308D3ull;
-    for (uint64_t p : parts) h = mix(h, p);
+    for (uint64_t p : parts) h = hash_combine(h, p);
     return h;
 }
 enum KeyKind : uint64_t {
@@ -305,8 +302,8 @@ Result<void> CaptureRun::open_session() {
                 return unexpected(ErrorCode::InvalidArgument, journal_path.string() + ": row index " +
                                                                   std::to_string(smp.index) + " is not in the plan");
             const DirectionPair<double>& d = plan_.positions[size_t(smp.index)].dirs;
-            if (std::abs(smp.theta_i_deg - spherical_theta(d.wi) / kDegToRad) > 1e-4 ||
-                std::abs(smp.theta_o_deg - spherical_theta(d.wo) / kDegToRad) > 1e-4)
+            if (std::abs(smp.theta_i_deg - spherical_theta(d.wi) / kRadPerDeg) > 1e-4 ||
+                std::abs(smp.theta_o_deg - spherical_theta(d.wo) / kRadPerDeg) > 1e-4)
                 return unexpected(ErrorCode::InvalidArgument, journal_path.string() + ": row " +
                                                                   std::to_string(smp.index) +
                                                                   " does not match the plan's geometry");
@@ -434,7 +431,7 @@ Result<void> CaptureRun::grab(int step, uint64_t key, std::vector<uint16_t>& cod
 Result<void> CaptureRun::grab_clean(int step, uint64_t key, std::vector<uint16_t>& codes) {
     const double limit = cal_.saturated_code > 0 ? cal_.saturated_code : 4000;  // 12-bit, before the clip is known
     for (uint64_t attempt = 0;; ++attempt) {
-        BRDFKIT_TRY(grab(step, attempt == 0 ? key : mix(key, attempt), codes));
+        BRDFKIT_TRY(grab(step, attempt == 0 ? key : hash_combine(key, attempt), codes));
         if (*std::max_element(codes.begin(), codes.end()) < limit || attempt == 3) return {};
         ++s_.saturation_glitches;
     }
@@ -778,10 +775,10 @@ Result<Sample> CaptureRun::measure(int64_t row) {
     Sample smp;
     smp.index = row;
     const Vec3d wi = normalize(g.dirs.wi), wo = normalize(g.dirs.wo);
-    smp.theta_i_deg = spherical_theta(wi) / kDegToRad;
-    smp.phi_i_deg = spherical_phi(wi) / kDegToRad;
-    smp.theta_o_deg = spherical_theta(wo) / kDegToRad;
-    smp.phi_o_deg = spherical_phi(wo) / kDegToRad;
+    smp.theta_i_deg = spherical_theta(wi) / kRadPerDeg;
+    smp.phi_i_deg = spherical_phi(wi) / kRadPerDeg;
+    smp.theta_o_deg = spherical_theta(wo) / kRadPerDeg;
+    smp.phi_o_deg = spherical_phi(wo) / kRadPerDeg;
     fill_specular_coords(smp);
     smp.f.assign(bands_.size(), 0);
     smp.u.assign(bands_.size(), 0);
@@ -902,8 +899,8 @@ Result<void> CaptureRun::run() {
     s_.planned = int64_t(plan_.positions.size());
     s_.journal = o_.session / kSessionJournalName;
     t0_ = inst_.now_s();
-    white_dirs_ = {spherical_direction(o_.white_theta_i_deg * kDegToRad, 0.0),
-                   spherical_direction(o_.white_theta_o_deg * kDegToRad, o_.white_phi_o_deg * kDegToRad)};
+    white_dirs_ = {spherical_direction(o_.white_theta_i_deg * kRadPerDeg, 0.0),
+                   spherical_direction(o_.white_theta_o_deg * kRadPerDeg, o_.white_phi_o_deg * kRadPerDeg)};
 
     int64_t row = -1;
     auto setup = [&]() -> Result<void> {

@@ -26,7 +26,7 @@ constexpr int kMaxErrorReads = 32;       // SYST:ERR? reads per drain (the queue
 
 std::string deg_text(double rad) {
     char buf[40];
-    std::snprintf(buf, sizeof buf, "%.3f°", rad / kDegToRad);
+    std::snprintf(buf, sizeof buf, "%.3f°", rad / kRadPerDeg);
     return buf;
 }
 
@@ -477,7 +477,7 @@ Result<GonioPose> Gonio::position() {
         if (std::abs(*v) >= 9.9e37)  // SCPI NaN: the controller does not know where the axis is
             return unexpected(ErrorCode::InvalidArgument,
                               describe() + ": " + to_string(a) + " position unknown: not homed (call home())");
-        p[a] = *v * kDegToRad;
+        p[a] = *v * kRadPerDeg;
     }
     return p;
 }
@@ -569,7 +569,7 @@ Result<void> Gonio::load_dynamics() {
         if (!vv || !aa || *vv <= 0 || *aa <= 0)
             return unexpected(ErrorCode::Protocol, describe() + ": " + s + " dynamics '" + *v + "', '" + *acc +
                                                        "' are not positive numbers");
-        dyn[size_t(a)] = {*vv * kDegToRad, *aa * kDegToRad};
+        dyn[size_t(a)] = {*vv * kRadPerDeg, *aa * kRadPerDeg};
     }
     dynamics_ = dyn;
     return {};
@@ -606,7 +606,7 @@ Result<void> Gonio::move_to(const GonioPose& pose) {
         const double d = known ? pose[a] - (*cur)[a] : 0.0;
         if (known && std::abs(d) < 1e-12) continue;
         char cmd[80];
-        std::snprintf(cmd, sizeof cmd, "%s:POS %.17g", short_form(a).c_str(), pose[a] / kDegToRad);
+        std::snprintf(cmd, sizeof cmd, "%s:POS %.17g", short_form(a).c_str(), pose[a] / kRadPerDeg);
         BRDFKIT_TRY(write(cmd));
         expected_s = std::max(expected_s, trapezoidal_move_time(d, (*dynamics_)[size_t(a)]));
     }

@@ -13,11 +13,9 @@ const char* to_string(SampleSlot slot) {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 std::string deg(double rad) {
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f°", rad / kDegToRad);
+    std::snprintf(buf, sizeof buf, "%.3f°", rad / kRadPerDeg);
     return buf;
 }
 

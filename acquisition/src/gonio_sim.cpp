@@ -1,5 +1,7 @@
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/acquisition/gonio_sim.h>
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/hash.h>
 #include <brdfkit/core/text.h>
 
 #include "usbtmc_protocol.h"
@@ -27,14 +29,14 @@ constexpr const char* kScpiNan = "9.91E+37";  // SCPI's NaN: position unknown (n
 
 std::string fmt_deg(double rad) {
     char buf[40];
-    std::snprintf(buf, sizeof buf, "%.3f", rad / kDegToRad);
+    std::snprintf(buf, sizeof buf, "%.3f", rad / kRadPerDeg);
     return buf;
 }
 
 // Exact decimal of a value in degrees: the driver parses it back without loss.
 std::string exact_deg(double rad) {
     char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", rad / kDegToRad);
+    std::snprintf(buf, sizeof buf, "%.17g", rad / kRadPerDeg);
     return buf;
 }
 
@@ -111,10 +113,10 @@ void GonioSimulator::power_on(bool first) {
     if (first) {
         // Where the arms happen to stand when the controller is switched on: anywhere valid.
         std::uniform_real_distribution<double> u(0, 1);
-        p.light = (u(rng_) * 60) * kDegToRad;
-        p.detector = p.light - (10 + u(rng_) * 50) * kDegToRad;
-        p.tilt = (u(rng_) * 40 - 20) * kDegToRad;
-        p.rotation = (u(rng_) * 180 - 90) * kDegToRad;
+        p.light = (u(rng_) * 60) * kRadPerDeg;
+        p.detector = p.light - (10 + u(rng_) * 50) * kRadPerDeg;
+        p.tilt = (u(rng_) * 40 - 20) * kRadPerDeg;
+        p.rotation = (u(rng_) * 180 - 90) * kRadPerDeg;
     }
     for (int i = 0; i < kGonioAxisCount; ++i) {
         Axis& a = axes_[i];
@@ -348,7 +350,7 @@ void GonioSimulator::execute_one(std::string command) {
             const auto [p, ec] = std::from_chars(args.data(), args.data() + args.size(), deg);
             if (ec != std::errc() || p != args.data() + args.size())
                 return push_error(-104, "Data type error;expected a number of degrees, got '" + args + "'");
-            start_move(axis, deg * kDegToRad);
+            start_move(axis, deg * kRadPerDeg);
         } else if (query && match(nodes[1], "LIMits")) {
             if (no_args()) respond(exact_deg(lim.min) + "," + exact_deg(lim.max));
         } else if (query && match(nodes[1], "VELocity")) {
@@ -392,7 +394,7 @@ void GonioSimulator::start_move(int axis, double target) {
     Axis& a = axes_[axis];
     const std::string name = upper(scpi_name(GonioAxis(axis)));
     const AxisLimits& lim = kinematics_.config().limits(GonioAxis(axis));
-    if (!std::isfinite(target) || std::abs(target) > 720 * kDegToRad)
+    if (!std::isfinite(target) || std::abs(target) > 720 * kRadPerDeg)
         return push_error(-222, "Data out of range;" + name + " target is not an angle");
     if (!a.homed) return push_error(101, "Axis not homed;" + name + ", send HOMe first");
     if (now < a.end_time()) return push_error(105, "Axis busy;" + name + " is still moving");
@@ -414,7 +416,7 @@ void GonioSimulator::start_move(int axis, double target) {
         limit_hit = true;
     } else if (faults_.fire(SimFault::LostSteps)) {
         // The stepper loses steps: the encoder (POS?) shows where it really is.
-        double err = (0.05 + 0.45 * u(rng_)) * kDegToRad * (u(rng_) < 0.5 ? -1 : 1);
+        double err = (0.05 + 0.45 * u(rng_)) * kRadPerDeg * (u(rng_) < 0.5 ? -1 : 1);
         if (axis == int(GonioAxis::Light) && err < 0) err = -err;    // lose steps away from the
         if (axis == int(GonioAxis::Detector) && err > 0) err = -err;  // other arm, not into it
         actual = std::clamp(target + err, lim.min, lim.max);
@@ -825,7 +827,7 @@ void GonioSimulator::replug() {
 void GonioSimulator::set_faults(std::vector<FaultRule> rules) {
     std::lock_guard lock(mutex_);
     ++fault_sets_;
-    faults_ = FaultInjector(std::move(rules), seed_ * 0x9E3779B97F4A7C15ull + uint64_t(fault_sets_));
+    faults_ = FaultInjector(std::move(rules), seed_ * kGoldenGamma + uint64_t(fault_sets_));
 }
 
 std::vector<UsbTransferRecord> GonioSimulator::transfer_log() const {

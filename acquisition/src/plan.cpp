@@ -1,6 +1,7 @@
 // plan.cpp — measurement planner: geometry sets, reachability, ordering, plan file I/O.
 #include <brdfkit/acquisition/gonio_sim.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 
@@ -11,13 +12,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <numbers>
 
 namespace brdfkit {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kRadToDeg = 180.0 / kPi;
 
 double path_time(const std::vector<GonioPose>& poses, const std::vector<size_t>& order, const PlanMotion& m) {
     double t = 0;
@@ -82,7 +79,7 @@ bool label_ok(const std::string& label) {
 
 std::string fmt_deg(double rad) {
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%.9f", rad * kRadToDeg);
+    std::snprintf(buf, sizeof buf, "%.9f", rad * kDegPerRad);
     return buf;
 }
 
@@ -162,7 +159,7 @@ std::vector<GeometryRequest> multiangle_geometries() {
     for (const Entry& e : kSet) {
         char label[32];
         std::snprintf(label, sizeof label, "%gas%g", e.incidence, e.aspecular);
-        out.push_back({aspecular_coords(e.incidence * kDegToRad, e.aspecular * kDegToRad), label});
+        out.push_back({aspecular_coords(e.incidence * kRadPerDeg, e.aspecular * kRadPerDeg), label});
     }
     return out;
 }
@@ -402,7 +399,7 @@ Result<MeasurementPlan> parse_plan(std::string_view text, const std::string& nam
             double v[3];
             for (int k = 0; k < 3; ++k)
                 if (!parse_double(f[size_t(k) + 1], v[k])) return bad("unreachable line: bad number '" + std::string(f[size_t(k) + 1]) + "'");
-            u.coords = {v[0] * kDegToRad, v[1] * kDegToRad, v[2] * kDegToRad};
+            u.coords = {v[0] * kRadPerDeg, v[1] * kRadPerDeg, v[2] * kRadPerDeg};
             // The reason runs to the end of the line and may itself contain commas.
             const size_t reason_at = kUnreach.size() + f[0].size() + f[1].size() + f[2].size() + f[3].size() + 4;
             u.reason = std::string(line.substr(reason_at));
@@ -426,10 +423,10 @@ Result<MeasurementPlan> parse_plan(std::string_view text, const std::string& nam
                 return bad(std::string("column ") + kCols[k] + ": '" + std::string(f[size_t(k) + 2]) + "' is not a finite number");
         PlannedGeometry p;
         p.label = std::string(f[1]);
-        const DirectionPair<double> dirs{spherical_direction(v[0] * kDegToRad, v[1] * kDegToRad),
-                                         spherical_direction(v[2] * kDegToRad, v[3] * kDegToRad)};
-        p.coords = {v[4] * kDegToRad, v[5] * kDegToRad, v[6] * kDegToRad};
-        p.pose = {v[7] * kDegToRad, v[8] * kDegToRad, v[9] * kDegToRad, v[10] * kDegToRad};
+        const DirectionPair<double> dirs{spherical_direction(v[0] * kRadPerDeg, v[1] * kRadPerDeg),
+                                         spherical_direction(v[2] * kRadPerDeg, v[3] * kRadPerDeg)};
+        p.coords = {v[4] * kRadPerDeg, v[5] * kRadPerDeg, v[6] * kRadPerDeg};
+        p.pose = {v[7] * kRadPerDeg, v[8] * kRadPerDeg, v[9] * kRadPerDeg, v[10] * kRadPerDeg};
         if (auto ok = kinematics.check_pose(p.pose); !ok) return bad("pose refused: " + ok.error().message);
         p.dirs = kinematics.forward(p.pose);
         const double err_dirs = std::max(angle_between(p.dirs.wi, dirs.wi), angle_between(p.dirs.wo, dirs.wo));

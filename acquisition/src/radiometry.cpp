@@ -1,8 +1,8 @@
 #include <brdfkit/acquisition/radiometry.h>
+#include <brdfkit/core/angles.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <string>
 
 namespace brdfkit {
@@ -187,7 +187,7 @@ Result<MergedSignal> merge_brackets(std::span<const BracketFrame> frames, const 
 BrdfValue absolute_brdf(double rate, double u_rate, double white_rate, double u_white_rate, double white_reflectance,
                         double cos_theta_white, double cos_theta_i) {
     BrdfValue v;
-    const double scale = white_reflectance / std::numbers::pi * cos_theta_white / cos_theta_i / white_rate;
+    const double scale = white_reflectance / kPi * cos_theta_white / cos_theta_i / white_rate;
     v.f = rate * scale;
     const double rel_white = u_white_rate / white_rate;
     v.u = std::sqrt(std::pow(u_rate * scale, 2) + std::pow(v.f * rel_white, 2));

@@ -50,8 +50,8 @@ SampleSet read_journal(const std::filesystem::path& session) {
 }
 
 DirectionPair<double> dirs_of(const Sample& s) {
-    return {spherical_direction(s.theta_i_deg * kDegToRad, s.phi_i_deg * kDegToRad),
-            spherical_direction(s.theta_o_deg * kDegToRad, s.phi_o_deg * kDegToRad)};
+    return {spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg),
+            spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg)};
 }
 
 constexpr int kFilterOfBand[3] = {1, 2, 3};  // r, g, b → the camera's filter wheel positions
@@ -120,8 +120,8 @@ TEST(Capture, BracketingMeasuresAMirrorPeakNoSingleExposureHolds) {
     auto b = bench("analytic:clearcoat-sharp");
     std::vector<GeometryRequest> requests;
     for (double sigma : {20.0, 35.0, 50.0}) {
-        requests.push_back({{sigma * kDegToRad, 0, 0}, "mirror-" + std::to_string(int(sigma))});
-        requests.push_back({{sigma * kDegToRad, 30 * kDegToRad, 0.5}, "diffuse-" + std::to_string(int(sigma))});
+        requests.push_back({{sigma * kRadPerDeg, 0, 0}, "mirror-" + std::to_string(int(sigma))});
+        requests.push_back({{sigma * kRadPerDeg, 30 * kRadPerDeg, 0.5}, "diffuse-" + std::to_string(int(sigma))});
     }
     auto plan = plan_from_geometries(requests, GonioKinematics{}, default_plan_motion(), PlanOptions{});
     ASSERT_TRUE(plan.has_value()) << plan.error().to_string();

@@ -28,7 +28,7 @@ double max_diff(const DirectionPair<double>& a, const DirectionPair<double>& b) 
 TEST(GonioKinematics, ForwardAtRestIsInPlaneMirror) {
     const GonioKinematics k;
     for (double a_deg : {0.0, 10.0, 45.0, 80.0}) {
-        const double a = a_deg * kDegToRad;
+        const double a = a_deg * kRadPerDeg;
         const auto d = k.forward(GonioPose{a, -a, 0, 0});
         EXPECT_NEAR(d.wi.x, std::sin(a), 1e-15);
         EXPECT_NEAR(d.wi.y, 0, 1e-15);
@@ -37,9 +37,9 @@ TEST(GonioKinematics, ForwardAtRestIsInPlaneMirror) {
         EXPECT_NEAR(d.wo.z, std::cos(a), 1e-15);
     }
     // Tilt lifts the normal out of the arm plane: cos θ = cos τ cos α.
-    const auto d = k.forward(GonioPose{30 * kDegToRad, -50 * kDegToRad, 40 * kDegToRad, 1.0});
-    EXPECT_NEAR(d.wi.z, std::cos(40 * kDegToRad) * std::cos(30 * kDegToRad), 1e-15);
-    EXPECT_NEAR(d.wo.z, std::cos(40 * kDegToRad) * std::cos(50 * kDegToRad), 1e-15);
+    const auto d = k.forward(GonioPose{30 * kRadPerDeg, -50 * kRadPerDeg, 40 * kRadPerDeg, 1.0});
+    EXPECT_NEAR(d.wi.z, std::cos(40 * kRadPerDeg) * std::cos(30 * kRadPerDeg), 1e-15);
+    EXPECT_NEAR(d.wo.z, std::cos(40 * kRadPerDeg) * std::cos(50 * kRadPerDeg), 1e-15);
 }
 
 TEST(GonioKinematics, ArmSeparationIsAngleBetweenDirections) {
@@ -48,10 +48,10 @@ TEST(GonioKinematics, ArmSeparationIsAngleBetweenDirections) {
     std::uniform_real_distribution<double> u(0, 1);
     for (int i = 0; i < 2000; ++i) {
         GonioPose p;
-        p.detector = (-89 + 170 * u(rng)) * kDegToRad;
-        p.light = p.detector + (5 + u(rng) * (89 - p.detector / kDegToRad - 5)) * kDegToRad;
-        p.tilt = (-90 + 180 * u(rng)) * kDegToRad;
-        p.rotation = (-185 + 370 * u(rng)) * kDegToRad;
+        p.detector = (-89 + 170 * u(rng)) * kRadPerDeg;
+        p.light = p.detector + (5 + u(rng) * (89 - p.detector / kRadPerDeg - 5)) * kRadPerDeg;
+        p.tilt = (-90 + 180 * u(rng)) * kRadPerDeg;
+        p.rotation = (-185 + 370 * u(rng)) * kRadPerDeg;
         const auto d = k.forward(p);
         EXPECT_NEAR(angle_between(d.wi, d.wo), p.light - p.detector, 1e-12);
     }
@@ -68,7 +68,7 @@ TEST(GonioKinematics, RoundTripRandomReachablePairs) {
         if (angle_between(want.wi, want.wo) < k.config().min_arm_separation) continue;
         ++n;
         GonioPose current;
-        current.rotation = (-180 + 360 * u(rng)) * kDegToRad;
+        current.rotation = (-180 + 360 * u(rng)) * kRadPerDeg;
         auto pose = k.inverse(want, current, AzimuthMode::Exact);
         ASSERT_TRUE(pose) << pose.error().to_string();
         ASSERT_TRUE(k.check_pose(*pose));
@@ -105,8 +105,8 @@ TEST(GonioKinematics, WholeIsotropicDomainOutsideZoneReachable) {
     for (double ti : thetas)
         for (double to : thetas)
             for (double dphi = 0; dphi <= 180 + 1e-9; dphi += 5) {
-                const DirectionPair<double> want{spherical_direction(ti * kDegToRad, 0.0),
-                                                 spherical_direction(to * kDegToRad, dphi * kDegToRad)};
+                const DirectionPair<double> want{spherical_direction(ti * kRadPerDeg, 0.0),
+                                                 spherical_direction(to * kRadPerDeg, dphi * kRadPerDeg)};
                 const double gamma = angle_between(want.wi, want.wo);
                 // Exactly on the 5° boundary (θi 15°, θo 20°, Δφ 0 ...) either answer is right.
                 if (std::abs(gamma - k.config().min_arm_separation) < 1e-12) continue;
@@ -130,7 +130,7 @@ TEST(GonioKinematics, WholeIsotropicDomainOutsideZoneReachable) {
 TEST(GonioKinematics, SeparationZoneBoundary) {
     const GonioKinematics k;
     const double sep = k.config().min_arm_separation;
-    const Vec3d wi = spherical_direction(30 * kDegToRad, 0.3);
+    const Vec3d wi = spherical_direction(30 * kRadPerDeg, 0.3);
     // ωo at an angle just inside / just outside the zone from ωi, rotated about an axis ⟂ ωi.
     const Vec3d axis = normalize(cross(wi, Vec3d{0, 0, 1}));
     auto rotate = [&](double angle) {
@@ -150,7 +150,7 @@ TEST(GonioKinematics, SeparationZoneBoundary) {
 TEST(GonioKinematics, RefusesBadDirections) {
     const GonioKinematics k;
     const Vec3d up{0, 0, 1};
-    const Vec3d ok = spherical_direction(40 * kDegToRad, 0.0);
+    const Vec3d ok = spherical_direction(40 * kRadPerDeg, 0.0);
     auto below = k.inverse({Vec3d{0.6, 0, -0.8}, up});
     ASSERT_FALSE(below);
     EXPECT_NE(below.error().message.find("below the sample's horizon"), std::string::npos);
@@ -166,30 +166,30 @@ TEST(GonioKinematics, RefusesBadDirections) {
 
 TEST(GonioKinematics, CheckPoseNamesAxisAndRange) {
     const GonioKinematics k;
-    auto r = k.check_pose(GonioPose{96 * kDegToRad, 0, 0, 0});
+    auto r = k.check_pose(GonioPose{96 * kRadPerDeg, 0, 0, 0});
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("light arm at 96.000° is outside its travel [-95.000°, 95.000°]"),
               std::string::npos)
         << r.error().message;
-    r = k.check_pose(GonioPose{0, 0, 0, 190 * kDegToRad});
+    r = k.check_pose(GonioPose{0, 0, 0, 190 * kRadPerDeg});
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("rotation at 190.000° is outside"), std::string::npos) << r.error().message;
-    r = k.check_pose(GonioPose{10 * kDegToRad, 7 * kDegToRad, 0, 0});
+    r = k.check_pose(GonioPose{10 * kRadPerDeg, 7 * kRadPerDeg, 0, 0});
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("arm separation 3.000°"), std::string::npos) << r.error().message;
-    EXPECT_TRUE(k.check_pose(GonioPose{10 * kDegToRad, 5 * kDegToRad, 0, 0}));
+    EXPECT_TRUE(k.check_pose(GonioPose{10 * kRadPerDeg, 5 * kRadPerDeg, 0, 0}));
     EXPECT_FALSE(k.check_pose(GonioPose{0, 0, NAN, 0}));
 }
 
 TEST(GonioKinematics, TrapezoidalProfile) {
-    const AxisDynamics dyn{30 * kDegToRad, 60 * kDegToRad};
+    const AxisDynamics dyn{30 * kRadPerDeg, 60 * kRadPerDeg};
     const double dc = dyn.max_velocity * dyn.max_velocity / dyn.acceleration;  // 15°
     EXPECT_EQ(trapezoidal_move_time(0, dyn), 0);
     EXPECT_NEAR(trapezoidal_move_time(dc, dyn), 2 * std::sqrt(dc / dyn.acceleration), 1e-12);
-    EXPECT_NEAR(trapezoidal_move_time(-90 * kDegToRad, dyn), 3.5, 1e-12);  // 90/30 + 30/60
-    EXPECT_NEAR(trapezoidal_move_time(5 * kDegToRad, dyn), 2 * std::sqrt(5.0 / 60), 1e-12);
+    EXPECT_NEAR(trapezoidal_move_time(-90 * kRadPerDeg, dyn), 3.5, 1e-12);  // 90/30 + 30/60
+    EXPECT_NEAR(trapezoidal_move_time(5 * kRadPerDeg, dyn), 2 * std::sqrt(5.0 / 60), 1e-12);
     for (double d_deg : {1.0, 15.0, 40.0, 180.0}) {
-        const double d = d_deg * kDegToRad;
+        const double d = d_deg * kRadPerDeg;
         const double T = trapezoidal_move_time(d, dyn);
         EXPECT_NEAR(trapezoidal_travelled(d, dyn, T / 2), d / 2, 1e-12);
         EXPECT_EQ(trapezoidal_travelled(d, dyn, T), d);

@@ -308,7 +308,7 @@ TEST(GonioProtocol, TimeoutAbortsDrainsAndRecovers) {
     EXPECT_FALSE(b.sim->busy());
     auto pos = b.g().position();
     ASSERT_TRUE(pos);
-    EXPECT_NEAR(pos->light, 80 * kDegToRad, 1e-12);
+    EXPECT_NEAR(pos->light, 80 * kRadPerDeg, 1e-12);
     EXPECT_TRUE(b.sim->protocol_violations().empty());
 }
 
@@ -433,7 +433,7 @@ TEST(GonioProtocol, UnplugNotConnectedReplugNeedsNewHandleAndHoming) {
     auto h = b.g().homed();
     ASSERT_TRUE(h);
     EXPECT_FALSE(*h);  // power cycle: the reference is lost
-    GonioPose target{30 * kDegToRad, -30 * kDegToRad, 0, 0};
+    GonioPose target{30 * kRadPerDeg, -30 * kRadPerDeg, 0, 0};
     auto m = b.g().move_to(target);
     ASSERT_FALSE(m);
     EXPECT_EQ(m.error().code, ErrorCode::InvalidArgument);

@@ -61,7 +61,7 @@ TEST(GonioSim, MoveTimesMatchTrapezoidalProfile) {
         {"ROT", 0, 22.4, o.rotation, true},  {"ROT", 22.4, -170, o.rotation, false},
     };
     for (const Case& c : cases) {
-        const double d = std::abs(c.to_deg - c.from_deg) * kDegToRad;
+        const double d = std::abs(c.to_deg - c.from_deg) * kRadPerDeg;
         const double v = c.dyn.max_velocity, a = c.dyn.acceleration;
         ASSERT_EQ(d < v * v / a, c.triangular) << c.axis;
         const double expected = c.triangular ? triangular(d, a) : trapezoidal(d, v, a);
@@ -88,7 +88,7 @@ TEST(GonioSim, ProfileMidpointAndBusy) {
     ASSERT_TRUE(b.g().set_shutter(true));
     const double t0 = b.clock->now_s();
     ASSERT_TRUE(b.g().write("LIGH:POS 80"));
-    const double T = trapezoidal_move_time(60 * kDegToRad, b.sim->options().arm);
+    const double T = trapezoidal_move_time(60 * kRadPerDeg, b.sim->options().arm);
     EXPECT_EQ(b.sim->sample_geometry(), std::nullopt);  // moving: the camera cannot measure
     b.clock->advance_to(t0 + T / 2);
     auto busy = b.g().busy();
@@ -96,7 +96,7 @@ TEST(GonioSim, ProfileMidpointAndBusy) {
     EXPECT_TRUE(*busy);
     auto p = b.g().position();
     ASSERT_TRUE(p) << p.error().to_string();
-    EXPECT_NEAR(p->light, 50 * kDegToRad, 1e-9);  // symmetric profile: half way at T/2
+    EXPECT_NEAR(p->light, 50 * kRadPerDeg, 1e-9);  // symmetric profile: half way at T/2
     b.clock->advance_to(t0 + T);
     busy = b.g().busy();
     ASSERT_TRUE(busy);
@@ -176,20 +176,20 @@ TEST(GonioSim, PowerUpPoseDeterministicForSeed) {
     EXPECT_EQ(a.true_pose().light, b.true_pose().light);
     EXPECT_EQ(a.true_pose().rotation, b.true_pose().rotation);
     EXPECT_NE(a.true_pose().light, c.true_pose().light);
-    EXPECT_GE(GonioKinematics::arm_separation(a.true_pose()), 5 * kDegToRad);
+    EXPECT_GE(GonioKinematics::arm_separation(a.true_pose()), 5 * kRadPerDeg);
 }
 
 TEST(GonioSim, TravelLimitRefusedAndErrorQueueSaysWhy) {
     Bench b;
     ASSERT_TRUE(b.g().home());
-    auto m = b.g().move_to(GonioPose{100 * kDegToRad, -20 * kDegToRad, 0, 0});
+    auto m = b.g().move_to(GonioPose{100 * kRadPerDeg, -20 * kRadPerDeg, 0, 0});
     ASSERT_FALSE(m);
     EXPECT_EQ(m.error().code, ErrorCode::InvalidArgument);
     EXPECT_NE(m.error().message.find("102,\"Target beyond travel limit;LIGHT 100.000 deg outside [-95.000, 95.000]"),
               std::string::npos)
         << m.error().message;
     EXPECT_FALSE(b.sim->busy());
-    EXPECT_NEAR(b.sim->true_pose().light, 20 * kDegToRad, 1e-12);  // nothing moved
+    EXPECT_NEAR(b.sim->true_pose().light, 20 * kRadPerDeg, 1e-12);  // nothing moved
 
     // The error queue itself, command by command.
     ASSERT_TRUE(b.g().write("TILT:POS -91"));
@@ -235,18 +235,18 @@ TEST(GonioSim, ArmSeparationZoneRefused) {
     ASSERT_EQ(e.size(), 1u);
     EXPECT_EQ(e[0].code, 103);
 
-    auto m = b.g().move_to(GonioPose{10 * kDegToRad, 8 * kDegToRad, 0, 0});
+    auto m = b.g().move_to(GonioPose{10 * kRadPerDeg, 8 * kRadPerDeg, 0, 0});
     ASSERT_FALSE(m);
     EXPECT_EQ(m.error().code, ErrorCode::InvalidArgument);
     EXPECT_NE(m.error().message.find("103,\"Arm separation violated"), std::string::npos) << m.error().message;
     auto p = b.g().position();
     ASSERT_TRUE(p);
-    EXPECT_GE(GonioKinematics::arm_separation(*p), 5 * kDegToRad);
+    EXPECT_GE(GonioKinematics::arm_separation(*p), 5 * kRadPerDeg);
 
     // A sample-frame geometry inside the zone is refused before anything is sent.
     b.sim->clear_transfer_log();
-    const Vec3d wi = spherical_direction(40 * kDegToRad, 0.0);
-    const Vec3d wo = spherical_direction(43 * kDegToRad, 0.0);
+    const Vec3d wi = spherical_direction(40 * kRadPerDeg, 0.0);
+    const Vec3d wo = spherical_direction(43 * kRadPerDeg, 0.0);
     auto g = b.g().move_to_geometry({wi, wo});
     ASSERT_FALSE(g);
     EXPECT_EQ(g.error().code, ErrorCode::InvalidArgument);
@@ -257,32 +257,32 @@ TEST(GonioSim, ArmSeparationZoneRefused) {
     }
 
     // Moving both arms across each other's old places in the right order is fine.
-    ASSERT_TRUE(b.g().move_to(GonioPose{-30 * kDegToRad, -60 * kDegToRad, 0, 0}));
-    ASSERT_TRUE(b.g().move_to(GonioPose{60 * kDegToRad, 50 * kDegToRad, 0, 0}));
+    ASSERT_TRUE(b.g().move_to(GonioPose{-30 * kRadPerDeg, -60 * kRadPerDeg, 0, 0}));
+    ASSERT_TRUE(b.g().move_to(GonioPose{60 * kRadPerDeg, 50 * kRadPerDeg, 0, 0}));
 }
 
 TEST(GonioSim, LimitSwitchFaultReported) {
     Bench b;
     ASSERT_TRUE(b.g().home());
     b.sim->set_faults(*parse_fault_rules("limit-hit@0"));
-    auto m = b.g().move_to(GonioPose{60 * kDegToRad, -20 * kDegToRad, 0, 0});
+    auto m = b.g().move_to(GonioPose{60 * kRadPerDeg, -20 * kRadPerDeg, 0, 0});
     ASSERT_FALSE(m);
     EXPECT_EQ(m.error().code, ErrorCode::Io);
     EXPECT_NE(m.error().message.find("104,\"Limit switch hit;LIGHT stopped at"), std::string::npos) << m.error().message;
     EXPECT_FALSE(b.sim->homed());
     ASSERT_TRUE(b.g().home());
-    ASSERT_TRUE(b.g().move_to(GonioPose{60 * kDegToRad, -20 * kDegToRad, 0, 0}));
+    ASSERT_TRUE(b.g().move_to(GonioPose{60 * kRadPerDeg, -20 * kRadPerDeg, 0, 0}));
 }
 
 TEST(GonioSim, LostStepsDetectedByPositionCheck) {
     Bench b;
     ASSERT_TRUE(b.g().home());
     b.sim->set_faults(*parse_fault_rules("lost-steps@0"));
-    auto m = b.g().move_to(GonioPose{20 * kDegToRad, -20 * kDegToRad, 10 * kDegToRad, 0});
+    auto m = b.g().move_to(GonioPose{20 * kRadPerDeg, -20 * kRadPerDeg, 10 * kRadPerDeg, 0});
     ASSERT_FALSE(m);
     EXPECT_EQ(m.error().code, ErrorCode::Io);
     EXPECT_NE(m.error().message.find("lost steps: tilt at"), std::string::npos) << m.error().message;
-    const double off = std::abs(b.sim->true_pose().tilt - 10 * kDegToRad) / kDegToRad;
+    const double off = std::abs(b.sim->true_pose().tilt - 10 * kRadPerDeg) / kRadPerDeg;
     EXPECT_GE(off, 0.05);
     EXPECT_LE(off, 0.5);
 }
@@ -292,7 +292,7 @@ TEST(GonioSim, MoveToGeometryReachesIt) {
     ASSERT_TRUE(b.g().home());
     ASSERT_TRUE(b.g().set_shutter(true));
     // Exact: the simulator's own forward kinematics sees the requested pair.
-    const SpecularCoords<double> c{45 * kDegToRad, 30 * kDegToRad, 60 * kDegToRad};
+    const SpecularCoords<double> c{45 * kRadPerDeg, 30 * kRadPerDeg, 60 * kRadPerDeg};
     const DirectionPair<double> want = from_specular(c, 0.7);
     auto pose = b.g().move_to_geometry(want, AzimuthMode::Exact);
     ASSERT_TRUE(pose) << pose.error().to_string();
@@ -303,7 +303,7 @@ TEST(GonioSim, MoveToGeometryReachesIt) {
 
     // Isotropic: the rotation stays; θi, θo and Δφ are what was asked.
     const double rot = b.sim->true_pose().rotation;
-    const DirectionPair<double> want2 = from_specular(SpecularCoords<double>{70 * kDegToRad, 60 * kDegToRad, 1.5});
+    const DirectionPair<double> want2 = from_specular(SpecularCoords<double>{70 * kRadPerDeg, 60 * kRadPerDeg, 1.5});
     auto pose2 = b.g().move_to_geometry(want2, AzimuthMode::Isotropic);
     ASSERT_TRUE(pose2) << pose2.error().to_string();
     EXPECT_EQ(b.sim->true_pose().rotation, rot);
@@ -324,7 +324,7 @@ TEST(GonioSim, ResetStopsMotionKeepsHoming) {
     EXPECT_TRUE(b.sim->homed());
     const double stopped = b.sim->true_pose().rotation;
     EXPECT_GT(stopped, 0);
-    EXPECT_LT(stopped, 170 * kDegToRad);
+    EXPECT_LT(stopped, 170 * kRadPerDeg);
 }
 
 }  // namespace

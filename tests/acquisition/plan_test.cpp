@@ -46,11 +46,11 @@ TEST(Plan, MultiAngleSetHasElevenReachablePositions) {
         const auto [inc, as] = want.at(p.label);
         // What the pose really produces: incidence angle, aspecular angle from the mirror direction.
         const SpecularCoordsd c = to_specular(p.dirs.wi, p.dirs.wo);
-        EXPECT_NEAR(c.sigma, inc * kDegToRad, 1e-9) << p.label;
-        EXPECT_NEAR(c.vartheta, std::abs(as) * kDegToRad, 1e-9) << p.label;
+        EXPECT_NEAR(c.sigma, inc * kRadPerDeg, 1e-9) << p.label;
+        EXPECT_NEAR(c.vartheta, std::abs(as) * kRadPerDeg, 1e-9) << p.label;
         // In the plane of incidence; positive aspecular toward the normal/light (φ = 0), negative
         // toward grazing (φ = π): compare θo with the from_specular construction.
-        const DirectionPair<double> ref = from_specular(aspecular_coords(inc * kDegToRad, as * kDegToRad));
+        const DirectionPair<double> ref = from_specular(aspecular_coords(inc * kRadPerDeg, as * kRadPerDeg));
         EXPECT_NEAR(std::sin(c.phi), 0, 1e-9) << p.label;
         EXPECT_NEAR(std::cos(c.phi), as >= 0 ? 1 : -1, 1e-9) << p.label;
         EXPECT_NEAR(p.dirs.wo.z, ref.wo.z, 1e-9) << p.label;
@@ -60,7 +60,7 @@ TEST(Plan, MultiAngleSetHasElevenReachablePositions) {
             EXPECT_NEAR(p.dirs.wo.z, 1, 1e-9);
         }
         if (p.label == "45as110") {
-            EXPECT_NEAR(std::acos(p.dirs.wo.z), 65 * kDegToRad, 1e-7);
+            EXPECT_NEAR(std::acos(p.dirs.wo.z), 65 * kRadPerDeg, 1e-7);
         }
         EXPECT_TRUE(k.check_pose(p.pose));
     }
@@ -76,7 +76,7 @@ TEST(Plan, MoveTimeIsSymmetricAndZeroForIdenticalPoses) {
     EXPECT_DOUBLE_EQ(move_time_s(a, b, m), move_time_s(b, a, m));
     // Max over axes: the rotation alone moving 1.5 rad at 45°/s, 90°/s² takes d/v + v/a.
     const GonioPose c{a.light, a.detector, a.tilt, a.rotation + 1.5};
-    const double v = 45 * kDegToRad, acc = 90 * kDegToRad;
+    const double v = 45 * kRadPerDeg, acc = 90 * kRadPerDeg;
     EXPECT_NEAR(move_time_s(a, c, m), 1.5 / v + v / acc, 1e-12);
     EXPECT_GE(move_time_s(a, b, m), trapezoidal_move_time(0.7, m.axes[0]));
 }
@@ -99,7 +99,7 @@ TEST_F(UniformPlan, NoDuplicatesAllInDomain) {
     ASSERT_GT(plan.positions.size(), 100u);
     std::set<std::tuple<long, long, long>> keys;
     int on_singular = 0;
-    const double cos_max = std::cos(85 * kDegToRad);
+    const double cos_max = std::cos(85 * kRadPerDeg);
     auto check_unique = [&](const SpecularCoordsd& c, const std::string& label) {
         const bool singular = c.sigma < 1e-12 || c.vartheta < 1e-12;
         const double phi = singular ? 0.0 : c.phi;  // φ does not matter on the singular lines
@@ -111,7 +111,7 @@ TEST_F(UniformPlan, NoDuplicatesAllInDomain) {
         if (check_unique(p.coords, p.label)) ++on_singular;
         EXPECT_GT(cos_theta_o(p.coords), cos_max) << p.label;
         EXPECT_GT(p.dirs.wo.z, cos_max - 1e-12) << p.label;
-        EXPECT_LE(p.coords.sigma, 85 * kDegToRad + 1e-12);
+        EXPECT_LE(p.coords.sigma, 85 * kRadPerDeg + 1e-12);
         // The pose reproduces the requested geometry (isotropic: up to φ → −φ).
         const SpecularCoordsd c = to_specular(p.dirs.wi, p.dirs.wo);
         EXPECT_NEAR(c.sigma, p.coords.sigma, 1e-9) << p.label;
@@ -182,7 +182,7 @@ TEST(Plan, MirrorDenseStaysNearTheMirror) {
     auto plan = make_plan(o, GonioKinematics{}, default_plan_motion());
     ASSERT_TRUE(plan) << plan.error().to_string();
     ASSERT_FALSE(plan->positions.empty());
-    for (const auto& p : plan->positions) EXPECT_LE(p.coords.vartheta, 10 * kDegToRad + 1e-12);
+    for (const auto& p : plan->positions) EXPECT_LE(p.coords.vartheta, 10 * kRadPerDeg + 1e-12);
     // σ = 0 with ϑ ≤ 10° is inside the 5° separation cone only for ϑ < 5°: those are reported.
     for (const auto& u : plan->unreachable) EXPECT_FALSE(u.reason.empty());
     // Grid before the domain cut: σ = 0 → 6 ϑ nodes (one φ); each of 4 σ > 0 rows → ϑ = 0 once +

@@ -24,13 +24,13 @@ constexpr uint8_t kInitiateAbortBulkOut = 1, kCheckAbortBulkOutStatus = 2, kInit
                   kCheckAbortBulkInStatus = 4;
 
 DirectionPair<double> geometry_deg(double theta_i_deg, double theta_o_deg, double phi_o_deg) {
-    const double ti = theta_i_deg * kDegToRad, to = theta_o_deg * kDegToRad, po = phi_o_deg * kDegToRad;
+    const double ti = theta_i_deg * kRadPerDeg, to = theta_o_deg * kRadPerDeg, po = phi_o_deg * kRadPerDeg;
     return {Vec3<double>(std::sin(ti), 0.0, std::cos(ti)),
             Vec3<double>(std::sin(to) * std::cos(po), std::sin(to) * std::sin(po), std::cos(to))};
 }
 
 GonioPose pose_deg(double light, double detector, double tilt, double rotation) {
-    return {light * kDegToRad, detector * kDegToRad, tilt * kDegToRad, rotation * kDegToRad};
+    return {light * kRadPerDeg, detector * kRadPerDeg, tilt * kRadPerDeg, rotation * kRadPerDeg};
 }
 
 double max_axis_error(const GonioPose& a, const GonioPose& b) {
@@ -98,7 +98,7 @@ TEST_F(UmockdevGonio, IdentifiesHomesAndMoves) {
         const double elapsed = clock_->now_s() - start;
         auto pos = gonio->position();
         ASSERT_TRUE(pos.has_value()) << pos.error().to_string();
-        EXPECT_LT(max_axis_error(*pos, target), 0.011 * kDegToRad) << pos->to_string();
+        EXPECT_LT(max_axis_error(*pos, target), 0.011 * kRadPerDeg) << pos->to_string();
         EXPECT_LT(max_axis_error(sim_->true_pose(), target), 1e-9);
         // The wait covers at least the slowest axis's trapezoidal move (virtual time).
         double slowest = 0;
@@ -223,7 +223,7 @@ TEST_F(UmockdevGonio, UnplugThenReplugRehomesAndVerifies) {
     ASSERT_TRUE(again->move_to(target));
     auto pos = again->position();
     ASSERT_TRUE(pos.has_value());
-    EXPECT_LT(max_axis_error(*pos, target), 0.011 * kDegToRad) << pos->to_string();
+    EXPECT_LT(max_axis_error(*pos, target), 0.011 * kRadPerDeg) << pos->to_string();
 }
 
 // A few measurement positions, gonio and camera both over libusb: the camera simulator images

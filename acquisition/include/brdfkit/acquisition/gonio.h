@@ -31,6 +31,7 @@
 #pragma once
 #include <brdfkit/acquisition/gonio_kinematics.h>
 #include <brdfkit/acquisition/transport.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/result.h>
 
@@ -72,7 +73,7 @@ struct GonioOptions {
     uint32_t request_size = 1024;         // TransferSize of each REQUEST_DEV_DEP_MSG_IN
     size_t max_reply_bytes = 65536;       // longer replies are refused (LimitExceeded)
     int max_abort_polls = 100;            // bound on CHECK_ABORT_* polls and drain reads
-    double position_tolerance = 0.01 * kDegToRad;  // |position − target| after a move, radians
+    double position_tolerance = 0.01 * kRadPerDeg;  // |position − target| after a move, radians
     double motion_timeout_margin = 1.5;   // wait for *OPC? this many times the expected move time
     int motion_timeout_extra_ms = 1000;   // ... plus this
     int homing_timeout_ms = 30000;        // homing from an unknown pose

@@ -30,16 +30,14 @@
 // The angle between the arms equals the angle γ between ωi and ωo, so the unreachable zone is
 // {angle(ωi, ωo) < 5°} — the retro-reflection cone. Such geometries are reported, not approached.
 #pragma once
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/result.h>
 
 #include <array>
-#include <numbers>
 #include <string>
 
 namespace brdfkit {
-
-inline constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // What the sample changer puts in the beam: the sample under test or the white reference tile
 // (a Lambertian standard) beside it.
@@ -84,11 +82,11 @@ double trapezoidal_move_time(double distance, const AxisDynamics& dynamics);
 double trapezoidal_travelled(double distance, const AxisDynamics& dynamics, double t);
 
 struct GonioKinematicsConfig {
-    AxisLimits light{-95 * kDegToRad, 95 * kDegToRad};
-    AxisLimits detector{-95 * kDegToRad, 95 * kDegToRad};
-    AxisLimits tilt{-90 * kDegToRad, 90 * kDegToRad};
-    AxisLimits rotation{-185 * kDegToRad, 185 * kDegToRad};
-    double min_arm_separation = 5 * kDegToRad;  // light − detector ≥ this
+    AxisLimits light{-95 * kRadPerDeg, 95 * kRadPerDeg};
+    AxisLimits detector{-95 * kRadPerDeg, 95 * kRadPerDeg};
+    AxisLimits tilt{-90 * kRadPerDeg, 90 * kRadPerDeg};
+    AxisLimits rotation{-185 * kRadPerDeg, 185 * kRadPerDeg};
+    double min_arm_separation = 5 * kRadPerDeg;  // light − detector ≥ this
 
     const AxisLimits& limits(GonioAxis a) const;
 };

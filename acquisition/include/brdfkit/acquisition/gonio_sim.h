@@ -56,6 +56,7 @@
 #include <brdfkit/acquisition/sim_bench.h>
 #include <brdfkit/acquisition/sim_faults.h>
 #include <brdfkit/acquisition/usb_device_model.h>
+#include <brdfkit/core/angles.h>
 
 #include <deque>
 #include <memory>
@@ -71,10 +72,10 @@ struct GonioSimOptions {
     GonioKinematicsConfig kinematics;
     // Both arms share one set of dynamics: then a simultaneous two-arm move changes their
     // separation monotonically, so checking its ends suffices (the simulator still samples it).
-    AxisDynamics arm{30 * kDegToRad, 60 * kDegToRad};       // 30°/s, 60°/s²
-    AxisDynamics tilt{20 * kDegToRad, 40 * kDegToRad};      // 20°/s, 40°/s²
-    AxisDynamics rotation{45 * kDegToRad, 90 * kDegToRad};  // 45°/s, 90°/s²
-    GonioPose home{20 * kDegToRad, -20 * kDegToRad, 0, 0};  // where the home switches are
+    AxisDynamics arm{30 * kRadPerDeg, 60 * kRadPerDeg};       // 30°/s, 60°/s²
+    AxisDynamics tilt{20 * kRadPerDeg, 40 * kRadPerDeg};      // 20°/s, 40°/s²
+    AxisDynamics rotation{45 * kRadPerDeg, 90 * kRadPerDeg};  // 45°/s, 90°/s²
+    GonioPose home{20 * kRadPerDeg, -20 * kRadPerDeg, 0, 0};  // where the home switches are
     double homing_search_s = 0.5;                           // extra time to find each index mark
     double slot_change_s = 2.0;  // the sample changer's travel between the sample and the white tile
 

@@ -32,6 +32,7 @@
 // home for row 0). Labels must not contain ',', '"' or line breaks.
 #pragma once
 #include <brdfkit/acquisition/gonio_kinematics.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/result.h>
 
@@ -96,9 +97,9 @@ struct PlanOptions {
     // Only geometries with θo < max_theta_o are kept (the reflection domain); σ = 0 and ϑ = 0
     // are singular lines where φ does not change the geometry, so they get a single φ = 0.
     int n_sigma = 10, n_vartheta = 12, n_phi = 8;
-    double max_sigma = 85 * kDegToRad;
-    double max_theta_o = 85 * kDegToRad;
-    double mirror_max_vartheta = 10 * kDegToRad;
+    double max_sigma = 85 * kRadPerDeg;
+    double max_theta_o = 85 * kRadPerDeg;
+    double mirror_max_vartheta = 10 * kRadPerDeg;
     // Isotropic: the sample rotation stays at home (any azimuth of the plane of incidence).
     AzimuthMode azimuth = AzimuthMode::Isotropic;
     bool optimise_order = true;
