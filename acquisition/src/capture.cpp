@@ -130,18 +130,26 @@ Result<void> sync_directory(const std::filesystem::path& dir) {
     return {};
 }
 
-// One geometry's failure, classified for recovery.
-enum class Recovery { Retry, Reconnect, Rehome, Fatal };
+// What the runner does about a failed step of a geometry, decided by what happened.
+enum class Recovery { Retry, Reconnect, Rehome, Stop };
 
 Recovery classify(const Error& e) {
     switch (e.code) {
+        // An exchange with a device failed (a stall, a garbled or lost reply, a refused GenCP
+        // status); the device itself is fine: ask again.
         case ErrorCode::Timeout:
         case ErrorCode::Protocol:
         case ErrorCode::Transfer:
         case ErrorCode::Unsupported: return Recovery::Retry;
+        // Unplugged: drop both handles and re-enumerate.
         case ErrorCode::NotConnected: return Recovery::Reconnect;
-        case ErrorCode::Io: return Recovery::Rehome;
-        default: return Recovery::Fatal;
+        // A stage lost its position, or the references moved under a measurement: re-home, then
+        // redo the geometry from its move (a calibration that failed is measured anew).
+        case ErrorCode::MechanicalFault:
+        case ErrorCode::Calibration: return Recovery::Rehome;
+        // Io (a full disk, a refused write or a USB permission), a cancel, the caller's or the
+        // input's errors: no retry, re-homing or reconnect fixes them.
+        default: return Recovery::Stop;
     }
 }
 
@@ -156,6 +164,8 @@ class CaptureRun {
   private:
     // --- session ---
     Result<void> open_session();
+    // Adds this run to session.json's "runs" and writes it.
+    Result<void> start_run_record();
     Result<void> save_session();
     // --- devices ---
     Result<void> connect();
@@ -326,6 +336,10 @@ Result<void> CaptureRun::open_session() {
             }
         }
     }
+    return {};
+}
+
+Result<void> CaptureRun::start_run_record() {
     session_["devices"] = devices_;
     run_index_ = int(session_["runs"].size());
     session_["runs"].push_back({{"resume", o_.resume}, {"already_done", s_.already_done}, {"status", "running"}});
@@ -339,12 +353,9 @@ Result<void> CaptureRun::save_session() {
     run["retries"] = s_.retries;
     run["reconnects"] = s_.reconnects;
     run["faults"] = s_.faults;
-    // A full disk (ENOSPC) or a file-size limit (EFBIG) is no device fault: no retry, re-homing or
-    // reconnect can fix it, so it goes up as LimitExceeded, which with_recovery does not retry
-    // (run() reports it as Io). write_file_atomic leaves the previous session.json in place.
-    if (auto w = write_file_atomic(o_.session / kSessionFileName, session_.dump(1) + "\n"); !w)
-        return Error{ErrorCode::LimitExceeded, w.error().message};
-    return {};
+    // A full disk (ENOSPC) or a file-size limit (EFBIG) fails with Io, which the runner does not
+    // retry. write_file_atomic leaves the previous session.json in place.
+    return write_file_atomic(o_.session / kSessionFileName, session_.dump(1) + "\n");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -502,7 +513,8 @@ Result<MergedSignal> CaptureRun::white_signal(size_t band, uint64_t key_kind, ui
     auto m = merge_brackets(bf, cal_.noise, limits, cal_.black_dn);
     if (!m) return m.error();
     if (m->saturated)
-        return unexpected(ErrorCode::Io, camera_->describe() + ": the white reference saturates at its base exposure");
+        return unexpected(ErrorCode::Calibration,
+                          camera_->describe() + ": the white reference saturates at its base exposure");
     return m;
 }
 
@@ -548,8 +560,9 @@ Result<void> CaptureRun::calibrate(int64_t row) {
         ramp.push_back({step, mean - cal_.black_dn, double(*hi)});
     }
     if (pinned_steps < 2)
-        return unexpected(ErrorCode::Io, camera_->describe() +
-                                             ": the white reference does not reach saturation (lamp off? sample changer?)");
+        return unexpected(ErrorCode::Calibration,
+                          camera_->describe() +
+                              ": the white reference does not reach saturation (lamp off? sample changer?)");
     cal_.clip_code = pinned_code;
     cal_.saturated_code = cal_.black_dn + kSaturationMargin * (cal_.clip_code - cal_.black_dn);
     const double range = cal_.usable_range();
@@ -558,7 +571,8 @@ Result<void> CaptureRun::calibrate(int64_t row) {
         if (f.max_code < cal_.saturated_code && f.mean_signal > 0)
             best_rate = f.mean_signal / (ladder_exposure_us(f.step) * 1e-6);
     if (!(best_rate > 0))
-        return unexpected(ErrorCode::Io, camera_->describe() + ": the white reference gives no signal below saturation");
+        return unexpected(ErrorCode::Calibration,
+                          camera_->describe() + ": the white reference gives no signal below saturation");
 
     // Base exposure per band: the longest ladder step with the white tile at ≤ 70 % of the range.
     auto base_for = [&](double rate) {
@@ -614,13 +628,14 @@ Result<void> CaptureRun::calibrate(int64_t row) {
         cal_.white[band].u_rate = w->u_rate;
     }
     // The black level once more: a drift during the calibration would bias every white rate, and
-    // so every BRDF of the epoch, by the darks subtracted. Io makes the runner re-home and
-    // calibrate again.
+    // so every BRDF of the epoch, by the darks subtracted: the runner re-homes and calibrates
+    // again.
     BRDFKIT_TRY(shutter(false));
     BRDFKIT_TRY(grab_clean(0, key_of({kKeyCalibrationDark, uint64_t(cal_.epoch)}), codes));
     if (black_moved(codes))
-        return unexpected(ErrorCode::Io, camera_->describe() + ": the black level moved by " +
-                                             std::to_string(black_shift(codes)) + " DN during the calibration");
+        return unexpected(ErrorCode::Calibration, camera_->describe() + ": the black level moved by " +
+                                                      std::to_string(black_shift(codes)) +
+                                                      " DN during the calibration");
     BRDFKIT_TRY(shutter(true));
     have_cal_ = true;
     need_recheck_ = false;
@@ -807,9 +822,9 @@ Result<Sample> CaptureRun::measure(int64_t row) {
         if (!moved) return moved.error();
         if (!*moved) break;
         if (check >= kMaxDarkRedos)
-            return unexpected(ErrorCode::Io, camera_->describe() + ": the black level moved during the exposures of " +
-                                                 std::to_string(kMaxDarkRedos) + " attempts at row " +
-                                                 std::to_string(row));
+            return unexpected(ErrorCode::Calibration,
+                              camera_->describe() + ": the black level moved during the exposures of " +
+                                  std::to_string(kMaxDarkRedos) + " attempts at row " + std::to_string(row));
         kLog.warning("row " + std::to_string(row) + ": the black level moved during its exposures; measuring it again");
     }
     smp.t_s = inst_.now_s() - t0_ + session_t_offset_;
@@ -837,7 +852,7 @@ Result<void> CaptureRun::with_recovery(const std::string& what, Step&& step) {
         if (r) return {};
         last = r.error();
         const Recovery how = classify(last);
-        if (how == Recovery::Fatal) return last;
+        if (how == Recovery::Stop) return last;
         ++s_.faults[to_string(last.code)];
         kLog.warning(what + " (attempt " + std::to_string(attempt) + " of " + std::to_string(o_.max_attempts) +
                      "): " + last.message);
@@ -856,7 +871,7 @@ Result<void> CaptureRun::with_recovery(const std::string& what, Step&& step) {
         // A fix that itself fails is one more fault: a lost device during re-homing reconnects.
         for (int fix_attempt = 0; !fix && fix_attempt < o_.max_attempts; ++fix_attempt) {
             const Recovery again = classify(fix.error());
-            if (again == Recovery::Fatal) return fix.error();
+            if (again == Recovery::Stop) return fix.error();
             ++s_.faults[to_string(fix.error().code)];
             kLog.warning("recovery: " + fix.error().message);
             inst_.wait_s(o_.backoff_s * std::pow(2.0, fix_attempt));
@@ -912,21 +927,17 @@ Result<void> CaptureRun::run() {
     };
     // Devices first: a run that finds no instrument leaves no session folder behind.
     if (auto r = with_recovery("connecting", setup); !r) return stopped(r.error(), -1);
-    if (auto r = open_session(); !r) {
-        Error cause = r.error();
-        if (journal_ && cause.code == ErrorCode::LimitExceeded) {  // session.json could not be written
-            cause.code = ErrorCode::Io;
-            cause.message = "capture stopped before its first row: " + cause.message + "; continue with --resume";
-        }
-        return cause;
-    }
+    if (auto r = open_session(); !r) return r.error();
+    if (auto r = start_run_record(); !r)  // the session exists; only session.json could not be written
+        return Error{r.error().code,
+                     "capture stopped before its first row: " + r.error().message + "; continue with --resume"};
 
     report_progress();
     for (size_t i = 0; i < plan_.positions.size(); ++i) {
         row = int64_t(i);
         if (done_.count(row)) continue;
         if (o_.cancel && o_.cancel->load()) {
-            return stopped(Error{ErrorCode::Io, "cancelled by the user"}, row);
+            return stopped(Error{ErrorCode::Cancelled, "cancelled by the user"}, row);
         }
         auto step = [&]() -> Result<void> {
             if (!have_cal_ || epoch_of(row) != cal_.epoch) {
@@ -938,19 +949,15 @@ Result<void> CaptureRun::run() {
             }
             auto smp = measure(row);
             if (!smp) return smp.error();
-            auto appended = journal_->append(*smp);
-            if (!appended) return Error{ErrorCode::LimitExceeded, appended.error().message};  // not retried
+            BRDFKIT_TRY(journal_->append(*smp));  // Io (a full disk) stops the run: no retry can fix it
             done_.insert(row);
             ++s_.measured;
             if (smp->saturated) ++s_.saturated;
             s_.motor_s += plan_.positions[i].move_s;
             return {};
         };
-        if (auto r = with_recovery("row " + std::to_string(row) + " (" + plan_.positions[i].label + ")", step); !r) {
-            Error cause = r.error();
-            if (cause.code == ErrorCode::LimitExceeded) cause.code = ErrorCode::Io;
-            return stopped(cause, row);
-        }
+        if (auto r = with_recovery("row " + std::to_string(row) + " (" + plan_.positions[i].label + ")", step); !r)
+            return stopped(r.error(), row);
         report_progress();
         // Cheap relative to a geometry (one small JSON file), and keeps the run record current.
         if (s_.measured % 25 == 0) (void)save_session();
@@ -960,7 +967,7 @@ Result<void> CaptureRun::run() {
     session_["runs"][size_t(run_index_)]["status"] = s_.complete ? "complete" : "incomplete";
     if (auto r = save_session(); !r) {
         // Every row is journaled; only the run record could not be written.
-        return Error{ErrorCode::Io, r.error().message + " (the journal " + s_.journal.string() + " holds " +
+        return Error{r.error().code, r.error().message + " (the journal " + s_.journal.string() + " holds " +
                                         std::to_string(done_.size()) + " of " +
                                         std::to_string(plan_.positions.size()) + " rows)"};
     }

@@ -491,7 +491,7 @@ Result<void> Gonio::home() {
     BRDFKIT_TRY(wait_complete(options_.homing_timeout_ms));
     auto h = homed();
     if (!h) return h.error();
-    if (!*h) return unexpected(ErrorCode::Io, describe() + ": homing finished but HOMe? = 0; errors: " + error_queue_text());
+    if (!*h) return unexpected(ErrorCode::MechanicalFault, describe() + ": homing finished but HOMe? = 0; errors: " + error_queue_text());
     return {};
 }
 
@@ -502,7 +502,7 @@ Result<void> Gonio::set_shutter(bool open) {
     auto state = shutter_open();
     if (!state) return state.error();
     if (*state != open)
-        return unexpected(ErrorCode::Io, describe() + ": the lamp shutter did not " + (open ? "open" : "close"));
+        return unexpected(ErrorCode::MechanicalFault, describe() + ": the lamp shutter did not " + (open ? "open" : "close"));
     return {};
 }
 
@@ -524,7 +524,7 @@ Result<void> Gonio::select_slot(SampleSlot slot) {
     auto now = this->slot();
     if (!now) return now.error();
     if (*now != slot)
-        return unexpected(ErrorCode::Io, describe() + ": the sample changer did not reach the " + to_string(slot));
+        return unexpected(ErrorCode::MechanicalFault, describe() + ": the sample changer did not reach the " + to_string(slot));
     return {};
 }
 
@@ -620,17 +620,18 @@ Result<void> Gonio::move_to(const GonioPose& pose) {
     if (!errs->empty()) {
         std::string text;
         for (const ScpiError& e : *errs) text += (text.empty() ? "" : "; ") + e.to_string();
-        return unexpected(ErrorCode::Io, describe() + ": " + what + " failed: " + text);
+        return unexpected(ErrorCode::MechanicalFault, describe() + ": " + what + " failed: " + text);
     }
     auto reached = position();
     if (!reached) return reached.error();
     for (GonioAxis a : kGonioAxes) {
         const double off = (*reached)[a] - pose[a];
         if (std::abs(off) > options_.position_tolerance)
-            return unexpected(ErrorCode::Io, describe() + ": lost steps: " + to_string(a) + " at " +
-                                                 deg_text((*reached)[a]) + ", commanded " + deg_text(pose[a]) +
-                                                 " (off by " + deg_text(off) + ", tolerance " +
-                                                 deg_text(options_.position_tolerance) + "); re-home before measuring");
+            return unexpected(ErrorCode::MechanicalFault, describe() + ": lost steps: " + to_string(a) + " at " +
+                                                              deg_text((*reached)[a]) + ", commanded " +
+                                                              deg_text(pose[a]) + " (off by " + deg_text(off) +
+                                                              ", tolerance " + deg_text(options_.position_tolerance) +
+                                                              "); re-home before measuring");
     }
     return {};
 }

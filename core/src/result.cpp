@@ -18,6 +18,9 @@ const char* to_string(ErrorCode code) {
         case ErrorCode::Transfer: return "transfer error";
         case ErrorCode::NotConnected: return "not connected";
         case ErrorCode::LimitExceeded: return "limit exceeded";
+        case ErrorCode::Cancelled: return "cancelled";
+        case ErrorCode::MechanicalFault: return "mechanical fault";
+        case ErrorCode::Calibration: return "calibration error";
     }
     return "unknown error";
 }

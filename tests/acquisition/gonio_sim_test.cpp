@@ -267,7 +267,7 @@ TEST(GonioSim, LimitSwitchFaultReported) {
     b.sim->set_faults(*parse_fault_rules("limit-hit@0"));
     auto m = b.g().move_to(GonioPose{60 * kRadPerDeg, -20 * kRadPerDeg, 0, 0});
     ASSERT_FALSE(m);
-    EXPECT_EQ(m.error().code, ErrorCode::Io);
+    EXPECT_EQ(m.error().code, ErrorCode::MechanicalFault);
     EXPECT_NE(m.error().message.find("104,\"Limit switch hit;LIGHT stopped at"), std::string::npos) << m.error().message;
     EXPECT_FALSE(b.sim->homed());
     ASSERT_TRUE(b.g().home());
@@ -280,7 +280,7 @@ TEST(GonioSim, LostStepsDetectedByPositionCheck) {
     b.sim->set_faults(*parse_fault_rules("lost-steps@0"));
     auto m = b.g().move_to(GonioPose{20 * kRadPerDeg, -20 * kRadPerDeg, 10 * kRadPerDeg, 0});
     ASSERT_FALSE(m);
-    EXPECT_EQ(m.error().code, ErrorCode::Io);
+    EXPECT_EQ(m.error().code, ErrorCode::MechanicalFault);
     EXPECT_NE(m.error().message.find("lost steps: tilt at"), std::string::npos) << m.error().message;
     const double off = std::abs(b.sim->true_pose().tilt - 10 * kRadPerDeg) / kRadPerDeg;
     EXPECT_GE(off, 0.05);

@@ -33,10 +33,12 @@
 // Timeout / Protocol / Transfer errors (stalls that would not clear, garbled or short replies,
 // partial frames) are retried after a backoff that doubles from `backoff_s`; NotConnected
 // (unplugged) drops both handles, re-enumerates, re-applies every setting, re-homes and
-// re-checks the references; Io from a move (limit switch, lost steps) re-homes. After
-// `max_attempts` failed attempts at one geometry, or for errors no retry can fix (a device that
-// refuses a move, a full disk), the run stops cleanly: everything journaled stays, session.json
-// records why, and the error names the device, the fault and how to resume.
+// re-checks the references; MechanicalFault (a limit switch, lost steps, a shutter or sample
+// changer off its place) and Calibration (the black level moved under the exposures, the white
+// reference saturates) re-home and redo the geometry. After `max_attempts` failed attempts at one
+// geometry, or for errors no retry can fix (a device that refuses a move, Io from a full disk),
+// the run stops cleanly: everything journaled stays, session.json records why, and the error
+// names the device, the fault and how to resume.
 //
 // Determinism: on the simulated bench every frame is keyed (Instruments::key_measurement) by what
 // it measures (plan row, band, exposure, repeat; the epoch for references), so a resumed run
@@ -112,9 +114,10 @@ struct CaptureSummary {
 };
 
 // Runs (or resumes) a capture. Errors: InvalidArgument (options, a plan that disagrees with the
-// session on resume), Io (the session folder or the journal), NotFound (no device), and on a
-// fatal device fault the device's error, its message extended with where the run stopped and
-// how to resume. `summary` (if given) is filled in either case.
+// session on resume), Io (the session folder or the journal), NotFound (no device), Cancelled
+// (options.cancel was set), and on a fatal device fault the device's error (MechanicalFault or
+// Calibration once re-homing no longer helps), its message extended with where the run stopped
+// and how to resume. `summary` (if given) is filled in either case.
 [[nodiscard]] Result<CaptureSummary> run_capture(Instruments& instruments, const MeasurementPlan& plan,
                                                  const CaptureOptions& options, CaptureSummary* summary = nullptr);
 

@@ -24,8 +24,9 @@
 // reply: wrong bTag, missing header, short read, non-text bytes, unparseable answer), Transfer
 // (stall that would not clear), NotConnected, LimitExceeded (reply too long), InvalidArgument
 // (the device or the kinematics refused a move: travel limit, arm separation, not homed — the
-// message quotes the device's SYST:ERR? entries), Io (a mechanical fault after a move: a limit
-// switch tripped or the axis ended off target, i.e. lost steps; re-home).
+// message quotes the device's SYST:ERR? entries), MechanicalFault (after a move a limit switch
+// tripped or an axis ended off target, i.e. lost steps; homing did not finish; the shutter or the
+// sample changer did not reach its position: re-home).
 //
 // SCPI command set and error numbers: docs/gonio.md and gonio_sim.h.
 #pragma once
@@ -110,7 +111,7 @@ class Gonio {
     [[nodiscard]] Result<std::vector<ScpiError>> errors();      // SYST:ERR? until 0,"No error"
 
     // ---- motion ----
-    // HOMe, wait (options.homing_timeout_ms), verify HOMe? = 1.
+    // HOMe, wait (options.homing_timeout_ms), verify HOMe? = 1 (MechanicalFault when it is not).
     [[nodiscard]] Result<void> home();
     [[nodiscard]] Result<bool> homed();
     [[nodiscard]] Result<bool> busy();                          // BUSY?
@@ -120,7 +121,7 @@ class Gonio {
     // intermediate state keeps the separation), then *OPC? with a timeout from the trapezoidal
     // move time, then SYST:ERR? and POS? to verify. A refused command stops all axes and fails
     // with InvalidArgument quoting the device's errors; a limit-switch stop or lost steps fail
-    // with Io. The pose is not pre-checked here: the device is the authority on its limits.
+    // with MechanicalFault. The pose is not pre-checked here: the device is the authority on its limits.
     [[nodiscard]] Result<void> move_to(const GonioPose& pose);
     // Inverse kinematics (refusing unreachable geometry — separation zone, horizon, travel — with
     // InvalidArgument before anything moves), then move_to. Isotropic mode keeps the sample
@@ -129,10 +130,12 @@ class Gonio {
                                                      AzimuthMode mode = AzimuthMode::Isotropic);
 
     // ---- light and sample changer ----
-    // The lamp shutter (closed at power-up): closed for dark frames. Verified by SOUR:SHUT?.
+    // The lamp shutter (closed at power-up): closed for dark frames. Verified by SOUR:SHUT?
+    // (MechanicalFault when it did not move).
     [[nodiscard]] Result<void> set_shutter(bool open);
     [[nodiscard]] Result<bool> shutter_open();
-    // Puts the sample or the white reference tile in the beam and waits for the changer.
+    // Puts the sample or the white reference tile in the beam and waits for the changer
+    // (MechanicalFault when it did not get there).
     [[nodiscard]] Result<void> select_slot(SampleSlot slot);
     [[nodiscard]] Result<SampleSlot> slot();
 

@@ -20,6 +20,11 @@ enum class ErrorCode {
     Transfer,         // a USB transfer failed (stall, overflow, ...)
     NotConnected,     // the device went away (unplugged)
     LimitExceeded,    // a size from an untrusted source is above our stated cap
+    Cancelled,        // the user or a signal stopped the work (Ctrl-C); nothing is broken
+    MechanicalFault,  // a stage did not do what it was told (limit switch, lost steps, a shutter or
+                      // sample changer off its place, homing unfinished): re-home before going on
+    Calibration,      // a measurement's references cannot be trusted (the black level moved, the
+                      // white reference saturates or gives no signal): measure them again
 };
 
 const char* to_string(ErrorCode code);
