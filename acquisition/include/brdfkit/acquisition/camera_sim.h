@@ -207,7 +207,17 @@ class CameraSimulator final : public UsbDeviceModel {
 
     void log_transfer(uint8_t endpoint, UsbTransferStatus status, std::span<const uint8_t> bytes);
     void power_on_defaults();
+    // The construction steps: the bootstrap registers, the DSNU/PRNU maps, the bands per filter.
+    void build_bootstrap_image(const std::string& serial);
+    void make_fixed_pattern_maps(uint64_t seed);
+    void map_bands_to_filters();
     void handle_command(std::span<const uint8_t> data);
+    // Runs one GenCP command (READMEM, WRITEMEM) and returns its acknowledgement; `busy_s` grows
+    // by the time the device stays busy after it (the filter wheel turning).
+    std::vector<uint8_t> execute_command(std::span<const uint8_t> data, double& busy_s);
+    // Queues an acknowledgement for `id` `delay_s` after `now`, with PENDING_ACKs before it when
+    // it comes later than MaxDeviceResponseTime, and the reply faults.
+    void queue_ack(std::vector<uint8_t> reply, uint16_t id, double now, double delay_s);
     uint16_t read_memory(uint64_t address, size_t size, std::vector<uint8_t>& out);
     uint16_t write_memory(uint64_t address, std::span<const uint8_t> data, double& busy_s);
     uint16_t write_feature(uint64_t address, uint32_t value, double& busy_s);
