@@ -170,6 +170,9 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
         double ready_s = 0;  // deferred (*OPC?): not before this virtual time
     };
 
+    struct Scpi;          // one SCPI command and its handlers (gonio_sim_scpi.cpp)
+    struct ClassRequest;  // the USBTMC class requests (gonio_sim_usbtmc.cpp)
+
     // All private helpers expect mutex_ held.
     void power_on(bool first);
     void update(double now);
