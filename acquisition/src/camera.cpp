@@ -142,88 +142,96 @@ struct Camera::Impl {
                 if (sent.error().code == ErrorCode::Transfer) (void)transport->clear_halt(u3v::kControlOut);
                 continue;
             }
-            int timeout_ms = ack_timeout_ms;
-            int ignored = 0, pendings = 0;
-            while (ignored <= kMaxIgnoredReplies) {
-                rx.resize(max_ack);
-                auto got = transport->bulk_in(u3v::kControlIn, rx, timeout_ms);
-                if (!got) {
-                    if (got.error().code == ErrorCode::NotConnected) return got.error();
-                    if (got.error().code == ErrorCode::Transfer) (void)transport->clear_halt(u3v::kControlIn);
-                    // A timeout after stray replies: the stray reply is the better diagnosis.
-                    if (got.error().code != ErrorCode::Timeout)
-                        last = got.error();
-                    else if (ignored == 0)
-                        last = Error{ErrorCode::Timeout, "no acknowledgement within " + std::to_string(timeout_ms) + " ms"};
-                    break;
-                }
-                const size_t n = *got;
-                if (n < u3v::kHeaderSize) {
-                    last = Error{ErrorCode::Protocol, "acknowledgement of " + std::to_string(n) +
-                                                          " bytes, shorter than the 12-byte U3VC header"};
-                    ++ignored;
-                    continue;
-                }
-                const u3v::Header h = u3v::decode_header(rx.data());
-                if (h.magic != u3v::kControlMagic) {
-                    last = Error{ErrorCode::Protocol, "acknowledgement with wrong magic " + hex(h.magic, 8) +
-                                                          " (expected U3VC " + hex(u3v::kControlMagic, 8) + ")"};
-                    ++ignored;
-                    continue;
-                }
-                if (size_t(h.size) + u3v::kHeaderSize != n) {
-                    last = Error{ErrorCode::Protocol, "acknowledgement header announces " + std::to_string(h.size) +
-                                                          " payload bytes but the transfer carried " +
-                                                          std::to_string(n - u3v::kHeaderSize) + " (short or garbled reply)"};
-                    ++ignored;
-                    continue;
-                }
-                if (h.id != id) {
-                    last = Error{ErrorCode::Protocol, "acknowledgement with request id " + std::to_string(h.id) +
-                                                          ", expected " + std::to_string(id)};
-                    ++ignored;
-                    continue;
-                }
-                const uint8_t* payload = rx.data() + u3v::kHeaderSize;
-                if (h.command == u3v::kPendingAck) {
-                    if (h.size != 4) {
-                        last = Error{ErrorCode::Protocol, "PENDING_ACK with " + std::to_string(h.size) +
-                                                              " payload bytes (expected 4)"};
-                        ++ignored;
-                        continue;
-                    }
-                    ++stats.pending_acks;
-                    if (++pendings > kMaxPendingAcks) {
-                        last = Error{ErrorCode::Timeout, "device kept answering PENDING_ACK (" +
-                                                             std::to_string(kMaxPendingAcks) + " times)"};
-                        break;
-                    }
-                    // The device promises the real acknowledgement within timeout_ms from now.
-                    timeout_ms = options.control_timeouts.effective(u3v::get_u16(payload + 2));
-                    continue;
-                }
-                if (h.command != ack_code) {
-                    last = Error{ErrorCode::Protocol, "acknowledgement command " + hex(h.command, 4) +
-                                                          ", expected " + hex(ack_code, 4)};
-                    ++ignored;
-                    continue;
-                }
-                if (h.flags != u3v::kStatusSuccess) {
-                    if (h.flags == u3v::kStatusBusy) {
-                        last = Error{ErrorCode::Timeout, "device busy"};
-                        break;  // resend
-                    }
-                    return unexpected(ErrorCode::Unsupported, name() + ": " + what + " refused: " +
-                                                                  u3v::status_name(h.flags) + " (" +
-                                                                  hex(h.flags, 4) + ")");
-                }
-                return std::vector<uint8_t>(payload, payload + h.size);
-            }
-            if (ignored > kMaxIgnoredReplies) kLog.debug(name() + ": too many stray replies; resending");
+            if (auto outcome = await_ack(id, ack_code, what, last)) return std::move(*outcome);
         }
         return unexpected(last.code, name() + ": " + what + ": no valid acknowledgement after " +
                                          std::to_string(options.max_attempts) + " attempts; last problem: " +
                                          last.message);
+    }
+
+    // Reads replies after one send of request `id` until its acknowledgement comes or the wait
+    // ends. Returns the transaction's outcome (the acknowledgement's payload, an unplug, a refusal),
+    // or nothing when the command is to be sent again; `last` keeps the latest problem seen.
+    std::optional<Result<std::vector<uint8_t>>> await_ack(uint16_t id, uint16_t ack_code, const std::string& what,
+                                                          Error& last) {
+        int timeout_ms = ack_timeout_ms;
+        int ignored = 0, pendings = 0;
+        while (ignored <= kMaxIgnoredReplies) {
+            rx.resize(max_ack);
+            auto got = transport->bulk_in(u3v::kControlIn, rx, timeout_ms);
+            if (!got) {
+                if (got.error().code == ErrorCode::NotConnected) return Result<std::vector<uint8_t>>(got.error());
+                if (got.error().code == ErrorCode::Transfer) (void)transport->clear_halt(u3v::kControlIn);
+                // A timeout after stray replies: the stray reply is the better diagnosis.
+                if (got.error().code != ErrorCode::Timeout)
+                    last = got.error();
+                else if (ignored == 0)
+                    last = Error{ErrorCode::Timeout, "no acknowledgement within " + std::to_string(timeout_ms) + " ms"};
+                break;
+            }
+            if (auto stray = stray_reply(*got, id)) {
+                last = std::move(*stray);
+                ++ignored;
+                continue;
+            }
+            const u3v::Header h = u3v::decode_header(rx.data());
+            const uint8_t* payload = rx.data() + u3v::kHeaderSize;
+            if (h.command == u3v::kPendingAck) {
+                if (h.size != 4) {
+                    last = Error{ErrorCode::Protocol, "PENDING_ACK with " + std::to_string(h.size) +
+                                                          " payload bytes (expected 4)"};
+                    ++ignored;
+                    continue;
+                }
+                ++stats.pending_acks;
+                if (++pendings > kMaxPendingAcks) {
+                    last = Error{ErrorCode::Timeout, "device kept answering PENDING_ACK (" +
+                                                         std::to_string(kMaxPendingAcks) + " times)"};
+                    break;
+                }
+                // The device promises the real acknowledgement within timeout_ms from now.
+                timeout_ms = options.control_timeouts.effective(u3v::get_u16(payload + 2));
+                continue;
+            }
+            if (h.command != ack_code) {
+                last = Error{ErrorCode::Protocol, "acknowledgement command " + hex(h.command, 4) +
+                                                      ", expected " + hex(ack_code, 4)};
+                ++ignored;
+                continue;
+            }
+            if (h.flags != u3v::kStatusSuccess) {
+                if (h.flags == u3v::kStatusBusy) {
+                    last = Error{ErrorCode::Timeout, "device busy"};
+                    break;  // resend
+                }
+                return Result<std::vector<uint8_t>>(unexpected(
+                    ErrorCode::Unsupported,
+                    name() + ": " + what + " refused: " + u3v::status_name(h.flags) + " (" + hex(h.flags, 4) + ")"));
+            }
+            return Result<std::vector<uint8_t>>(std::vector<uint8_t>(payload, payload + h.size));
+        }
+        if (ignored > kMaxIgnoredReplies) kLog.debug(name() + ": too many stray replies; resending");
+        return std::nullopt;
+    }
+
+    // Why the `n`-byte reply in rx is not an acknowledgement of request `id` (too short, wrong
+    // magic, a size that disagrees with the transfer, another request id), or nothing.
+    std::optional<Error> stray_reply(size_t n, uint16_t id) const {
+        if (n < u3v::kHeaderSize)
+            return Error{ErrorCode::Protocol,
+                         "acknowledgement of " + std::to_string(n) + " bytes, shorter than the 12-byte U3VC header"};
+        const u3v::Header h = u3v::decode_header(rx.data());
+        if (h.magic != u3v::kControlMagic)
+            return Error{ErrorCode::Protocol, "acknowledgement with wrong magic " + hex(h.magic, 8) +
+                                                  " (expected U3VC " + hex(u3v::kControlMagic, 8) + ")"};
+        if (size_t(h.size) + u3v::kHeaderSize != n)
+            return Error{ErrorCode::Protocol, "acknowledgement header announces " + std::to_string(h.size) +
+                                                  " payload bytes but the transfer carried " +
+                                                  std::to_string(n - u3v::kHeaderSize) + " (short or garbled reply)"};
+        if (h.id != id)
+            return Error{ErrorCode::Protocol,
+                         "acknowledgement with request id " + std::to_string(h.id) + ", expected " + std::to_string(id)};
+        return std::nullopt;
     }
 
     size_t read_chunk_limit() const { return max_ack - u3v::kHeaderSize; }
@@ -455,9 +463,47 @@ struct Camera::Impl {
     Result<void> grab(Frame& frame) {
         BRDFKIT_TRY(check_open());
         if (!acquiring) BRDFKIT_TRY(start());
+        auto leader = read_leader();
+        if (!leader) return leader.error();
+        const size_t image_bytes = size_t(leader->width) * leader->height * u3v::bytes_per_pixel(leader->pixel_format);
+        std::optional<u3v::Trailer> trailer;
+        auto received = read_payload(*leader, image_bytes, trailer);
+        if (!received) return received.error();
+        if (!trailer) {
+            auto t = read_trailer(*leader);
+            if (!t) return t.error();
+            trailer = *t;
+        }
+        if (trailer->block_id != leader->block_id)
+            return stream_error(ErrorCode::Protocol, "trailer block id " + std::to_string(trailer->block_id) +
+                                                         " does not match the leader's " +
+                                                         std::to_string(leader->block_id));
+        if (trailer->valid_payload_size != *received)
+            return stream_error(ErrorCode::Protocol,
+                                "payload size disagrees with the trailer for block " + std::to_string(leader->block_id) +
+                                    ": received " + std::to_string(*received) + " bytes, trailer says " +
+                                    std::to_string(trailer->valid_payload_size));
+        if (have_block_id && leader->block_id > last_block_id + 1)
+            stats.lost_frames += int64_t(leader->block_id - last_block_id - 1);
+        have_block_id = true;
+        last_block_id = leader->block_id;
+        if (*received < image_bytes || (trailer->status & 0xFFFF) != u3v::kStatusSuccess) {
+            ++stats.partial_frames;
+            return unexpected(ErrorCode::Transfer,
+                              name() + ": partial frame, block " + std::to_string(leader->block_id) + ": " +
+                                  std::to_string(*received) + " of " + std::to_string(image_bytes) +
+                                  " payload bytes (trailer status: " + u3v::status_name(uint16_t(trailer->status)) + ")");
+        }
+        fill_frame(*leader, frame);
+        ++stats.frames;
+        return {};
+    }
+
+    // The frame leader, checked against the configured stream: an image of the configured ROI and
+    // pixel format that fits the payload size.
+    Result<u3v::Leader> read_leader() {
         // The device needs the exposure plus readout before the leader can come.
         const int frame_timeout_ms = int(std::min(std::ceil(exposure_us * 1e-3) + options.stream_margin_ms, 2.0e9));
-        // Leader.
         stream_buf.resize(std::max<size_t>(max_leader, transfer_size));
         auto got = transport->bulk_in(u3v::kStreamIn, std::span<uint8_t>(stream_buf.data(), max_leader), frame_timeout_ms);
         if (!got) return stream_error(got.error().code, "waiting for a frame leader: " + got.error().message);
@@ -484,16 +530,20 @@ struct Camera::Impl {
             return stream_error(ErrorCode::Protocol, "leader image of " + std::to_string(image_bytes) +
                                                          " bytes exceeds the stream payload size " +
                                                          std::to_string(payload_size));
-        // Payload, until the image is complete or the trailer arrives early (partial frame).
+        return *leader;
+    }
+
+    // The payload into payload_buf, until the image is complete or the trailer arrives early (a
+    // partial frame: then `trailer` is set). Returns the payload bytes received.
+    Result<size_t> read_payload(const u3v::Leader& leader, size_t image_bytes, std::optional<u3v::Trailer>& trailer) {
         std::vector<uint8_t>& payload = payload_buf;
         payload.resize(image_bytes);
         size_t received = 0;
         int empty_transfers = 0;
-        std::optional<u3v::Trailer> trailer;
         while (received < image_bytes) {
             auto n = transport->bulk_in(u3v::kStreamIn, std::span<uint8_t>(stream_buf.data(), transfer_size),
                                         options.stream_margin_ms);
-            if (!n) return stream_error(n.error().code, "reading the payload of block " + std::to_string(leader->block_id) +
+            if (!n) return stream_error(n.error().code, "reading the payload of block " + std::to_string(leader.block_id) +
                                                             " after " + std::to_string(received) + " bytes: " +
                                                             n.error().message);
             const std::span<const uint8_t> chunk(stream_buf.data(), *n);
@@ -503,68 +553,55 @@ struct Camera::Impl {
             }
             if (*n >= 4 && u3v::get_u32(chunk.data()) == u3v::kLeaderMagic && *n == u3v::kLeaderSize)
                 return stream_error(ErrorCode::Protocol, "a new leader arrived inside the payload of block " +
-                                                             std::to_string(leader->block_id) + " (trailer lost)");
+                                                             std::to_string(leader.block_id) + " (trailer lost)");
             if (received + *n > image_bytes)
-                return stream_error(ErrorCode::Protocol, "payload of block " + std::to_string(leader->block_id) +
+                return stream_error(ErrorCode::Protocol, "payload of block " + std::to_string(leader.block_id) +
                                                              " longer than the " + std::to_string(image_bytes) +
                                                              "-byte image the leader announced");
             if (*n == 0 && ++empty_transfers > 16)
                 return stream_error(ErrorCode::Protocol, "the device sends empty transfers inside the payload of block " +
-                                                             std::to_string(leader->block_id));
+                                                             std::to_string(leader.block_id));
             std::memcpy(payload.data() + received, chunk.data(), *n);
             received += *n;
         }
+        return received;
+    }
+
+    // The trailer after a complete payload.
+    Result<u3v::Trailer> read_trailer(const u3v::Leader& leader) {
+        auto n = transport->bulk_in(u3v::kStreamIn, std::span<uint8_t>(stream_buf.data(), max_trailer),
+                                    options.stream_margin_ms);
+        if (!n) return stream_error(n.error().code, "waiting for the trailer of block " +
+                                                        std::to_string(leader.block_id) + ": " + n.error().message);
+        const auto trailer = u3v::decode_trailer(std::span<const uint8_t>(stream_buf.data(), *n));
         if (!trailer) {
-            auto n = transport->bulk_in(u3v::kStreamIn, std::span<uint8_t>(stream_buf.data(), max_trailer),
-                                        options.stream_margin_ms);
-            if (!n) return stream_error(n.error().code, "waiting for the trailer of block " +
-                                                            std::to_string(leader->block_id) + ": " + n.error().message);
-            trailer = u3v::decode_trailer(std::span<const uint8_t>(stream_buf.data(), *n));
-            if (!trailer) {
-                const uint32_t magic = *n >= 4 ? u3v::get_u32(stream_buf.data()) : 0;
-                return stream_error(ErrorCode::Protocol, "missing trailer after the payload of block " +
-                                                             std::to_string(leader->block_id) + ": got " +
-                                                             std::to_string(*n) + " bytes starting " + hex(magic, 8));
-            }
+            const uint32_t magic = *n >= 4 ? u3v::get_u32(stream_buf.data()) : 0;
+            return stream_error(ErrorCode::Protocol, "missing trailer after the payload of block " +
+                                                         std::to_string(leader.block_id) + ": got " +
+                                                         std::to_string(*n) + " bytes starting " + hex(magic, 8));
         }
-        if (trailer->block_id != leader->block_id)
-            return stream_error(ErrorCode::Protocol, "trailer block id " + std::to_string(trailer->block_id) +
-                                                         " does not match the leader's " +
-                                                         std::to_string(leader->block_id));
-        if (trailer->valid_payload_size != received)
-            return stream_error(ErrorCode::Protocol,
-                                "payload size disagrees with the trailer for block " + std::to_string(leader->block_id) +
-                                    ": received " + std::to_string(received) + " bytes, trailer says " +
-                                    std::to_string(trailer->valid_payload_size));
-        if (have_block_id && leader->block_id > last_block_id + 1)
-            stats.lost_frames += int64_t(leader->block_id - last_block_id - 1);
-        have_block_id = true;
-        last_block_id = leader->block_id;
-        if (received < image_bytes || (trailer->status & 0xFFFF) != u3v::kStatusSuccess) {
-            ++stats.partial_frames;
-            return unexpected(ErrorCode::Transfer,
-                              name() + ": partial frame, block " + std::to_string(leader->block_id) + ": " +
-                                  std::to_string(received) + " of " + std::to_string(image_bytes) +
-                                  " payload bytes (trailer status: " + u3v::status_name(uint16_t(trailer->status)) + ")");
-        }
-        frame.width = int(leader->width);
-        frame.height = int(leader->height);
-        frame.pixel_format = PixelFormat(leader->pixel_format);
-        frame.block_id = leader->block_id;
-        frame.timestamp_ns = leader->timestamp_ns;
-        frame.offset_x = int(leader->offset_x);
-        frame.offset_y = int(leader->offset_y);
+        return *trailer;
+    }
+
+    // The complete image in payload_buf as a Frame, tagged with the settings it was taken with.
+    void fill_frame(const u3v::Leader& leader, Frame& frame) const {
+        const std::vector<uint8_t>& payload = payload_buf;
+        frame.width = int(leader.width);
+        frame.height = int(leader.height);
+        frame.pixel_format = PixelFormat(leader.pixel_format);
+        frame.block_id = leader.block_id;
+        frame.timestamp_ns = leader.timestamp_ns;
+        frame.offset_x = int(leader.offset_x);
+        frame.offset_y = int(leader.offset_y);
         frame.exposure_us = exposure_us;
         frame.gain_db = gain_db;
         frame.filter = filter;
         const size_t pixels = size_t(frame.width) * size_t(frame.height);
         frame.pixels.resize(pixels);
-        if (bpp == 1)
+        if (u3v::bytes_per_pixel(leader.pixel_format) == 1)
             for (size_t i = 0; i < pixels; ++i) frame.pixels[i] = payload[i];
         else
             for (size_t i = 0; i < pixels; ++i) frame.pixels[i] = u3v::get_u16(payload.data() + 2 * i);
-        ++stats.frames;
-        return {};
     }
 
     std::vector<uint8_t> payload_buf;
