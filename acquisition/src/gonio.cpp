@@ -278,100 +278,17 @@ Result<std::string> Gonio::read_reply(std::string_view command, int timeout_ms) 
     std::vector<uint8_t> buf((tmc::kHeaderSize + tmc::padded_size(request) + mps - 1) / mps * mps);
     const std::string what = "reply to '" + std::string(command) + "'";
     std::string reply;
-
-    // After a malformed reply: abort whatever the device still holds so the next query starts
-    // clean. Only an unplug during the abort matters to the caller.
-    auto resync_fail = [&](uint8_t tag, Error e) -> Error {
-        auto a = abort_bulk_in(tag);
-        if (!a && a.error().code == ErrorCode::NotConnected) return a.error();
-        return e;
-    };
-
     for (int part = 0; part < kMaxReplyMessages; ++part) {
-        uint8_t tag = 0;
-        Result<size_t> n = size_t(0);
-        for (int attempt = 0;; ++attempt) {
-            const int term = capabilities_.term_char ? '\n' : -1;
-            BRDFKIT_TRY(send_message(
-                [&](uint8_t t) { return tmc::encode_request_dev_dep_msg_in(t, uint32_t(request), term); },
-                "REQUEST_DEV_DEP_MSG_IN for '" + std::string(command) + "'", timeout_ms, &tag));
-            n = transport_->bulk_in(ep, buf, timeout_ms);
-            if (n) break;
-            const Error e = n.error();
-            if (e.code == ErrorCode::NotConnected) return fail(e);
-            if (e.code == ErrorCode::Timeout) {
-                auto a = abort_bulk_in(tag);
-                if (!a && a.error().code == ErrorCode::NotConnected) return a.error();
-                return unexpected(ErrorCode::Timeout,
-                                  describe() + ": no " + what + " within " + std::to_string(timeout_ms) + " ms; " +
-                                      (a ? "aborted and drained bulk-IN (bTag " + std::to_string(tag) + ")"
-                                         : "abort failed: " + a.error().message));
-            }
-            if (e.code == ErrorCode::Transfer && attempt < options_.stall_retries) {
-                kLog.debug(describe() + ": bulk-IN stalled, clearing the halt and asking again");
-                auto c = transport_->clear_halt(ep);
-                if (!c) return fail(c.error());
-                continue;
-            }
-            return e;
-        }
-        const size_t got = *n;
-        if (got < tmc::kHeaderSize)
-            return resync_fail(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " is " + std::to_string(got) +
-                                                                   " bytes, shorter than a DEV_DEP_MSG_IN header"});
-        const std::span<const uint8_t> bytes(buf.data(), got);
-        auto h = tmc::decode_header(bytes);
-        if (!h || h->msg_id != tmc::kDevDepMsgIn)
-            return resync_fail(tag, Error{ErrorCode::Protocol, describe() + ": " + what +
-                                                                   " does not start with a DEV_DEP_MSG_IN header (" +
-                                                                   tmc::hex_bytes(bytes) + ")"});
-        if (h->tag != tag)
-            return resync_fail(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " carries bTag " +
-                                                                   std::to_string(h->tag) + ", expected " +
-                                                                   std::to_string(tag) + " (stale or foreign reply)"});
-        if (h->transfer_size > request)
-            return resync_fail(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " claims " +
-                                                                   std::to_string(h->transfer_size) +
-                                                                   " bytes, more than the " + std::to_string(request) +
-                                                                   " requested"});
-        if (reply.size() + h->transfer_size > options_.max_reply_bytes)
-            return resync_fail(tag, Error{ErrorCode::LimitExceeded, describe() + ": " + what + " exceeds " +
-                                                                        std::to_string(options_.max_reply_bytes) +
-                                                                        " bytes"});
-        const size_t size = h->transfer_size;
-        size_t have = std::min(got - tmc::kHeaderSize, size);
-        reply.append(reinterpret_cast<const char*>(buf.data() + tmc::kHeaderSize), have);
-        // The rest of this message arrives without a header (several transfers for devices that
-        // send at most 63 bytes at a time); alignment bytes after it are dropped.
-        while (have < size) {
-            auto m = transport_->bulk_in(ep, buf, timeout_ms);
-            if (!m) {
-                if (m.error().code == ErrorCode::NotConnected) return fail(m.error());
-                if (m.error().code == ErrorCode::Transfer) {
-                    auto c = transport_->clear_halt(ep);
-                    if (!c) return fail(c.error());
-                }
-                return resync_fail(tag, Error{ErrorCode::Protocol,
-                                              describe() + ": " + what + " cut short: " + std::to_string(have) +
-                                                  " of " + std::to_string(size) + " bytes, then " + m.error().message});
-            }
-            if (*m == 0)
-                return resync_fail(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " cut short: " +
-                                                                       std::to_string(have) + " of " +
-                                                                       std::to_string(size) +
-                                                                       " bytes, then a zero-length packet"});
-            const size_t take = std::min(*m, size - have);
-            reply.append(reinterpret_cast<const char*>(buf.data()), take);
-            have += take;
-        }
-        if (h->eom()) break;
+        auto p = read_reply_part(command, what, timeout_ms, buf, reply);
+        if (!p) return p.error();
+        if (p->eom) break;
         // No EOM: either a long reply continues, or a device that never sets EOM. A part shorter
         // than requested that ends in the SCPI terminator is taken as the end.
-        if (size < request && !reply.empty() && reply.back() == '\n') {
+        if (p->size < request && !reply.empty() && reply.back() == '\n') {
             kLog.debug(describe() + ": " + what + " lacks EOM; accepted at its newline");
             break;
         }
-        if (size == 0)
+        if (p->size == 0)
             return unexpected(ErrorCode::Protocol, describe() + ": " + what + " has an empty part without EOM");
         if (part + 1 == kMaxReplyMessages)
             return unexpected(ErrorCode::LimitExceeded, describe() + ": " + what + " never sets EOM");
@@ -384,6 +301,102 @@ Result<std::string> Gonio::read_reply(std::string_view command, int timeout_ms) 
     }
     while (!reply.empty() && (reply.back() == '\n' || reply.back() == '\r')) reply.pop_back();
     return reply;
+}
+
+Result<Gonio::ReplyPart> Gonio::read_reply_part(std::string_view command, const std::string& what, int timeout_ms,
+                                                std::vector<uint8_t>& buf, std::string& reply) {
+    const uint8_t ep = options_.bulk_in_endpoint;
+    const size_t request = options_.request_size;
+    uint8_t tag = 0;
+    auto n = request_reply(command, what, timeout_ms, buf, tag);
+    if (!n) return n.error();
+    const size_t got = *n;
+    if (got < tmc::kHeaderSize)
+        return resync_after(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " is " + std::to_string(got) +
+                                                                " bytes, shorter than a DEV_DEP_MSG_IN header"});
+    const std::span<const uint8_t> bytes(buf.data(), got);
+    auto h = tmc::decode_header(bytes);
+    if (!h || h->msg_id != tmc::kDevDepMsgIn)
+        return resync_after(tag, Error{ErrorCode::Protocol, describe() + ": " + what +
+                                                                " does not start with a DEV_DEP_MSG_IN header (" +
+                                                                tmc::hex_bytes(bytes) + ")"});
+    if (h->tag != tag)
+        return resync_after(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " carries bTag " +
+                                                                std::to_string(h->tag) + ", expected " +
+                                                                std::to_string(tag) + " (stale or foreign reply)"});
+    if (h->transfer_size > request)
+        return resync_after(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " claims " +
+                                                                std::to_string(h->transfer_size) +
+                                                                " bytes, more than the " + std::to_string(request) +
+                                                                " requested"});
+    if (reply.size() + h->transfer_size > options_.max_reply_bytes)
+        return resync_after(tag, Error{ErrorCode::LimitExceeded, describe() + ": " + what + " exceeds " +
+                                                                     std::to_string(options_.max_reply_bytes) +
+                                                                     " bytes"});
+    const size_t size = h->transfer_size;
+    size_t have = std::min(got - tmc::kHeaderSize, size);
+    reply.append(reinterpret_cast<const char*>(buf.data() + tmc::kHeaderSize), have);
+    // The rest of this message arrives without a header (several transfers for devices that
+    // send at most 63 bytes at a time); alignment bytes after it are dropped.
+    while (have < size) {
+        auto m = transport_->bulk_in(ep, buf, timeout_ms);
+        if (!m) {
+            if (m.error().code == ErrorCode::NotConnected) return fail(m.error());
+            if (m.error().code == ErrorCode::Transfer) {
+                auto c = transport_->clear_halt(ep);
+                if (!c) return fail(c.error());
+            }
+            return resync_after(tag, Error{ErrorCode::Protocol,
+                                           describe() + ": " + what + " cut short: " + std::to_string(have) +
+                                               " of " + std::to_string(size) + " bytes, then " + m.error().message});
+        }
+        if (*m == 0)
+            return resync_after(tag, Error{ErrorCode::Protocol, describe() + ": " + what + " cut short: " +
+                                                                    std::to_string(have) + " of " +
+                                                                    std::to_string(size) +
+                                                                    " bytes, then a zero-length packet"});
+        const size_t take = std::min(*m, size - have);
+        reply.append(reinterpret_cast<const char*>(buf.data()), take);
+        have += take;
+    }
+    return ReplyPart{size, h->eom()};
+}
+
+Result<size_t> Gonio::request_reply(std::string_view command, const std::string& what, int timeout_ms,
+                                    std::vector<uint8_t>& buf, uint8_t& tag) {
+    const uint8_t ep = options_.bulk_in_endpoint;
+    const size_t request = options_.request_size;
+    for (int attempt = 0;; ++attempt) {
+        const int term = capabilities_.term_char ? '\n' : -1;
+        BRDFKIT_TRY(send_message(
+            [&](uint8_t t) { return tmc::encode_request_dev_dep_msg_in(t, uint32_t(request), term); },
+            "REQUEST_DEV_DEP_MSG_IN for '" + std::string(command) + "'", timeout_ms, &tag));
+        auto n = transport_->bulk_in(ep, buf, timeout_ms);
+        if (n) return *n;
+        const Error e = n.error();
+        if (e.code == ErrorCode::NotConnected) return fail(e);
+        if (e.code == ErrorCode::Timeout) {
+            auto a = abort_bulk_in(tag);
+            if (!a && a.error().code == ErrorCode::NotConnected) return a.error();
+            return unexpected(ErrorCode::Timeout,
+                              describe() + ": no " + what + " within " + std::to_string(timeout_ms) + " ms; " +
+                                  (a ? "aborted and drained bulk-IN (bTag " + std::to_string(tag) + ")"
+                                     : "abort failed: " + a.error().message));
+        }
+        if (e.code == ErrorCode::Transfer && attempt < options_.stall_retries) {
+            kLog.debug(describe() + ": bulk-IN stalled, clearing the halt and asking again");
+            auto c = transport_->clear_halt(ep);
+            if (!c) return fail(c.error());
+            continue;
+        }
+        return e;
+    }
+}
+
+Error Gonio::resync_after(uint8_t tag, Error e) {
+    auto a = abort_bulk_in(tag);
+    if (!a && a.error().code == ErrorCode::NotConnected) return a.error();
+    return e;
 }
 
 std::string Gonio::error_queue_text() {

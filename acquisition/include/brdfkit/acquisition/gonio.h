@@ -156,6 +156,21 @@ class Gonio {
                                             std::string_view what, int timeout_ms, uint8_t* tag_used);
     [[nodiscard]] Result<void> send_command(std::string_view command, int timeout_ms);
     [[nodiscard]] Result<std::string> read_reply(std::string_view command, int timeout_ms);
+    // One DEV_DEP_MSG_IN of a reply, appended to `reply`: its TransferSize and whether it ends
+    // the reply (EOM).
+    struct ReplyPart {
+        size_t size = 0;
+        bool eom = false;
+    };
+    [[nodiscard]] Result<ReplyPart> read_reply_part(std::string_view command, const std::string& what,
+                                                    int timeout_ms, std::vector<uint8_t>& buf, std::string& reply);
+    // Sends REQUEST_DEV_DEP_MSG_IN and reads the first transfer of the answer into `buf` (a stall
+    // is cleared and the request sent again; a timeout aborts and drains bulk-IN).
+    [[nodiscard]] Result<size_t> request_reply(std::string_view command, const std::string& what, int timeout_ms,
+                                               std::vector<uint8_t>& buf, uint8_t& tag);
+    // After a malformed reply: aborts whatever the device still holds so the next query starts
+    // clean, and returns `e` (or the unplug met during the abort, the only failure that matters).
+    Error resync_after(uint8_t tag, Error e);
     [[nodiscard]] Result<std::string> query_raw(std::string_view command, int timeout_ms, bool explain_timeout);
     [[nodiscard]] Result<void> abort_bulk_in(uint8_t tag);
     [[nodiscard]] Result<void> abort_bulk_out(uint8_t tag);
