@@ -2,6 +2,7 @@
 #include <brdfkit/acquisition/gonio_sim.h>
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/core/angles.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
 
@@ -83,22 +84,9 @@ std::string fmt_deg(double rad) {
     return buf;
 }
 
-std::vector<std::string_view> split(std::string_view s, char sep) {
-    std::vector<std::string_view> out;
-    size_t start = 0;
-    while (true) {
-        const size_t p = s.find(sep, start);
-        if (p == std::string_view::npos) {
-            out.push_back(s.substr(start));
-            return out;
-        }
-        out.push_back(s.substr(start, p - start));
-        start = p + 1;
-    }
-}
-
-bool parse_double(std::string_view s, double& v) {
-    // std::from_chars for double is available in libstdc++ ≥ 11.
+// A finite decimal number, the whole field. Not core's parse_double, which also accepts a
+// leading '+': serialize_plan never writes one, and plan files with one have always been refused.
+bool parse_finite(std::string_view s, double& v) {
     const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
     return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
 }
@@ -334,12 +322,105 @@ Result<void> write_plan(const MeasurementPlan& plan, const std::filesystem::path
     return write_file_atomic(file, serialize_plan(plan));
 }
 
+namespace {
+
+// "plan NAME line N: WHAT", for a line that breaks the format.
+Error malformed_line(const std::string& name, size_t line_no, const std::string& what) {
+    return Error{ErrorCode::Malformed, "plan " + name + " line " + std::to_string(line_no) + ": " + what};
+}
+
+struct PlanCounts {
+    size_t positions = 0, unreachable = 0;
+};
+
+// Line 1, "# brdfkit-plan v1 {...}": the plan's kind and given-order motor time go into `plan`;
+// returns the counts the rest of the file must have.
+Result<PlanCounts> parse_plan_header(std::string_view first, const std::string& name, MeasurementPlan& plan) {
+    auto bad = [&](const std::string& what) { return malformed_line(name, 1, what); };
+    constexpr std::string_view kMagic = "# brdfkit-plan ";
+    if (!first.empty() && first.back() == '\r') first.remove_suffix(1);
+    if (first.substr(0, kMagic.size()) != kMagic) return bad("not a brdfkit plan (expected '# brdfkit-plan v1 {...}')");
+    first.remove_prefix(kMagic.size());
+    if (first.substr(0, 3) != "v1 ") return bad("unsupported plan version (this build reads v1)");
+    first.remove_prefix(3);
+    const nlohmann::json h = nlohmann::json::parse(first, nullptr, /*allow_exceptions=*/false);
+    if (h.is_discarded() || !h.is_object()) return bad("header is not a JSON object");
+    if (!h.contains("kind") || !h["kind"].is_string()) return bad("header lacks a string 'kind'");
+    if (!h.contains("positions") || !h["positions"].is_number_unsigned() || !h.contains("unreachable") ||
+        !h["unreachable"].is_number_unsigned())
+        return bad("header lacks non-negative integer 'positions' and 'unreachable' counts");
+    if (!h.contains("motor_time_given_order_s") || !h["motor_time_given_order_s"].is_number())
+        return bad("header lacks a number 'motor_time_given_order_s'");
+    plan.kind = h["kind"].get<std::string>();
+    PlanCounts want{h["positions"].get<size_t>(), h["unreachable"].get<size_t>()};
+    plan.motor_time_given_order_s = h["motor_time_given_order_s"].get<double>();
+    if (want.positions > kMaxPlanPositions || want.unreachable > kMaxPlanPositions)
+        return unexpected(ErrorCode::LimitExceeded, "plan " + name + " line 1: header counts exceed the limit of " +
+                                                        std::to_string(kMaxPlanPositions));
+    return want;
+}
+
+constexpr std::string_view kUnreachablePrefix = "# unreachable,";
+
+// "# unreachable,LABEL,SIGMA,VARTHETA,PHI,REASON" (degrees; the reason runs to the line's end).
+Result<UnreachableGeometry> parse_unreachable_line(std::string_view line, const std::string& name, size_t line_no) {
+    auto bad = [&](const std::string& what) { return malformed_line(name, line_no, what); };
+    const std::vector<std::string_view> f = split(line.substr(kUnreachablePrefix.size()), ',');
+    if (f.size() < 5) return bad("unreachable line needs label,sigma,vartheta,phi,reason");
+    UnreachableGeometry u;
+    u.label = std::string(f[0]);
+    double v[3];
+    for (int k = 0; k < 3; ++k)
+        if (!parse_finite(f[size_t(k) + 1], v[k])) return bad("unreachable line: bad number '" + std::string(f[size_t(k) + 1]) + "'");
+    u.coords = {v[0] * kRadPerDeg, v[1] * kRadPerDeg, v[2] * kRadPerDeg};
+    // The reason runs to the end of the line and may itself contain commas.
+    const size_t reason_at = kUnreachablePrefix.size() + f[0].size() + f[1].size() + f[2].size() + f[3].size() + 4;
+    u.reason = std::string(line.substr(reason_at));
+    if (u.reason.empty()) return bad("unreachable line has an empty reason");
+    return u;
+}
+
+// Position row `index`: its 14 columns, a pose the machine accepts, and directions and (σ, ϑ, φ)
+// that agree with the pose (move_s is the caller's: it depends on the row before).
+Result<PlannedGeometry> parse_position_row(std::string_view line, size_t index, const std::string& name,
+                                           size_t line_no, const GonioKinematics& kinematics) {
+    auto bad = [&](const std::string& what) { return malformed_line(name, line_no, what); };
+    constexpr double kTol = 1e-6;  // rad; the file holds 1e-9° ≈ 2e-11 rad
+    const std::vector<std::string_view> f = split(line, ',');
+    if (f.size() != 14) return bad("expected 14 columns, found " + std::to_string(f.size()));
+    if (f[0] != std::to_string(index)) return bad("index '" + std::string(f[0]) + "', expected " + std::to_string(index));
+    if (f[1].find('"') != std::string_view::npos) return bad("label contains a quote");
+    double v[12];
+    static constexpr const char* kCols[] = {"theta_i", "phi_i",  "theta_o",  "phi_o", "sigma",    "vartheta",
+                                            "phi",     "light",  "detector", "tilt",  "rotation", "move_s"};
+    for (int k = 0; k < 12; ++k)
+        if (!parse_finite(f[size_t(k) + 2], v[k]))
+            return bad(std::string("column ") + kCols[k] + ": '" + std::string(f[size_t(k) + 2]) + "' is not a finite number");
+    PlannedGeometry p;
+    p.label = std::string(f[1]);
+    const DirectionPair<double> dirs{spherical_direction(v[0] * kRadPerDeg, v[1] * kRadPerDeg),
+                                     spherical_direction(v[2] * kRadPerDeg, v[3] * kRadPerDeg)};
+    p.coords = {v[4] * kRadPerDeg, v[5] * kRadPerDeg, v[6] * kRadPerDeg};
+    p.pose = {v[7] * kRadPerDeg, v[8] * kRadPerDeg, v[9] * kRadPerDeg, v[10] * kRadPerDeg};
+    if (auto ok = kinematics.check_pose(p.pose); !ok) return bad("pose refused: " + ok.error().message);
+    p.dirs = kinematics.forward(p.pose);
+    const double err_dirs = std::max(angle_between(p.dirs.wi, dirs.wi), angle_between(p.dirs.wo, dirs.wo));
+    if (!(err_dirs <= kTol))
+        return bad("the pose does not produce the stored directions (off by " + fmt_deg(err_dirs) + "°)");
+    // The stored directions must be the stored (σ, ϑ, φ) (up to the isotropy φ → −φ; φ is
+    // meaningless on the singular lines σ = 0 and ϑ = 0).
+    const SpecularCoordsd got = to_specular(p.dirs.wi, p.dirs.wo);
+    double err = std::max(std::abs(got.sigma - p.coords.sigma), std::abs(got.vartheta - p.coords.vartheta));
+    if (std::sin(got.sigma) * std::sin(got.vartheta) > 1e-6)
+        err = std::max(err, std::abs(fold_phi(got.phi) - fold_phi(p.coords.phi)) * std::sin(got.vartheta));
+    if (!(err <= kTol)) return bad("directions and (sigma, vartheta, phi) disagree (off by " + fmt_deg(err) + "°)");
+    return p;
+}
+
+}  // namespace
+
 Result<MeasurementPlan> parse_plan(std::string_view text, const std::string& name, const GonioKinematics& kinematics,
                                    const PlanMotion& motion) {
-    size_t line_no = 0;
-    auto bad = [&](const std::string& what) {
-        return unexpected(ErrorCode::Malformed, "plan " + name + " line " + std::to_string(line_no) + ": " + what);
-    };
     // Count before splitting so a file of empty lines cannot make us allocate per byte.
     const auto newlines = size_t(std::count(text.begin(), text.end(), '\n'));
     if (newlines > kMaxPlanPositions * 2 + 2)
@@ -349,110 +430,47 @@ Result<MeasurementPlan> parse_plan(std::string_view text, const std::string& nam
     std::vector<std::string_view> lines = split(text, '\n');
     if (!lines.empty() && lines.back().empty()) lines.pop_back();
     MeasurementPlan plan;
-    line_no = 1;
-    if (lines.empty()) return bad("empty file (expected '# brdfkit-plan v1 {...}')");
-    constexpr std::string_view kMagic = "# brdfkit-plan ";
-    std::string_view first = lines[0];
-    if (!first.empty() && first.back() == '\r') first.remove_suffix(1);
-    if (first.substr(0, kMagic.size()) != kMagic) return bad("not a brdfkit plan (expected '# brdfkit-plan v1 {...}')");
-    first.remove_prefix(kMagic.size());
-    if (first.substr(0, 3) != "v1 ") return bad("unsupported plan version (this build reads v1)");
-    first.remove_prefix(3);
-    size_t want_positions = 0, want_unreachable = 0;
-    {
-        const nlohmann::json h = nlohmann::json::parse(first, nullptr, /*allow_exceptions=*/false);
-        if (h.is_discarded() || !h.is_object()) return bad("header is not a JSON object");
-        if (!h.contains("kind") || !h["kind"].is_string()) return bad("header lacks a string 'kind'");
-        if (!h.contains("positions") || !h["positions"].is_number_unsigned() || !h.contains("unreachable") ||
-            !h["unreachable"].is_number_unsigned())
-            return bad("header lacks non-negative integer 'positions' and 'unreachable' counts");
-        if (!h.contains("motor_time_given_order_s") || !h["motor_time_given_order_s"].is_number())
-            return bad("header lacks a number 'motor_time_given_order_s'");
-        plan.kind = h["kind"].get<std::string>();
-        want_positions = h["positions"].get<size_t>();
-        want_unreachable = h["unreachable"].get<size_t>();
-        plan.motor_time_given_order_s = h["motor_time_given_order_s"].get<double>();
-        if (want_positions > kMaxPlanPositions || want_unreachable > kMaxPlanPositions)
-            return unexpected(ErrorCode::LimitExceeded, "plan " + name + " line 1: header counts exceed the limit of " +
-                                                            std::to_string(kMaxPlanPositions));
-    }
+    if (lines.empty()) return malformed_line(name, 1, "empty file (expected '# brdfkit-plan v1 {...}')");
+    auto want = parse_plan_header(lines[0], name, plan);
+    if (!want) return want.error();
     constexpr std::string_view kHeader =
         "index,label,theta_i,phi_i,theta_o,phi_o,sigma,vartheta,phi,light,detector,tilt,rotation,move_s";
-    line_no = 2;
-    if (lines.size() < 2) return bad("missing the column header line");
+    if (lines.size() < 2) return malformed_line(name, 2, "missing the column header line");
     std::string_view hdr = lines[1];
     if (!hdr.empty() && hdr.back() == '\r') hdr.remove_suffix(1);
-    if (hdr != kHeader) return bad("column header must be '" + std::string(kHeader) + "'");
-    constexpr double kTol = 1e-6;  // rad; the file holds 1e-9° ≈ 2e-11 rad
+    if (hdr != kHeader) return malformed_line(name, 2, "column header must be '" + std::string(kHeader) + "'");
     GonioPose prev = motion.home;
     std::vector<GonioPose> poses;
     for (size_t li = 2; li < lines.size(); ++li) {
-        line_no = li + 1;
+        const size_t line_no = li + 1;
         std::string_view line = lines[li];
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-        constexpr std::string_view kUnreach = "# unreachable,";
-        if (line.substr(0, kUnreach.size()) == kUnreach) {
-            const std::vector<std::string_view> f = split(line.substr(kUnreach.size()), ',');
-            if (f.size() < 5) return bad("unreachable line needs label,sigma,vartheta,phi,reason");
-            UnreachableGeometry u;
-            u.label = std::string(f[0]);
-            double v[3];
-            for (int k = 0; k < 3; ++k)
-                if (!parse_double(f[size_t(k) + 1], v[k])) return bad("unreachable line: bad number '" + std::string(f[size_t(k) + 1]) + "'");
-            u.coords = {v[0] * kRadPerDeg, v[1] * kRadPerDeg, v[2] * kRadPerDeg};
-            // The reason runs to the end of the line and may itself contain commas.
-            const size_t reason_at = kUnreach.size() + f[0].size() + f[1].size() + f[2].size() + f[3].size() + 4;
-            u.reason = std::string(line.substr(reason_at));
-            if (u.reason.empty()) return bad("unreachable line has an empty reason");
-            plan.unreachable.push_back(std::move(u));
+        if (line.substr(0, kUnreachablePrefix.size()) == kUnreachablePrefix) {
+            auto u = parse_unreachable_line(line, name, line_no);
+            if (!u) return u.error();
+            plan.unreachable.push_back(std::move(*u));
             continue;
         }
-        if (line.empty()) return bad("empty line");
+        if (line.empty()) return malformed_line(name, line_no, "empty line");
         if (line[0] == '#') continue;  // other comments are allowed
-        if (!plan.unreachable.empty()) return bad("position row after the unreachable lines");
-        const std::vector<std::string_view> f = split(line, ',');
-        if (f.size() != 14) return bad("expected 14 columns, found " + std::to_string(f.size()));
-        if (f[0] != std::to_string(poses.size()))
-            return bad("index '" + std::string(f[0]) + "', expected " + std::to_string(poses.size()));
-        if (f[1].find('"') != std::string_view::npos) return bad("label contains a quote");
-        double v[12];
-        static constexpr const char* kCols[] = {"theta_i", "phi_i",  "theta_o",  "phi_o", "sigma",    "vartheta",
-                                                "phi",     "light",  "detector", "tilt",  "rotation", "move_s"};
-        for (int k = 0; k < 12; ++k)
-            if (!parse_double(f[size_t(k) + 2], v[k]))
-                return bad(std::string("column ") + kCols[k] + ": '" + std::string(f[size_t(k) + 2]) + "' is not a finite number");
-        PlannedGeometry p;
-        p.label = std::string(f[1]);
-        const DirectionPair<double> dirs{spherical_direction(v[0] * kRadPerDeg, v[1] * kRadPerDeg),
-                                         spherical_direction(v[2] * kRadPerDeg, v[3] * kRadPerDeg)};
-        p.coords = {v[4] * kRadPerDeg, v[5] * kRadPerDeg, v[6] * kRadPerDeg};
-        p.pose = {v[7] * kRadPerDeg, v[8] * kRadPerDeg, v[9] * kRadPerDeg, v[10] * kRadPerDeg};
-        if (auto ok = kinematics.check_pose(p.pose); !ok) return bad("pose refused: " + ok.error().message);
-        p.dirs = kinematics.forward(p.pose);
-        const double err_dirs = std::max(angle_between(p.dirs.wi, dirs.wi), angle_between(p.dirs.wo, dirs.wo));
-        if (!(err_dirs <= kTol))
-            return bad("the pose does not produce the stored directions (off by " + fmt_deg(err_dirs) + "°)");
-        // The stored directions must be the stored (σ, ϑ, φ) (up to the isotropy φ → −φ; φ is
-        // meaningless on the singular lines σ = 0 and ϑ = 0).
-        const SpecularCoordsd got = to_specular(p.dirs.wi, p.dirs.wo);
-        double err = std::max(std::abs(got.sigma - p.coords.sigma), std::abs(got.vartheta - p.coords.vartheta));
-        if (std::sin(got.sigma) * std::sin(got.vartheta) > 1e-6)
-            err = std::max(err, std::abs(fold_phi(got.phi) - fold_phi(p.coords.phi)) * std::sin(got.vartheta));
-        if (!(err <= kTol)) return bad("directions and (sigma, vartheta, phi) disagree (off by " + fmt_deg(err) + "°)");
-        p.move_s = move_time_s(prev, p.pose, motion);
-        plan.motor_time_s += p.move_s;
-        prev = p.pose;
-        poses.push_back(p.pose);
-        plan.positions.push_back(std::move(p));
+        if (!plan.unreachable.empty()) return malformed_line(name, line_no, "position row after the unreachable lines");
+        auto p = parse_position_row(line, poses.size(), name, line_no, kinematics);
+        if (!p) return p.error();
+        p->move_s = move_time_s(prev, p->pose, motion);
+        plan.motor_time_s += p->move_s;
+        prev = p->pose;
+        poses.push_back(p->pose);
+        plan.positions.push_back(std::move(*p));
         if (plan.positions.size() > kMaxPlanPositions)
             return unexpected(ErrorCode::LimitExceeded, "plan " + name + " has more than " +
                                                             std::to_string(kMaxPlanPositions) + " positions");
     }
-    line_no = lines.size();
-    if (plan.positions.size() != want_positions || plan.unreachable.size() != want_unreachable)
-        return bad("header announces " + std::to_string(want_positions) + " positions and " +
-                   std::to_string(want_unreachable) + " unreachable, the file has " +
-                   std::to_string(plan.positions.size()) + " and " + std::to_string(plan.unreachable.size()));
+    if (plan.positions.size() != want->positions || plan.unreachable.size() != want->unreachable)
+        return malformed_line(name, lines.size(),
+                              "header announces " + std::to_string(want->positions) + " positions and " +
+                                  std::to_string(want->unreachable) + " unreachable, the file has " +
+                                  std::to_string(plan.positions.size()) + " and " +
+                                  std::to_string(plan.unreachable.size()));
     plan.motor_time_lower_bound_s = motor_time_lower_bound_s(poses, motion);
     return plan;
 }
