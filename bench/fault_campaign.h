@@ -18,9 +18,9 @@
 // The campaign's claim is lost == 0 for every case.
 #pragma once
 #include <brdfkit/acquisition/capture.h>
-#include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/acquisition/sim_faults.h>
+#include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/sample_set.h>
 

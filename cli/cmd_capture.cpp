@@ -8,8 +8,8 @@
 #include "report_sections.h"
 
 #include <brdfkit/acquisition/capture.h>
-#include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/data_formats/sample_set.h>
 
 #include <atomic>

@@ -12,8 +12,8 @@
 #include "report_sections.h"
 
 #include <brdfkit/acquisition/capture.h>
-#include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/brdf_table.h>

@@ -2,8 +2,8 @@
 // against the simulator's ground truth, bracketing of a peak no single exposure holds, resume
 // after a stop equal to an uninterrupted run, and recovery (or a clean stop) for every fault.
 #include <brdfkit/acquisition/capture.h>
-#include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "../../bench/fault_campaign.h"  // the campaign of bench/fault_campaign_bench.cpp

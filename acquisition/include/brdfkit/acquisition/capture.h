@@ -54,6 +54,8 @@
 #include <brdfkit/core/progress.h>
 #include <brdfkit/core/result.h>
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
