@@ -21,7 +21,9 @@
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/acquisition/sim_faults.h>
 #include <brdfkit/acquisition/sim_instruments.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/sample_set.h>
 
 #include <algorithm>
@@ -159,6 +161,49 @@ inline int64_t fired_count(SimInstruments& b, const FaultCase& fault) {
 
 }  // namespace detail
 
+namespace detail {
+
+// The |f − truth| / u of every band value of the journal `rows`, and the rows that are lost
+// (see the top of this file), into `out`.
+inline void account_for_rows(const std::vector<Sample>& rows, SimInstruments& truth_bench, FaultOutcome& out) {
+    std::set<int64_t> seen;
+    std::vector<double> z;
+    for (const Sample& s : rows) {
+        if (s.index < 0 || s.index >= out.planned) {
+            ++out.foreign;
+            continue;
+        }
+        if (!seen.insert(s.index).second) {
+            ++out.duplicated;
+            continue;
+        }
+        const DirectionPair<double> d = {spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg),
+                                         spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg)};
+        bool bad = false;
+        for (size_t band = 0; band < s.f.size() && band < 3; ++band) {
+            double truth = 0;
+            // Bands r, g, b are the camera's filter wheel positions 1, 2, 3.
+            (void)truth_bench.camera_sim().spot_photon_rate(d, int(band) + 1, &truth);
+            const double u = s.u[band] > 0 ? s.u[band] : 1e-300;
+            const double zz = (s.f[band] - truth) / u;
+            if (s.saturated) {
+                bad = bad || zz > kLostSigma;  // a lower bound must not exceed the truth
+                continue;
+            }
+            z.push_back(std::abs(zz));
+            bad = bad || !(std::abs(zz) <= kLostSigma);
+        }
+        out.wrong += bad;
+    }
+    out.missing = out.planned - int64_t(seen.size());
+    if (!z.empty()) {
+        out.median_z = upper_median(z);
+        out.max_z = *std::max_element(z.begin(), z.end());
+    }
+}
+
+}  // namespace detail
+
 // Runs one case in `work` (a fresh session folder is made inside it). Errors: the bench could not
 // be built, the fault spec does not parse, or the journal could not be read back — campaign
 // failures, not outcomes.
@@ -203,45 +248,8 @@ inline Result<FaultOutcome> run_fault_case(const FaultCase& fault, const Measure
         out.resumed = resumed.measured;
         if (!r2) out.stop_message += " — and the resume failed: " + r2.error().message;
     }
-
-    // Account for every plan row in the final journal.
     auto final_set = read_sample_set(o.session / kSessionJournalName);
-    std::vector<Sample> rows = final_set ? final_set->samples : std::vector<Sample>{};
-    std::set<int64_t> seen;
-    std::vector<double> z;
-    for (const Sample& s : rows) {
-        if (s.index < 0 || s.index >= out.planned) {
-            ++out.foreign;
-            continue;
-        }
-        if (!seen.insert(s.index).second) {
-            ++out.duplicated;
-            continue;
-        }
-        const DirectionPair<double> d = {spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg),
-                                         spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg)};
-        bool bad = false;
-        for (size_t band = 0; band < s.f.size() && band < 3; ++band) {
-            double truth = 0;
-            // Bands r, g, b are the camera's filter wheel positions 1, 2, 3.
-            (void)faulty->camera_sim().spot_photon_rate(d, int(band) + 1, &truth);
-            const double u = s.u[band] > 0 ? s.u[band] : 1e-300;
-            const double zz = (s.f[band] - truth) / u;
-            if (s.saturated) {
-                bad = bad || zz > kLostSigma;  // a lower bound must not exceed the truth
-                continue;
-            }
-            z.push_back(std::abs(zz));
-            bad = bad || !(std::abs(zz) <= kLostSigma);
-        }
-        out.wrong += bad;
-    }
-    out.missing = out.planned - int64_t(seen.size());
-    if (!z.empty()) {
-        std::sort(z.begin(), z.end());
-        out.median_z = z[z.size() / 2];
-        out.max_z = z.back();
-    }
+    detail::account_for_rows(final_set ? final_set->samples : std::vector<Sample>{}, *faulty, out);
     out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }

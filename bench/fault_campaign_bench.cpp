@@ -42,73 +42,73 @@ double cpu_seconds_self() {
     return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
-int campaign_main(int argc, char** argv) {
+struct CampaignArgs {
     CampaignMenu menu;
     int n_sigma = 10, n_vartheta = 12, n_phi = 8;
     uint64_t seed = 11;
+    std::string only, doc, work;
+};
+
+// The arguments (see the top of this file); false after printing why they are wrong.
+bool parse_args(int argc, char** argv, CampaignArgs& args) {
     // On a tmpfs (/dev/shm) when there is one: the journal's fsync per row then costs nothing, and
     // the campaign measures outcomes, not the disk (on a busy disk fsync dominates the wall time).
     const std::filesystem::path tmp =
         std::filesystem::is_directory("/dev/shm") ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
-    std::string only, doc, work = (tmp / ("brdfkit_fault_campaign." + std::to_string(::getpid()))).string();
+    args.work = (tmp / ("brdfkit_fault_campaign." + std::to_string(::getpid()))).string();
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         std::string v;
         if (take(a, "--rates", &v)) {
-            menu.rates.clear();
+            args.menu.rates.clear();
             std::stringstream ss(v);
             for (std::string item; std::getline(ss, item, ',');) {
                 char* end = nullptr;
                 const double r = std::strtod(item.c_str(), &end);
                 if (end == item.c_str() || *end != '\0' || !(r > 0 && r <= 1)) {
                     std::fprintf(stderr, "fault_campaign_bench: --rates: '%s' is not a rate in (0, 1]\n", item.c_str());
-                    return 2;
+                    return false;
                 }
-                menu.rates.push_back(r);
+                args.menu.rates.push_back(r);
             }
         } else if (take(a, "--grid", &v)) {
-            if (std::sscanf(v.c_str(), "%dx%dx%d", &n_sigma, &n_vartheta, &n_phi) != 3 || n_sigma < 2 ||
-                n_vartheta < 2 || n_phi < 1 || n_sigma * n_vartheta * n_phi > 100000) {
+            if (std::sscanf(v.c_str(), "%dx%dx%d", &args.n_sigma, &args.n_vartheta, &args.n_phi) != 3 ||
+                args.n_sigma < 2 || args.n_vartheta < 2 || args.n_phi < 1 ||
+                args.n_sigma * args.n_vartheta * args.n_phi > 100000) {
                 std::fprintf(stderr, "fault_campaign_bench: --grid wants SIGMAxVARTHETAxPHI, e.g. 10x12x8\n");
-                return 2;
+                return false;
             }
         } else if (take(a, "--seed", &v)) {
-            seed = std::strtoull(v.c_str(), nullptr, 10);
+            args.seed = std::strtoull(v.c_str(), nullptr, 10);
         } else if (take(a, "--only", &v)) {
-            only = v;
+            args.only = v;
         } else if (take(a, "--doc", &v)) {
-            doc = v;
+            args.doc = v;
         } else if (take(a, "--work", &v)) {
-            work = v;
+            args.work = v;
         } else if (a.rfind("--benchmark_", 0) == 0) {
             // scripts/bench.sh passes Google Benchmark flags to every bench: not ours, ignored.
         } else {
             std::fprintf(stderr, "fault_campaign_bench: unknown argument '%s' (see the comment at the top of "
                                  "bench/fault_campaign_bench.cpp)\n", a.c_str());
-            return 2;
+            return false;
         }
     }
-    set_log_level(LogLevel::Off);  // thousands of recovered faults each log a warning
-    auto plan = campaign_plan(n_sigma, n_vartheta, n_phi);
-    if (!plan) {
-        std::fprintf(stderr, "fault_campaign_bench: %s\n", plan.error().to_string().c_str());
-        return 2;
-    }
-    std::vector<FaultCase> cases = campaign_cases(menu);
+    return true;
+}
+
+// Runs every case `args.only` selects, one line each on stderr. False after a campaign error.
+bool run_cases(const CampaignArgs& args, const MeasurementPlan& plan, std::vector<FaultOutcome>& outcomes) {
+    std::vector<FaultCase> cases = campaign_cases(args.menu);
     cases.insert(cases.begin(), FaultCase{FaultDevice::Gonio, ""});  // the fault-free baseline
-    std::vector<FaultOutcome> outcomes;
-    const auto t0 = std::chrono::steady_clock::now();
-    double load0[3] = {0, 0, 0};
-    (void)::getloadavg(load0, 3);
-    int64_t lost = 0;
     for (const FaultCase& c : cases) {
         const std::string name = std::string(to_string(c.device)) + " " + c.spec;
-        if (!only.empty() && name.find(only) == std::string::npos && !c.spec.empty()) continue;
-        std::filesystem::create_directories(work);
-        auto o = run_fault_case(c, *plan, work, seed);
+        if (!args.only.empty() && name.find(args.only) == std::string::npos && !c.spec.empty()) continue;
+        std::filesystem::create_directories(args.work);
+        auto o = run_fault_case(c, plan, args.work, args.seed);
         if (!o) {
             std::fprintf(stderr, "fault_campaign_bench: %s: %s\n", name.c_str(), o.error().to_string().c_str());
-            return 2;
+            return false;
         }
         std::fprintf(stderr, "%-34s fired %6lld  %-9s retries %5lld  reconnects %3lld  journaled %4lld + %4lld  "
                              "z %.2f/%.2f  lost %lld  (%.1f s wall)%s%s\n",
@@ -117,11 +117,50 @@ int campaign_main(int argc, char** argv) {
                      (long long)o->summary.reconnects, (long long)o->journaled_first, (long long)o->resumed,
                      o->median_z, o->max_z, (long long)o->lost(), o->wall_s, o->complete ? "" : ": ",
                      o->complete ? "" : stop_cause(o->stop_message, 200).c_str());
-        lost += o->lost();
         outcomes.push_back(std::move(*o));
     }
+    return true;
+}
+
+// Rewrites the fault-campaign table between its markers in `doc`. False after printing why not.
+bool rewrite_doc(const std::string& doc, const std::string& table) {
+    auto text = read_file_bytes(doc, 16u << 20);
+    if (!text) {
+        std::fprintf(stderr, "fault_campaign_bench: %s\n", text.error().to_string().c_str());
+        return false;
+    }
+    std::string t = *text;
+    if (!replace_between_markers(t, "fault-campaign", table)) {
+        std::fprintf(stderr, "fault_campaign_bench: %s has no <!-- bench/run:fault-campaign --> ... "
+                             "<!-- /bench/run:fault-campaign --> markers\n", doc.c_str());
+        return false;
+    }
+    if (auto w = write_file_atomic(doc, t); !w) {
+        std::fprintf(stderr, "fault_campaign_bench: %s\n", w.error().to_string().c_str());
+        return false;
+    }
+    std::fprintf(stderr, "fault_campaign_bench: rewrote the fault-campaign table in %s\n", doc.c_str());
+    return true;
+}
+
+int campaign_main(int argc, char** argv) {
+    CampaignArgs args;
+    if (!parse_args(argc, argv, args)) return 2;
+    set_log_level(LogLevel::Off);  // thousands of recovered faults each log a warning
+    auto plan = campaign_plan(args.n_sigma, args.n_vartheta, args.n_phi);
+    if (!plan) {
+        std::fprintf(stderr, "fault_campaign_bench: %s\n", plan.error().to_string().c_str());
+        return 2;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    double load0[3] = {0, 0, 0};
+    (void)::getloadavg(load0, 3);
+    std::vector<FaultOutcome> outcomes;
+    if (!run_cases(args, *plan, outcomes)) return 2;
+    int64_t lost = 0;
+    for (const FaultOutcome& o : outcomes) lost += o.lost();
     std::error_code ec;
-    std::filesystem::remove_all(work, ec);
+    std::filesystem::remove_all(args.work, ec);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double load1[3] = {0, 0, 0};
     (void)::getloadavg(load1, 3);
@@ -132,28 +171,11 @@ int campaign_main(int argc, char** argv) {
                   "\n%zu cases, plan %dx%dx%d (%zu positions), seed %llu, metallic-silver, uncooled sensor; "
                   "%lld rows lost in all. %.0f s wall (load average %.2f at the start, %.2f at the end), "
                   "%.0f s CPU.\n",
-                  outcomes.size(), n_sigma, n_vartheta, n_phi, plan->positions.size(), (unsigned long long)seed,
-                  (long long)lost, wall, load0[0], load1[0], cpu_seconds_self());
+                  outcomes.size(), args.n_sigma, args.n_vartheta, args.n_phi, plan->positions.size(),
+                  (unsigned long long)args.seed, (long long)lost, wall, load0[0], load1[0], cpu_seconds_self());
     table += note;
     std::fputs(table.c_str(), stdout);
-    if (!doc.empty()) {
-        auto text = read_file_bytes(doc, 16u << 20);
-        if (!text) {
-            std::fprintf(stderr, "fault_campaign_bench: %s\n", text.error().to_string().c_str());
-            return 2;
-        }
-        std::string t = *text;
-        if (!replace_between_markers(t, "fault-campaign", table)) {
-            std::fprintf(stderr, "fault_campaign_bench: %s has no <!-- bench/run:fault-campaign --> ... "
-                                 "<!-- /bench/run:fault-campaign --> markers\n", doc.c_str());
-            return 2;
-        }
-        if (auto w = write_file_atomic(doc, t); !w) {
-            std::fprintf(stderr, "fault_campaign_bench: %s\n", w.error().to_string().c_str());
-            return 2;
-        }
-        std::fprintf(stderr, "fault_campaign_bench: rewrote the fault-campaign table in %s\n", doc.c_str());
-    }
+    if (!args.doc.empty() && !rewrite_doc(args.doc, table)) return 2;
     return lost == 0 ? 0 : 1;
 }
 
