@@ -56,15 +56,6 @@ const char* to_string(PixelFormat format) {
     return "unknown";
 }
 
-uint16_t full_scale(PixelFormat format) {
-    switch (format) {
-        case PixelFormat::Mono8: return 255;
-        case PixelFormat::Mono12: return 4095;
-        case PixelFormat::Mono16: return 4095 << 4;
-    }
-    return 0;
-}
-
 const char* to_string(ColorFilter filter) {
     switch (filter) {
         case ColorFilter::Clear: return "clear";

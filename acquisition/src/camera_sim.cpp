@@ -353,20 +353,11 @@ void CameraSimulator::set_flat_field(double photons_per_s) {
     std::lock_guard lock(mutex_);
     flat_field_ = std::max(0.0, photons_per_s);
 }
-void CameraSimulator::clear_flat_field() {
-    std::lock_guard lock(mutex_);
-    flat_field_.reset();
-}
 void CameraSimulator::set_ambient_temperature_c(double temperature_c) {
     std::lock_guard lock(mutex_);
     update_temperature();
     ambient_c_ = temperature_c;
     temperature_c_ = temperature_c;  // the test bench soaks the camera at the new temperature
-}
-double CameraSimulator::sensor_temperature_c() const {
-    std::lock_guard lock(mutex_);
-    const_cast<CameraSimulator*>(this)->update_temperature();
-    return temperature_c_;
 }
 
 std::vector<SimTransfer> CameraSimulator::transfer_log() const {
@@ -380,10 +371,6 @@ void CameraSimulator::clear_transfer_log() {
 bool CameraSimulator::acquiring() const {
     std::lock_guard lock(mutex_);
     return acquiring_;
-}
-uint64_t CameraSimulator::frames_produced() const {
-    std::lock_guard lock(mutex_);
-    return frames_produced_;
 }
 
 }  // namespace brdfkit

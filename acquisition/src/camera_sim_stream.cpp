@@ -29,7 +29,6 @@ void CameraSimulator::schedule_frame() {
     const double ready = start + exposure_s + height_ * config_.sensor.line_time_us * 1e-6;
     next_frame_start_s_ = ready;
     const uint64_t id = block_id_++;
-    ++frames_produced_;
 
     const bool missing_leader = stream_faults_.fire(SimFault::MissingHeader);
     const bool short_read = stream_faults_.fire(SimFault::ShortRead);

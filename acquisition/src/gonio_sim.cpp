@@ -89,7 +89,7 @@ void GonioSimulator::power_on(bool first) {
     tx_.clear();
     tx_sent_ = 0;
     front_partial_ = false;
-    abort_in_zlp_ = abort_in_active_ = abort_out_active_ = clear_active_ = false;
+    abort_in_zlp_ = abort_in_active_ = abort_out_active_ = false;
 }
 
 void GonioSimulator::push_error(int code, std::string message) {
@@ -162,11 +162,6 @@ std::vector<std::string> GonioSimulator::protocol_violations() const {
     return violations_;
 }
 
-std::vector<GonioSimError> GonioSimulator::error_queue() const {
-    std::lock_guard lock(mutex_);
-    return {errors_.begin(), errors_.end()};
-}
-
 GonioPose GonioSimulator::true_pose() const {
     std::lock_guard lock(mutex_);
     GonioPose p;
@@ -185,11 +180,6 @@ bool GonioSimulator::homed() const {
 bool GonioSimulator::busy() const {
     std::lock_guard lock(mutex_);
     return busy_unlocked();
-}
-
-double GonioSimulator::motion_end_time_s() const {
-    std::lock_guard lock(mutex_);
-    return motion_end_unlocked();
 }
 
 SampleSlot GonioSimulator::target() const {

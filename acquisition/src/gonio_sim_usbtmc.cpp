@@ -307,13 +307,10 @@ struct GonioSimulator::ClassRequest {
         g.tx_sent_ = 0;
         g.output_.clear();
         g.front_partial_ = false;
-        g.clear_active_ = true;
         data = {tmc::kStatusSuccess};
     }
-    void check_clear_status() {
-        data = {tmc::kStatusSuccess, 0};
-        g.clear_active_ = false;
-    }
+    // The clear completes at once: nothing is left to finish.
+    void check_clear_status() { data = {tmc::kStatusSuccess, 0}; }
     void get_capabilities() {
         data.assign(tmc::kGetCapabilitiesLength, 0);
         data[0] = tmc::kStatusSuccess;

@@ -41,8 +41,6 @@ enum class PixelFormat : uint32_t {
     Mono16 = 0x01100007,
 };
 const char* to_string(PixelFormat format);
-// Full-scale code of the format: 255, 4095 or 65520.
-uint16_t full_scale(PixelFormat format);
 
 // Filter wheel position in front of the monochrome sensor.
 enum class ColorFilter : uint32_t { Clear = 0, Red = 1, Green = 2, Blue = 3 };

@@ -163,11 +163,9 @@ class CameraSimulator final : public UsbDeviceModel {
     // EMVA 1288 style illumination without the sample: every pixel receives `photons_per_s`
     // photons per second (a uniform source in front of the sensor). 0 = lens cap on (dark).
     void set_flat_field(double photons_per_s);
-    void clear_flat_field();  // back to imaging the sample
     // The room temperature; the sensor is taken to have soaked at it (its temperature jumps
     // there, then follows the heating model), so dark-current tests can set both at once.
     void set_ambient_temperature_c(double temperature_c);
-    double sensor_temperature_c() const;  // °C, now
 
     const CameraSimConfig& config() const { return config_; }
     // The fixed-pattern maps (row-major over the full sensor): DSNU offset in e⁻, PRNU factor.
@@ -191,7 +189,6 @@ class CameraSimulator final : public UsbDeviceModel {
 
     // Register-level state, for tests.
     bool acquiring() const;
-    uint64_t frames_produced() const;
 
   private:
     struct Reply {
@@ -266,7 +263,7 @@ class CameraSimulator final : public UsbDeviceModel {
     // Stream.
     std::optional<PendingFrame> frame_;
     double next_frame_start_s_ = 0;
-    uint64_t block_id_ = 0, frames_produced_ = 0;
+    uint64_t block_id_ = 0;
     double dark_drift_dn_ = 0;
 
     // Temperature.

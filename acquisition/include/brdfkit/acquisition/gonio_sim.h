@@ -146,12 +146,10 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
     void clear_transfer_log();
     // Host mistakes seen (bad headers, repeated bTag, non-zero padding, wrong wLength, ...).
     std::vector<std::string> protocol_violations() const;
-    std::vector<GonioSimError> error_queue() const;
 
     GonioPose true_pose() const;   // where the axes physically are now, radians
     bool homed() const;            // all axes homed
     bool busy() const;             // any axis moving now
-    double motion_end_time_s() const;  // virtual time at which all current motion ends
     const GonioKinematics& kinematics() const { return kinematics_; }
     const GonioSimOptions& options() const { return options_; }
 
@@ -225,14 +223,12 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
     std::vector<uint8_t> tx_;              // framed reply bytes not yet sent
     size_t tx_sent_ = 0;
     bool front_partial_ = false;           // output_.front() is a reply already partly sent
-    uint8_t tx_tag_ = 0;
     bool abort_in_zlp_ = false;            // after INITIATE_ABORT_BULK_IN: a ZLP to drain
     bool abort_in_active_ = false;
     int abort_in_checks_ = 0;
     uint32_t abort_in_bytes_ = 0;
     bool abort_out_active_ = false;
     int abort_out_checks_ = 0;
-    bool clear_active_ = false;
 
     std::vector<UsbTransferRecord> log_;
     std::vector<std::string> violations_;
