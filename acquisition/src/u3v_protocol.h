@@ -1,5 +1,5 @@
 // u3v_protocol.h — private: the USB3 Vision-style wire formats shared by the camera driver
-// (camera.cpp) and the camera simulator (camera_sim.cpp), as docs/camera.md describes them (Aravis
+// (camera.cpp) and the camera simulator (camera_sim*.cpp), as docs/camera.md describes them (Aravis
 // src/arvuvcpprivate.h, src/arvuvspprivate.h; GenCP and U3V status codes). All multi-byte fields
 // are little-endian. Nothing here allocates from an untrusted size: decoders take the bytes
 // received and report what is wrong.

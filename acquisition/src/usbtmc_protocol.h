@@ -1,6 +1,6 @@
 // usbtmc_protocol.h — private: the USBTMC (USB Test & Measurement Class, rev 1.0) bulk message
 // layout and class control requests, shared by the gonio driver (gonio.cpp) and its simulator
-// (gonio_sim.cpp) so both sides agree byte for byte. Nothing here talks to a transport.
+// (gonio_sim_usbtmc.cpp) so both sides agree byte for byte. Nothing here talks to a transport.
 //
 // Bulk-OUT header (12 bytes, little-endian):
 //   [0] MsgID  [1] bTag  [2] ~bTag  [3] 0x00  [4..7] u32 TransferSize  [8] bmTransferAttributes
