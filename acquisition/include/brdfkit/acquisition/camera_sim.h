@@ -163,11 +163,9 @@ class CameraSimulator final : public UsbDeviceModel {
     // EMVA 1288 style illumination without the sample: every pixel receives `photons_per_s`
     // photons per second (a uniform source in front of the sensor). 0 = lens cap on (dark).
     void set_flat_field(double photons_per_s);
-    void clear_flat_field();  // back to imaging the sample
     // The room temperature; the sensor is taken to have soaked at it (its temperature jumps
     // there, then follows the heating model), so dark-current tests can set both at once.
     void set_ambient_temperature_c(double temperature_c);
-    double sensor_temperature_c() const;  // °C, now
 
     const CameraSimConfig& config() const { return config_; }
     // The fixed-pattern maps (row-major over the full sensor): DSNU offset in e⁻, PRNU factor.
@@ -191,7 +189,6 @@ class CameraSimulator final : public UsbDeviceModel {
 
     // Register-level state, for tests.
     bool acquiring() const;
-    uint64_t frames_produced() const;
 
   private:
     struct Reply {
@@ -207,7 +204,17 @@ class CameraSimulator final : public UsbDeviceModel {
 
     void log_transfer(uint8_t endpoint, UsbTransferStatus status, std::span<const uint8_t> bytes);
     void power_on_defaults();
+    // The construction steps: the bootstrap registers, the DSNU/PRNU maps, the bands per filter.
+    void build_bootstrap_image(const std::string& serial);
+    void make_fixed_pattern_maps(uint64_t seed);
+    void map_bands_to_filters();
     void handle_command(std::span<const uint8_t> data);
+    // Runs one GenCP command (READMEM, WRITEMEM) and returns its acknowledgement; `busy_s` grows
+    // by the time the device stays busy after it (the filter wheel turning).
+    std::vector<uint8_t> execute_command(std::span<const uint8_t> data, double& busy_s);
+    // Queues an acknowledgement for `id` `delay_s` after `now`, with PENDING_ACKs before it when
+    // it comes later than MaxDeviceResponseTime, and the reply faults.
+    void queue_ack(std::vector<uint8_t> reply, uint16_t id, double now, double delay_s);
     uint16_t read_memory(uint64_t address, size_t size, std::vector<uint8_t>& out);
     uint16_t write_memory(uint64_t address, std::span<const uint8_t> data, double& busy_s);
     uint16_t write_feature(uint64_t address, uint32_t value, double& busy_s);
@@ -256,7 +263,7 @@ class CameraSimulator final : public UsbDeviceModel {
     // Stream.
     std::optional<PendingFrame> frame_;
     double next_frame_start_s_ = 0;
-    uint64_t block_id_ = 0, frames_produced_ = 0;
+    uint64_t block_id_ = 0;
     double dark_drift_dn_ = 0;
 
     // Temperature.

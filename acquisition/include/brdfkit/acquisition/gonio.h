@@ -24,13 +24,15 @@
 // reply: wrong bTag, missing header, short read, non-text bytes, unparseable answer), Transfer
 // (stall that would not clear), NotConnected, LimitExceeded (reply too long), InvalidArgument
 // (the device or the kinematics refused a move: travel limit, arm separation, not homed — the
-// message quotes the device's SYST:ERR? entries), Io (a mechanical fault after a move: a limit
-// switch tripped or the axis ended off target, i.e. lost steps; re-home).
+// message quotes the device's SYST:ERR? entries), MechanicalFault (after a move a limit switch
+// tripped or an axis ended off target, i.e. lost steps; homing did not finish; the shutter or the
+// sample changer did not reach its position: re-home).
 //
 // SCPI command set and error numbers: docs/gonio.md and gonio_sim.h.
 #pragma once
 #include <brdfkit/acquisition/gonio_kinematics.h>
 #include <brdfkit/acquisition/transport.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/result.h>
 
@@ -72,7 +74,7 @@ struct GonioOptions {
     uint32_t request_size = 1024;         // TransferSize of each REQUEST_DEV_DEP_MSG_IN
     size_t max_reply_bytes = 65536;       // longer replies are refused (LimitExceeded)
     int max_abort_polls = 100;            // bound on CHECK_ABORT_* polls and drain reads
-    double position_tolerance = 0.01 * kDegToRad;  // |position − target| after a move, radians
+    double position_tolerance = 0.01 * kRadPerDeg;  // |position − target| after a move, radians
     double motion_timeout_margin = 1.5;   // wait for *OPC? this many times the expected move time
     int motion_timeout_extra_ms = 1000;   // ... plus this
     int homing_timeout_ms = 30000;        // homing from an unknown pose
@@ -109,7 +111,7 @@ class Gonio {
     [[nodiscard]] Result<std::vector<ScpiError>> errors();      // SYST:ERR? until 0,"No error"
 
     // ---- motion ----
-    // HOMe, wait (options.homing_timeout_ms), verify HOMe? = 1.
+    // HOMe, wait (options.homing_timeout_ms), verify HOMe? = 1 (MechanicalFault when it is not).
     [[nodiscard]] Result<void> home();
     [[nodiscard]] Result<bool> homed();
     [[nodiscard]] Result<bool> busy();                          // BUSY?
@@ -119,7 +121,7 @@ class Gonio {
     // intermediate state keeps the separation), then *OPC? with a timeout from the trapezoidal
     // move time, then SYST:ERR? and POS? to verify. A refused command stops all axes and fails
     // with InvalidArgument quoting the device's errors; a limit-switch stop or lost steps fail
-    // with Io. The pose is not pre-checked here: the device is the authority on its limits.
+    // with MechanicalFault. The pose is not pre-checked here: the device is the authority on its limits.
     [[nodiscard]] Result<void> move_to(const GonioPose& pose);
     // Inverse kinematics (refusing unreachable geometry — separation zone, horizon, travel — with
     // InvalidArgument before anything moves), then move_to. Isotropic mode keeps the sample
@@ -128,10 +130,12 @@ class Gonio {
                                                      AzimuthMode mode = AzimuthMode::Isotropic);
 
     // ---- light and sample changer ----
-    // The lamp shutter (closed at power-up): closed for dark frames. Verified by SOUR:SHUT?.
+    // The lamp shutter (closed at power-up): closed for dark frames. Verified by SOUR:SHUT?
+    // (MechanicalFault when it did not move).
     [[nodiscard]] Result<void> set_shutter(bool open);
     [[nodiscard]] Result<bool> shutter_open();
-    // Puts the sample or the white reference tile in the beam and waits for the changer.
+    // Puts the sample or the white reference tile in the beam and waits for the changer
+    // (MechanicalFault when it did not get there).
     [[nodiscard]] Result<void> select_slot(SampleSlot slot);
     [[nodiscard]] Result<SampleSlot> slot();
 
@@ -152,6 +156,21 @@ class Gonio {
                                             std::string_view what, int timeout_ms, uint8_t* tag_used);
     [[nodiscard]] Result<void> send_command(std::string_view command, int timeout_ms);
     [[nodiscard]] Result<std::string> read_reply(std::string_view command, int timeout_ms);
+    // One DEV_DEP_MSG_IN of a reply, appended to `reply`: its TransferSize and whether it ends
+    // the reply (EOM).
+    struct ReplyPart {
+        size_t size = 0;
+        bool eom = false;
+    };
+    [[nodiscard]] Result<ReplyPart> read_reply_part(std::string_view command, const std::string& what,
+                                                    int timeout_ms, std::vector<uint8_t>& buf, std::string& reply);
+    // Sends REQUEST_DEV_DEP_MSG_IN and reads the first transfer of the answer into `buf` (a stall
+    // is cleared and the request sent again; a timeout aborts and drains bulk-IN).
+    [[nodiscard]] Result<size_t> request_reply(std::string_view command, const std::string& what, int timeout_ms,
+                                               std::vector<uint8_t>& buf, uint8_t& tag);
+    // After a malformed reply: aborts whatever the device still holds so the next query starts
+    // clean, and returns `e` (or the unplug met during the abort, the only failure that matters).
+    Error resync_after(uint8_t tag, Error e);
     [[nodiscard]] Result<std::string> query_raw(std::string_view command, int timeout_ms, bool explain_timeout);
     [[nodiscard]] Result<void> abort_bulk_in(uint8_t tag);
     [[nodiscard]] Result<void> abort_bulk_out(uint8_t tag);

@@ -56,6 +56,7 @@
 #include <brdfkit/acquisition/sim_bench.h>
 #include <brdfkit/acquisition/sim_faults.h>
 #include <brdfkit/acquisition/usb_device_model.h>
+#include <brdfkit/core/angles.h>
 
 #include <deque>
 #include <memory>
@@ -71,10 +72,10 @@ struct GonioSimOptions {
     GonioKinematicsConfig kinematics;
     // Both arms share one set of dynamics: then a simultaneous two-arm move changes their
     // separation monotonically, so checking its ends suffices (the simulator still samples it).
-    AxisDynamics arm{30 * kDegToRad, 60 * kDegToRad};       // 30°/s, 60°/s²
-    AxisDynamics tilt{20 * kDegToRad, 40 * kDegToRad};      // 20°/s, 40°/s²
-    AxisDynamics rotation{45 * kDegToRad, 90 * kDegToRad};  // 45°/s, 90°/s²
-    GonioPose home{20 * kDegToRad, -20 * kDegToRad, 0, 0};  // where the home switches are
+    AxisDynamics arm{30 * kRadPerDeg, 60 * kRadPerDeg};       // 30°/s, 60°/s²
+    AxisDynamics tilt{20 * kRadPerDeg, 40 * kRadPerDeg};      // 20°/s, 40°/s²
+    AxisDynamics rotation{45 * kRadPerDeg, 90 * kRadPerDeg};  // 45°/s, 90°/s²
+    GonioPose home{20 * kRadPerDeg, -20 * kRadPerDeg, 0, 0};  // where the home switches are
     double homing_search_s = 0.5;                           // extra time to find each index mark
     double slot_change_s = 2.0;  // the sample changer's travel between the sample and the white tile
 
@@ -145,12 +146,10 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
     void clear_transfer_log();
     // Host mistakes seen (bad headers, repeated bTag, non-zero padding, wrong wLength, ...).
     std::vector<std::string> protocol_violations() const;
-    std::vector<GonioSimError> error_queue() const;
 
     GonioPose true_pose() const;   // where the axes physically are now, radians
     bool homed() const;            // all axes homed
     bool busy() const;             // any axis moving now
-    double motion_end_time_s() const;  // virtual time at which all current motion ends
     const GonioKinematics& kinematics() const { return kinematics_; }
     const GonioSimOptions& options() const { return options_; }
 
@@ -168,6 +167,9 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
         std::string text;
         double ready_s = 0;  // deferred (*OPC?): not before this virtual time
     };
+
+    struct Scpi;          // one SCPI command and its handlers (gonio_sim_scpi.cpp)
+    struct ClassRequest;  // the USBTMC class requests (gonio_sim_usbtmc.cpp)
 
     // All private helpers expect mutex_ held.
     void power_on(bool first);
@@ -221,14 +223,12 @@ class GonioSimulator : public UsbDeviceModel, public GeometrySource {
     std::vector<uint8_t> tx_;              // framed reply bytes not yet sent
     size_t tx_sent_ = 0;
     bool front_partial_ = false;           // output_.front() is a reply already partly sent
-    uint8_t tx_tag_ = 0;
     bool abort_in_zlp_ = false;            // after INITIATE_ABORT_BULK_IN: a ZLP to drain
     bool abort_in_active_ = false;
     int abort_in_checks_ = 0;
     uint32_t abort_in_bytes_ = 0;
     bool abort_out_active_ = false;
     int abort_out_checks_ = 0;
-    bool clear_active_ = false;
 
     std::vector<UsbTransferRecord> log_;
     std::vector<std::string> violations_;
