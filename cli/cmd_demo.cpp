@@ -15,6 +15,8 @@
 #include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -38,14 +40,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <optional>
 
 namespace brdfkit::cli {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 // E_sun : E_sky the generated sky's clipped sun is left with: the source paper's second case
 // (its first is 1:1); the IES clear-day target at the demo's 35° sun is 3.9, so the correction
 // has to raise the sun about twentyfold.
@@ -96,8 +95,6 @@ struct DemoState {
     }
 };
 
-double luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
-
 // The render camera: `distance` m from the car's centre, 1.5 m above the ground, looking at the
 // car from the side opposite the sun (the sun behind and 40° to the left of the camera, so the
 // lit side faces the viewer and the shadow falls beside the car), `hfov_deg` wide.
@@ -108,12 +105,12 @@ struct DemoCamera {
 };
 
 DemoCamera demo_camera(double sun_azimuth_deg) {
-    const double yaw = (sun_azimuth_deg + 180 + 40) * kDeg;
+    const double yaw = (sun_azimuth_deg + 180 + 40) * kRadPerDeg;
     const Vec3d target{0, 0, 0.6};
     DemoCamera c;
     c.position = Vec3d{0, 0, 1.5} - Vec3d{std::cos(yaw), std::sin(yaw), 0} * 10.0;
     const Vec3d f = normalize(target - c.position);
-    c.orientation = CameraOrientation::from_yaw_pitch_roll(std::atan2(f.y, f.x) / kDeg, std::asin(f.z) / kDeg, 0);
+    c.orientation = CameraOrientation::from_yaw_pitch_roll(std::atan2(f.y, f.x) / kRadPerDeg, std::asin(f.z) / kRadPerDeg, 0);
     return c;
 }
 
@@ -154,7 +151,7 @@ Result<PaintRender> render_paint(const RenderSetup& s, const Lighting& light, st
     plate.image = reproject_equirect(*s.original, view);
     plate.camera = view;
     plate.scale = 1;
-    const double vfov = 2 * std::atan(std::tan(0.5 * s.camera.hfov_deg * kDeg) * h / w);
+    const double vfov = 2 * std::atan(std::tan(0.5 * s.camera.hfov_deg * kRadPerDeg) * h / w);
     const CameraOrientation& o = s.camera.orientation;
     scene->set_camera(PinholeCamera(s.camera.position, s.camera.position + o.forward, o.up, vfov, w, h));
     scene->set_backplate(std::move(plate));
@@ -185,8 +182,8 @@ struct ClippedSky {
 Result<ClippedSky> make_clipped_sky(int width, double ratio) {
     CieSkyOptions o;
     o.type = 12;  // CIE standard clear sky, low luminance turbidity
-    o.sun_elevation_rad = 35 * kDeg;
-    o.sun_azimuth_rad = 200 * kDeg;
+    o.sun_elevation_rad = 35 * kRadPerDeg;
+    o.sun_azimuth_rad = 200 * kRadPerDeg;
     o.width = width;
     o.ies_levels = true;
     auto sky = make_cie_sky(o);
@@ -462,7 +459,9 @@ int run_demo(const DemoOptions& o) {
             // the paint changes around it (background pixels are identical, same seed and plate).
             std::vector<double> rel;
             for (size_t p = 0; p + 2 < fit_img.pixels.size(); p += size_t(fit_img.channels)) {
-                const double a = luminance(&fit_img.pixels[p]), b = luminance(&true_img.pixels[p]);
+                const float* fp = &fit_img.pixels[p];
+                const float* tp = &true_img.pixels[p];
+                const double a = rec709_luminance(fp[0], fp[1], fp[2]), b = rec709_luminance(tp[0], tp[1], tp[2]);
                 if (a != b && b > 0) rel.push_back(std::abs(a - b) / b);
             }
             std::sort(rel.begin(), rel.end());

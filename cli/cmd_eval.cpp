@@ -5,6 +5,7 @@
 // per band (1/sr); geometries below the horizon get f = 0.
 #include "cli_util.h"
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
@@ -12,13 +13,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <sstream>
 
 namespace brdfkit::cli {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // The fields of one IN.csv line. Owned strings: the header row outlives the getline buffer.
 // Only spaces are trimmed, plus the '\r' a CRLF file leaves at the end of a line (hence '\r'
@@ -84,8 +82,8 @@ int run_eval(const EvalOptions& o) {
         if (deg[0] < 0 || deg[0] > 90 || deg[2] < 0 || deg[2] > 90)
             return fail(o.geometries + " line " + std::to_string(line_no) +
                         ": theta_i and theta_o must lie in [0, 90] degrees");
-        const Vec3d wi = spherical_direction(deg[0] * kDegToRad, deg[1] * kDegToRad);
-        const Vec3d wo = spherical_direction(deg[2] * kDegToRad, deg[3] * kDegToRad);
+        const Vec3d wi = spherical_direction(deg[0] * kRadPerDeg, deg[1] * kRadPerDeg);
+        const Vec3d wo = spherical_direction(deg[2] * kRadPerDeg, deg[3] * kRadPerDeg);
         const SpecularCoordsd c = to_specular(wi, wo);
         if (wi.z > 0 && wo.z > 0) {
             (*source)->eval(wi, wo, f);
@@ -96,11 +94,11 @@ int run_eval(const EvalOptions& o) {
         // trip through radians does not print 45,0,45,180 as ϑ = 4.96e-15°; φ is undefined at
         // ϑ = 0 and then reported as 0, as to_specular() does for the exact mirror direction.
         auto snap = [](double angle_deg) { return std::round(angle_deg * 1e9) / 1e9 + 0.0; };
-        const double vartheta_deg = snap(c.vartheta / kDegToRad);
-        const double phi_deg = vartheta_deg == 0 ? 0.0 : snap(c.phi / kDegToRad);
+        const double vartheta_deg = snap(c.vartheta / kRadPerDeg);
+        const double phi_deg = vartheta_deg == 0 ? 0.0 : snap(c.phi / kRadPerDeg);
         std::string row = line;
         while (!row.empty() && row.back() == '\r') row.pop_back();
-        row += "," + format_double(snap(c.sigma / kDegToRad)) + "," + format_double(vartheta_deg) + "," +
+        row += "," + format_double(snap(c.sigma / kRadPerDeg)) + "," + format_double(vartheta_deg) + "," +
                format_double(phi_deg);
         for (double v : f) row += "," + format_double(v);
         out += row + "\n";

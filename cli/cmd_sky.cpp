@@ -8,6 +8,7 @@
 #include "cli_util.h"
 #include "report_sections.h"
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/daylight/cie_sky.h>
@@ -19,13 +20,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <optional>
 
 namespace brdfkit::cli {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct SkyCliOptions {
     int type = 0;
@@ -66,7 +64,7 @@ Result<void> write_sky_report(const ReportTarget& target, const SkyCliOptions& o
         BRDFKIT_TRY(write_analysis_overlay(made.image, *analysis, target.file(overlay), std::min(2048, made.image.width)));
         const std::string note =
             "Generated: CIE type " + std::to_string(o.type) + " (" + cie_sky_description(o.type) + "), sun at " +
-            format_number(sky.sun_elevation_rad / kDeg, 4) + "° elevation, " + format_number(sky.sun_azimuth_rad / kDeg, 4) +
+            format_number(sky.sun_elevation_rad / kRadPerDeg, 4) + "° elevation, " + format_number(sky.sun_azimuth_rad / kRadPerDeg, 4) +
             "° azimuth; zenith " + format_number(made.zenith_luminance_cd_m2, 4) + " cd/m². Its true E_sun : E_sky is " +
             format_number(true_ratio, 4) + (made.has_sun_disc ? "" : " (no sun disc)") + ", which the analysis should find.";
         write_hdri_section(report, {HdriReportEntry{name, std::move(*analysis), overlay, std::nullopt, note}});
@@ -115,8 +113,8 @@ int run_sky(const SkyCliOptions& o) {
     sky.sun_normal_illuminance_lux = o.sun_illuminance;
     std::optional<SolarPosition> solar;
     if (by_angles) {
-        sky.sun_elevation_rad = *o.sun_elevation_deg * kDeg;
-        sky.sun_azimuth_rad = *o.sun_azimuth_deg * kDeg;
+        sky.sun_elevation_rad = *o.sun_elevation_deg * kRadPerDeg;
+        sky.sun_azimuth_rad = *o.sun_azimuth_deg * kRadPerDeg;
     } else {
         DateTime t;
         if (!parse_date(o.date, t)) return usage("--date '" + o.date + "' is not YYYY-MM-DD");
@@ -131,8 +129,8 @@ int run_sky(const SkyCliOptions& o) {
             return fail(str("at ", t.to_string(), " the sun is below the horizon (elevation ", p->elevation_deg,
                             " deg, azimuth ", p->azimuth_deg, " deg): no daylight sky to make"));
         solar = *p;
-        sky.sun_elevation_rad = p->elevation_deg * kDeg;
-        sky.sun_azimuth_rad = p->azimuth_deg * kDeg;
+        sky.sun_elevation_rad = p->elevation_deg * kRadPerDeg;
+        sky.sun_azimuth_rad = p->azimuth_deg * kRadPerDeg;
         sky.day_of_year = day_of_year(t.year, t.month, t.day);
     }
     auto made = make_cie_sky(sky);
@@ -157,8 +155,8 @@ int run_sky(const SkyCliOptions& o) {
                          {"class", to_string(cie_sky_class(o.type))},
                          {"width", made->image.width},
                          {"height", made->image.height},
-                         {"sun_elevation_deg", a.elevation_rad / kDeg},
-                         {"sun_azimuth_deg", a.azimuth_rad / kDeg},
+                         {"sun_elevation_deg", a.elevation_rad / kRadPerDeg},
+                         {"sun_azimuth_deg", a.azimuth_rad / kRadPerDeg},
                          {"sun_pixel", {u * made->image.width, v * made->image.height}},
                          {"zenith_luminance_cd_m2", made->zenith_luminance_cd_m2},
                          {"sun_disc", made->has_sun_disc},
@@ -192,7 +190,7 @@ int run_sky(const SkyCliOptions& o) {
     if (solar)
         std::printf("solar position (Meeus/NOAA, ~0.01 deg): %s\n", solar->to_string().c_str());
     std::printf("sun: elevation %.4f deg, azimuth %.4f deg from north clockwise; image pixel (%.1f, %.1f)\n",
-                a.elevation_rad / kDeg, a.azimuth_rad / kDeg, u * made->image.width, v * made->image.height);
+                a.elevation_rad / kRadPerDeg, a.azimuth_rad / kRadPerDeg, u * made->image.width, v * made->image.height);
     std::printf("zenith luminance: %.6g cd/m2\n", made->zenith_luminance_cd_m2);
     if (made->has_sun_disc)
         std::printf("sun disc: 0.53 deg, %.6g cd/m2; E_sun %.6g lx normal, %.6g lx horizontal\n",

@@ -3,6 +3,7 @@
 // checkpoints and refuses MPI with kBuiltWithoutMpi.
 #include "render_mpi.h"
 
+#include <brdfkit/core/hash.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/core/text.h>
 
@@ -36,26 +37,20 @@ int env_int(const char* name) {
 
 // FNV-1a 64 over the bytes of every setting that changes the samples a rank draws or where it
 // puts them (everything of RenderOptions but spp, time budget and threads, plus the image size
-// and the rank count, which decides the tile shares).
+// and the rank count, which decides the tile shares), each as 8 bytes, least significant first.
 uint64_t settings_hash(const RenderScene& scene, const RenderOptions& o, int ranks) {
-    uint64_t h = 0xcbf29ce484222325ull;
-    auto mix = [&h](int64_t v) {
-        for (int i = 0; i < 8; ++i) {
-            h ^= uint64_t(v >> (8 * i)) & 0xff;
-            h *= 0x100000001b3ull;
-        }
-    };
-    mix(scene.camera().width());
-    mix(scene.camera().height());
-    mix(o.max_depth);
-    mix(o.rr_depth);
-    mix(int64_t(o.strategy));
-    mix(o.env_compensation);
-    mix(o.keep_variance);
-    mix(o.stratified);
-    mix(o.tile_size);
-    mix(ranks);
-    return h;
+    Fnv1a64 h;
+    h.add_le(scene.camera().width());
+    h.add_le(scene.camera().height());
+    h.add_le(o.max_depth);
+    h.add_le(o.rr_depth);
+    h.add_le(int64_t(o.strategy));
+    h.add_le(o.env_compensation);
+    h.add_le(o.keep_variance);
+    h.add_le(o.stratified);
+    h.add_le(o.tile_size);
+    h.add_le(ranks);
+    return h.value();
 }
 
 // BRDFKIT_TEST_FAIL_RANK="R" or "R:K" (render_mpi.h): {R, K}, or {-1, 0} when unset.

@@ -1,7 +1,10 @@
 // report_sections.cpp — the report's capture, fit, HDRI and render sections (report_sections.h).
 #include "report_sections.h"
 
+#include <brdfkit/core/angles.h>
+#include <brdfkit/core/color.h>
 #include <brdfkit/core/coords.h>
+#include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/file_io.h>
 #include <brdfkit/fitting/fit_samples.h>
 
@@ -14,12 +17,9 @@
 #include <ctime>
 #include <fstream>
 #include <map>
-#include <numbers>
 
 namespace brdfkit::cli {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180;
 
 bool is_rgb(const SampleSet& s) {
     return s.bands.size() == 3 && s.bands[0].name == "r" && s.bands[1].name == "g" && s.bands[2].name == "b";
@@ -27,7 +27,7 @@ bool is_rgb(const SampleSet& s) {
 
 // The plotted scalar of a band vector: Rec.709 luminance Y for r, g, b; else the band mean.
 double scalar_of(const std::vector<double>& f, bool rgb) {
-    if (rgb && f.size() == 3) return 0.2126 * f[0] + 0.7152 * f[1] + 0.0722 * f[2];
+    if (rgb && f.size() == 3) return rec709_luminance(f[0], f[1], f[2]);
     double s = 0;
     for (double v : f) s += v;
     return f.empty() ? std::nan("") : s / double(f.size());
@@ -188,11 +188,7 @@ nlohmann::json catcher_numbers(const RenderScene& scene, const RenderResult& r) 
         const double s = rec709_luminance({p[0], p[1], p[2]});
         if (s < 0.5 * (1 + fraction)) umbra.push_back(s);
     }
-    double median = 0;
-    if (!umbra.empty()) {
-        std::nth_element(umbra.begin(), umbra.begin() + std::ptrdiff_t(umbra.size() / 2), umbra.end());
-        median = umbra[umbra.size() / 2];
-    }
+    const double median = upper_median(umbra);  // 0 when no pixel is in the umbra
     return {{"sky_horizontal_irradiance", e_sky},
             {"sun_horizontal_irradiance", e_sun},
             {"sky_only_fraction", fraction},
@@ -210,13 +206,10 @@ Result<void> write_report(const ReportTarget& target, const HtmlReport& report, 
 }
 
 Lab reflectance_lab(const Rgb& f) {
-    const double pi = std::numbers::pi;
-    return xyz_to_lab(linear_rec709_to_xyz({pi * f.r, pi * f.g, pi * f.b}), d65_white());
+    return xyz_to_lab(linear_rec709_to_xyz({kPi * f.r, kPi * f.g, kPi * f.b}), d65_white());
 }
 
 namespace {
-
-constexpr double kRadToDeg = 180 / std::numbers::pi;
 
 // The plan's geometry counts and motor times (the capture and the plan sections open with them).
 void plan_paragraphs(HtmlReport& r, const MeasurementPlan& plan, const std::string& instruments) {
@@ -258,9 +251,9 @@ void write_plan_section(HtmlReport& r, const MeasurementPlan& plan, const std::s
     plan_paragraphs(r, plan, instruments);
     std::vector<double> sig, var, phi;
     for (const PlannedGeometry& g : plan.positions) {
-        sig.push_back(g.coords.sigma * kRadToDeg);
-        var.push_back(g.coords.vartheta * kRadToDeg);
-        phi.push_back(std::abs(g.coords.phi) * kRadToDeg);
+        sig.push_back(g.coords.sigma * kDegPerRad);
+        var.push_back(g.coords.vartheta * kDegPerRad);
+        phi.push_back(std::abs(g.coords.phi) * kDegPerRad);
     }
     coverage_plots(r, sig, var, phi, "planned geometries");
     r.section("Unreachable geometries", 3);
@@ -383,7 +376,7 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
             }
         std::vector<double> fx, fy, tx, ty;
         for (double v = 0; v <= 179; v += 0.5) {
-            const SpecularCoordsd c{sigma_deg * kDeg, v * kDeg, 0};
+            const SpecularCoordsd c{sigma_deg * kRadPerDeg, v * kRadPerDeg, 0};
             const DirectionPair<double> d = from_specular(c);
             if (d.wo.z <= 0.01) break;  // the view has gone below the horizon
             fx.push_back(v);
@@ -445,7 +438,7 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
     std::vector<double> res;
     for (const Sample& s : samples.samples) {
         if (!same_bands) break;
-        const SpecularCoordsd c{s.sigma_deg * kDeg, s.vartheta_deg * kDeg, std::abs(s.phi_deg) * kDeg};
+        const SpecularCoordsd c{s.sigma_deg * kRadPerDeg, s.vartheta_deg * kRadPerDeg, std::abs(s.phi_deg) * kRadPerDeg};
         const std::vector<double> ft = table_values(table, c);
         for (size_t b = 0; b < s.f.size() && b < ft.size() && b < rep.eps.size(); ++b)
             res.push_back(log_compress(ft[b], rep.eps[b]) - log_compress(s.f[b], rep.eps[b]));
@@ -466,7 +459,7 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
     for (double inc : {45.0, 15.0}) {
         std::vector<double> fa, fb, ta, tb;
         for (double as = -45; as <= 110; as += 1) {
-            const SpecularCoordsd c = aspecular_coords(inc * kDeg, as * kDeg);
+            const SpecularCoordsd c = aspecular_coords(inc * kRadPerDeg, as * kRadPerDeg);
             const DirectionPair<double> d = from_specular(c);
             if (d.wo.z <= 0.02) continue;  // geometry below the horizon at this incidence
             const std::vector<double> v = table_values(table, c);
