@@ -331,10 +331,10 @@ nlohmann::json capture_numbers(const MeasurementPlan& plan, const CaptureSummary
     return j;
 }
 
-void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult& fit, const AnalyticBrdf* truth) {
-    const FitReport& rep = fit.report;
-    const BrdfTable& table = fit.table;
-    const bool rgb = is_rgb(samples) && table.band_count() == 3;
+namespace {
+
+// The fit's size, times and memory, its table's reciprocity and albedo, and its warnings.
+void fit_summary(HtmlReport& r, const FitReport& rep, const SampleSet& samples, const BrdfTable& table) {
     r.section("Fit");
     r.paragraph("Preset '" + rep.preset + "': grid " + rep.grid + ", " + std::to_string(rep.samples) + " samples (" +
                 std::to_string(rep.training) + " training, " + std::to_string(rep.held_out) + " held out), " +
@@ -345,15 +345,14 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
                 format_number(rep.reciprocity.p95, 2) + "; maximum directional albedo " +
                 format_number(rep.max_albedo.albedo, 3) + " (at σ = " + format_number(rep.max_albedo.sigma_deg, 3) + "°).");
     for (const std::string& w : rep.warnings) r.warning("Fit warning: " + w);
-    const bool same_bands = samples.bands.size() == size_t(table.band_count());
-    if (!same_bands)
+    if (samples.bands.size() != size_t(table.band_count()))
         r.warning("The samples have " + std::to_string(samples.bands.size()) + " bands and the table " +
                   std::to_string(table.band_count()) + ": slices and residuals compare like with like only, so they are skipped.");
+}
 
-    // --- slices --------------------------------------------------------------------------
-    r.section("Measured vs fitted slices", 3);
-    r.paragraph(std::string("In the plane of incidence (φ = 0, the view between the mirror direction and the normal), ") +
-                (rgb ? "luminance Y of the RGB BRDF" : "the mean over the bands") + ", logarithmic axis.");
+// The σ (tenths of a degree) nearest 10°, 30°, 50° and 70° that have three or more samples in
+// the plane of incidence (φ = 0, or ϑ = 0 where φ is undefined), each once.
+std::vector<long> slice_sigmas(const SampleSet& samples) {
     std::map<long, int> sigma_count;  // σ in tenths of a degree → in-plane samples
     for (const Sample& s : samples.samples)
         if (std::abs(s.phi_deg) < 0.5 || s.vartheta_deg < 0.01) ++sigma_count[std::lround(s.sigma_deg * 10)];
@@ -364,39 +363,60 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
             if (n >= 3 && (best < 0 || std::abs(k / 10.0 - want) < std::abs(best / 10.0 - want))) best = k;
         if (best >= 0 && std::find(chosen.begin(), chosen.end(), best) == chosen.end()) chosen.push_back(best);
     }
+    return chosen;
+}
+
+// One slice at σ = k / 10 degrees: the in-plane samples, the table and the truth along ϑ.
+SvgPlot slice_plot(long k, const SampleSet& samples, const BrdfTable& table, const AnalyticBrdf* truth, bool rgb,
+                   size_t& measured) {
+    const double sigma_deg = k / 10.0;
+    std::vector<double> mx, my;
+    for (const Sample& s : samples.samples)
+        if (std::lround(s.sigma_deg * 10) == k && (std::abs(s.phi_deg) < 0.5 || s.vartheta_deg < 0.01)) {
+            mx.push_back(s.vartheta_deg);
+            my.push_back(scalar_of(s.f, rgb));
+        }
+    std::vector<double> fx, fy, tx, ty;
+    for (double v = 0; v <= 179; v += 0.5) {
+        const SpecularCoordsd c{sigma_deg * kRadPerDeg, v * kRadPerDeg, 0};
+        const DirectionPair<double> d = from_specular(c);
+        if (d.wo.z <= 0.01) break;  // the view has gone below the horizon
+        fx.push_back(v);
+        fy.push_back(scalar_of(table_values(table, c), rgb));
+        if (truth) {
+            const Rgb t = truth->eval(d.wi, d.wo);
+            tx.push_back(v);
+            ty.push_back(scalar_of({t.r, t.g, t.b}, true));
+        }
+    }
+    SvgPlot p("σ = " + format_number(sigma_deg, 3) + "°", {"aspecular angle ϑ", "deg"},
+              {rgb ? "BRDF luminance Y" : "BRDF (band mean)", "1/sr", AxisScale::Log10});
+    p.set_size(440, 300);
+    p.add_series({"measured", mx, my, SeriesStyle::Scatter, "#000000"});
+    p.add_series({"fitted table", fx, fy, SeriesStyle::Line, "#0072b2"});
+    if (truth) p.add_series({"ground truth", tx, ty, SeriesStyle::Line, "#d55e00"});
+    measured = mx.size();
+    return p;
+}
+
+// Measured against fitted (and true) values in the plane of incidence at up to four σ.
+void fit_slices(HtmlReport& r, const SampleSet& samples, const BrdfTable& table, const AnalyticBrdf* truth, bool rgb,
+                bool same_bands) {
+    r.section("Measured vs fitted slices", 3);
+    r.paragraph(std::string("In the plane of incidence (φ = 0, the view between the mirror direction and the normal), ") +
+                (rgb ? "luminance Y of the RGB BRDF" : "the mean over the bands") + ", logarithmic axis.");
+    std::vector<long> chosen = slice_sigmas(samples);
     if (!same_bands) chosen.clear();
     if (chosen.empty() && same_bands) r.warning("No σ has three or more samples in the plane of incidence: no slices to show.");
     for (long k : chosen) {
-        const double sigma_deg = k / 10.0;
-        std::vector<double> mx, my;
-        for (const Sample& s : samples.samples)
-            if (std::lround(s.sigma_deg * 10) == k && (std::abs(s.phi_deg) < 0.5 || s.vartheta_deg < 0.01)) {
-                mx.push_back(s.vartheta_deg);
-                my.push_back(scalar_of(s.f, rgb));
-            }
-        std::vector<double> fx, fy, tx, ty;
-        for (double v = 0; v <= 179; v += 0.5) {
-            const SpecularCoordsd c{sigma_deg * kRadPerDeg, v * kRadPerDeg, 0};
-            const DirectionPair<double> d = from_specular(c);
-            if (d.wo.z <= 0.01) break;  // the view has gone below the horizon
-            fx.push_back(v);
-            fy.push_back(scalar_of(table_values(table, c), rgb));
-            if (truth) {
-                const Rgb t = truth->eval(d.wi, d.wo);
-                tx.push_back(v);
-                ty.push_back(scalar_of({t.r, t.g, t.b}, true));
-            }
-        }
-        SvgPlot p("σ = " + format_number(sigma_deg, 3) + "°", {"aspecular angle ϑ", "deg"},
-                  {rgb ? "BRDF luminance Y" : "BRDF (band mean)", "1/sr", AxisScale::Log10});
-        p.set_size(440, 300);
-        p.add_series({"measured", mx, my, SeriesStyle::Scatter, "#000000"});
-        p.add_series({"fitted table", fx, fy, SeriesStyle::Line, "#0072b2"});
-        if (truth) p.add_series({"ground truth", tx, ty, SeriesStyle::Line, "#d55e00"});
-        r.plot(p, std::to_string(mx.size()) + " measured samples at σ = " + format_number(sigma_deg, 3) + "°.");
+        size_t measured = 0;
+        const SvgPlot p = slice_plot(k, samples, table, truth, rgb, measured);
+        r.plot(p, std::to_string(measured) + " measured samples at σ = " + format_number(k / 10.0, 3) + "°.");
     }
+}
 
-    // --- held-out errors ---------------------------------------------------------------------
+// The held-out log-RMSE per band against the prior's and the noise floor, and the held-out ΔE00.
+void heldout_errors(HtmlReport& r, const FitReport& rep) {
     r.section("Held-out error", 3);
     const bool floor = !rep.noise_floor_log_rmse.empty();
     ReportTable e{"log-RMSE of log(f + ε) on the held-out samples (never seen by the fit)",
@@ -415,8 +435,10 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
     r.paragraph("Held-out ΔE00 against the samples themselves: median " + format_number(rep.heldout_delta_e00_median, 3) +
                 ", p95 " + format_number(rep.heldout_delta_e00_p95, 3) + ". The noise floor is the log-RMSE of the " +
                 "ground truth against the same noisy held-out samples: no fit can beat it.");
+}
 
-    // --- multi-angle colour ----------------------------------------------------------------
+// CIELAB of the table against the truth at the paint industry's multi-angle geometries.
+void multi_angle_colour(HtmlReport& r, const FitReport& rep) {
     r.section("ΔE00 at the multi-angle geometries", 3);
     if (rep.multi_angle.empty()) {
         r.paragraph("Not computed: the fit had no ground truth (a real measurement). " + rep.observer_note);
@@ -432,8 +454,10 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
         r.paragraph("Largest ΔE00: " + format_number(rep.multi_angle_max_delta_e00, 3) +
                     " (1 is about the smallest difference a trained eye sees side by side). " + rep.observer_note);
     }
+}
 
-    // --- residuals ---------------------------------------------------------------------------
+// The histogram of every sample's log residual against the table.
+void residuals(HtmlReport& r, const SampleSet& samples, const BrdfTable& table, const FitReport& rep, bool same_bands) {
     r.section("Residuals", 3);
     std::vector<double> res;
     for (const Sample& s : samples.samples) {
@@ -447,8 +471,10 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
                           -1.0, 1.0),
            "Over every sample (training and held out) and band; 0.1 is a 10 % error. Values beyond ±1 (a factor e) "
            "are counted in the plot's note, not hidden.");
+}
 
-    // --- colour travel -------------------------------------------------------------------------
+// The a*b* path of the table (and the truth) over the aspecular angle at 45° and 15° incidence.
+void colour_travel(HtmlReport& r, const BrdfTable& table, const AnalyticBrdf* truth, bool rgb) {
     r.section("Colour travel: the a*b* path over the aspecular angle", 3);
     if (!rgb) {
         r.paragraph("Skipped: the colour path needs r, g, b bands (this fit has " + std::to_string(table.band_count()) + ").");
@@ -476,6 +502,21 @@ void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult&
     }
     r.plot(hue, "CIELAB a*, b* (D65, 2°) of π·f from aspecular −45° to 110° in 1° steps: the paint's hue moves along "
                 "this path as the view leaves the mirror direction.");
+}
+
+}  // namespace
+
+void write_fit_section(HtmlReport& r, const SampleSet& samples, const FitResult& fit, const AnalyticBrdf* truth) {
+    const FitReport& rep = fit.report;
+    const BrdfTable& table = fit.table;
+    const bool rgb = is_rgb(samples) && table.band_count() == 3;
+    const bool same_bands = samples.bands.size() == size_t(table.band_count());
+    fit_summary(r, rep, samples, table);
+    fit_slices(r, samples, table, truth, rgb, same_bands);
+    heldout_errors(r, rep);
+    multi_angle_colour(r, rep);
+    residuals(r, samples, table, rep, same_bands);
+    colour_travel(r, table, truth, rgb);
 }
 
 void write_hdri_section(HtmlReport& r, const std::vector<HdriReportEntry>& hdris) {
