@@ -101,22 +101,166 @@ Result<void> write_render_report(const ReportTarget& target, const RenderCliOpti
     return write_report(target, report, "render_report.json", numbers);
 }
 
-int run_render(const RenderCliOptions& o) {
-    // Over MPI ranks (render_mpi.h) with --mpi or when a launcher started several of us (N
-    // copies each writing the same file would be wrong); with --checkpoint also in one process.
-    // A plain render never initialises MPI.
+// The processes of this render (render_mpi.h): MPI ranks with --mpi or when a launcher started
+// several of us (N copies each writing the same file would be wrong); with --checkpoint also
+// in one process. None for a plain render, which never initialises MPI.
+Result<std::unique_ptr<RenderRanks>> start_ranks(const RenderCliOptions& o) {
     const int launched_ranks = mpi_launch_size();
     const bool use_mpi = o.mpi || launched_ranks > 1;
     if (use_mpi && !mpi_built())
-        return fail(launched_ranks > 1 ? "started as " + std::to_string(launched_ranks) + " MPI ranks, but this brdfkit was " +
-                                             kBuiltWithoutMpi
-                                       : std::string("--mpi: ") + kBuiltWithoutMpi);
-    std::unique_ptr<RenderRanks> ranks;
-    if (use_mpi || !o.checkpoint.empty()) {
-        auto started = RenderRanks::start(use_mpi);
-        if (!started) return fail(started.error());
-        ranks = std::move(*started);
+        return unexpected(ErrorCode::Unsupported,
+                          launched_ranks > 1 ? "started as " + std::to_string(launched_ranks) +
+                                                   " MPI ranks, but this brdfkit was " + kBuiltWithoutMpi
+                                             : std::string("--mpi: ") + kBuiltWithoutMpi);
+    if (!use_mpi && o.checkpoint.empty()) return std::unique_ptr<RenderRanks>();
+    return RenderRanks::start(use_mpi);
+}
+
+// The scene's render settings; the command line overrides them.
+RenderOptions render_options(const SceneDescription& desc, const RenderCliOptions& o) {
+    RenderOptions ro;
+    ro.spp = desc.render.spp;
+    ro.time_budget_s = desc.render.time_s;
+    ro.max_depth = desc.render.max_depth;
+    ro.rr_depth = desc.render.rr_depth;
+    ro.seed = desc.render.seed;
+    ro.threads = desc.render.threads;
+    if (o.spp > 0) {
+        ro.spp = o.spp;
+        ro.time_budget_s = 0;
     }
+    if (o.time_s > 0) ro.time_budget_s = o.time_s;
+    if (o.threads >= 0) ro.threads = o.threads;
+    if (o.seed >= 0) ro.seed = uint64_t(o.seed);
+    if (o.max_depth > 0) ro.max_depth = o.max_depth;
+    ro.strategy = o.strategy == "brdf" ? LightStrategy::BrdfOnly
+                  : o.strategy == "light" ? LightStrategy::LightOnly
+                                          : LightStrategy::Mis;
+    return ro;
+}
+
+// The image, rendered over `ranks` (all of them take part; rank 0 gets the merged film) or in
+// this process alone.
+struct RenderedImage {
+    bool root = true;           // false: another rank, which writes nothing
+    RenderResult result;        // rank 0
+    RankRenderOutcome ranked;   // over ranks: their count, times and resumed spp (the film emptied)
+};
+
+Result<RenderedImage> render_image(const RenderScene& scene, const RenderOptions& ro, const std::string& scene_hash,
+                                   const RenderCliOptions& o, RenderRanks* ranks) {
+    RenderedImage out;
+    if (!ranks) {
+        auto result = render(scene, ro, progress_bar());
+        if (!result) return result.error();
+        out.result = std::move(*result);
+        return out;
+    }
+    RankRenderOptions job;
+    job.checkpoint_dir = o.checkpoint;
+    job.key.scene_hash = scene_hash;
+    job.key.seed = ro.seed;
+    auto outcome = ranks->render(scene, ro, job, progress_bar());
+    if (!outcome) return outcome.error();
+    out.root = outcome->root;
+    if (!out.root) return out;
+    out.ranked = std::move(*outcome);
+    out.result = resolve_film(out.ranked.film);
+    out.result.stats.seconds = out.ranked.render_seconds + out.ranked.reduce_seconds;
+    out.ranked.film = Film{};  // the sums are no longer needed
+    return out;
+}
+
+RenderMetadata render_metadata(const RenderedImage& image, const RenderOptions& ro, const SceneDescription& desc,
+                               const RenderCliOptions& o, bool over_ranks) {
+    RenderMetadata meta;
+    meta.spp = image.result.stats.spp;
+    meta.seconds = image.result.stats.seconds;
+    meta.seed = ro.seed;
+    meta.scene_hash = desc.hash;
+    meta.scene_file = std::filesystem::path(o.scene).filename().string();
+    meta.threads = image.result.stats.threads;
+    meta.ranks = over_ranks ? image.ranked.ranks : 1;
+    meta.max_depth = ro.max_depth;
+    meta.strategy = to_string(ro.strategy);
+    return meta;
+}
+
+// The PNG's tone mapping: --exposure over the camera's exposure_ev, and --tonemap.
+ToneMapOptions png_tone_map(const RenderCliOptions& o, const SceneDescription& desc) {
+    ToneMapOptions tm;
+    tm.exposure_ev = o.exposure_given ? o.exposure_ev : desc.camera.exposure_ev;
+    tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
+    return tm;
+}
+
+// The EXR, and the PNG and the shadow factor when asked.
+Result<void> write_render_outputs(const RenderResult& result, const RenderMetadata& meta, const ToneMapOptions& tm,
+                                  const RenderCliOptions& o) {
+    BRDFKIT_TRY(write_render_exr(result.image, meta, o.out));
+    if (!o.png.empty()) BRDFKIT_TRY(write_tonemapped_png(result.image, tm, o.png));
+    if (o.shadow_out.empty()) return {};
+    // The catcher's shadow factor alone (1 where the camera does not see the catcher).
+    if (std::filesystem::path(o.shadow_out).extension() == ".png") {
+        // A picture of the factor: S itself, sRGB-encoded, clipped to [0, 1].
+        ToneMapOptions sm;
+        sm.curve = ToneCurve::Clamp;
+        return write_tonemapped_png(result.shadow_factor, sm, o.shadow_out);
+    }
+    RenderMetadata shadow_meta = meta;
+    shadow_meta.strategy += ", shadow factor";
+    return write_render_exr(result.shadow_factor, shadow_meta, o.shadow_out);
+}
+
+// The numbers of --json and render_report.json.
+nlohmann::json render_numbers(const RenderCliOptions& o, const RenderedImage& image, const RenderOptions& ro,
+                              const SceneDescription& desc, const RenderScene& scene, bool over_ranks) {
+    const RenderResult& result = image.result;
+    const RenderStats& s = result.stats;
+    nlohmann::json j{{"out", o.out},
+                     {"png", o.png},
+                     {"shadow_out", o.shadow_out},
+                     {"width", result.image.width},
+                     {"height", result.image.height},
+                     {"spp", s.spp},
+                     {"seconds", s.seconds},
+                     {"camera_samples", s.camera_samples},
+                     {"rays", s.rays},
+                     {"rays_per_second", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
+                     {"threads", s.threads},
+                     {"seed", ro.seed},
+                     {"scene_hash", desc.hash}};
+    if (over_ranks) {
+        // Over ranks: seconds is the wall time of the passes and the reduction; threads the sum.
+        j["ranks"] = image.ranked.ranks;
+        j["reduce_seconds"] = image.ranked.reduce_seconds;
+        j["render_seconds"] = image.ranked.render_seconds;
+        if (!o.checkpoint.empty()) j["resumed_spp"] = image.ranked.resumed_spp;
+    }
+    if (scene.shadow_catcher()) j["catcher"] = catcher_numbers(scene, result);
+    return j;
+}
+
+void print_render_summary(const RenderCliOptions& o, const RenderResult& result, const nlohmann::json& j,
+                          const std::optional<ReportTarget>& report_target) {
+    const RenderStats& s = result.stats;
+    if (o.json) {
+        std::printf("%s\n", j.dump(2).c_str());
+    } else {
+        std::printf("rendered %dx%d, %d spp in %.2f s (%.2f M camera samples/s, %.2f M rays/s, %d threads)\n",
+                    result.image.width, result.image.height, s.spp, s.seconds,
+                    s.seconds > 0 ? double(s.camera_samples) / s.seconds / 1e6 : 0.0,
+                    s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.threads);
+        std::printf("wrote %s%s%s\n", o.out.c_str(), o.png.empty() ? "" : " and ", o.png.c_str());
+        if (!o.shadow_out.empty()) std::printf("wrote %s (shadow factor)\n", o.shadow_out.c_str());
+    }
+    if (report_target) std::fprintf(o.json ? stderr : stdout, "wrote %s\n", report_target->main_file().c_str());
+}
+
+int run_render(const RenderCliOptions& o) {
+    auto started = start_ranks(o);
+    if (!started) return fail(started.error());
+    const std::unique_ptr<RenderRanks> ranks = std::move(*started);
     // Every error of a rank ends all ranks, naming the rank (RenderRanks::fail).
     auto failed = [&](const std::string& message) {
         if (ranks && ranks->uses_mpi()) ranks->fail(message);
@@ -130,26 +274,7 @@ int run_render(const RenderCliOptions& o) {
     if (!desc) return failed(desc.error().message);
     auto scene = build_render_scene(*desc, root ? progress_bar() : ProgressCallback{});
     if (!scene) return failed(o.scene + ": " + scene.error().message);
-
-    RenderOptions ro;
-    ro.spp = desc->render.spp;
-    ro.time_budget_s = desc->render.time_s;
-    ro.max_depth = desc->render.max_depth;
-    ro.rr_depth = desc->render.rr_depth;
-    ro.seed = desc->render.seed;
-    ro.threads = desc->render.threads;
-    // The command line overrides the scene's render settings.
-    if (o.spp > 0) {
-        ro.spp = o.spp;
-        ro.time_budget_s = 0;
-    }
-    if (o.time_s > 0) ro.time_budget_s = o.time_s;
-    if (o.threads >= 0) ro.threads = o.threads;
-    if (o.seed >= 0) ro.seed = uint64_t(o.seed);
-    if (o.max_depth > 0) ro.max_depth = o.max_depth;
-    ro.strategy = o.strategy == "brdf" ? LightStrategy::BrdfOnly
-                  : o.strategy == "light" ? LightStrategy::LightOnly
-                                          : LightStrategy::Mis;
+    const RenderOptions ro = render_options(*desc, o);
     if (!o.shadow_out.empty() && !scene->shadow_catcher())
         return failed(o.scene + ": --shadow-out needs a \"shadow_catcher\" in the scene");
     // The report folder is made (and checked) before the render, not after it.
@@ -159,91 +284,18 @@ int run_render(const RenderCliOptions& o) {
         if (!opened) return failed(opened.error().message);
         report_target = std::move(*opened);
     }
-    Result<RenderResult> result = unexpected(ErrorCode::InvalidArgument, "not rendered");
-    RankRenderOutcome ranked;
-    if (ranks) {
-        RankRenderOptions job;
-        job.checkpoint_dir = o.checkpoint;
-        job.key.scene_hash = desc->hash;
-        job.key.seed = ro.seed;
-        auto outcome = ranks->render(*scene, ro, job, progress_bar());
-        if (!outcome) return failed(outcome.error().message);
-        if (!outcome->root) return kExitOk;  // rank 0 writes the outputs
-        ranked = std::move(*outcome);
-        result = resolve_film(ranked.film);
-        result->stats.seconds = ranked.render_seconds + ranked.reduce_seconds;
-        ranked.film = Film{};  // the sums are no longer needed
-    } else {
-        result = render(*scene, ro, progress_bar());
-    }
-    if (!result) return failed(result.error().message);
 
-    RenderMetadata meta;
-    meta.spp = result->stats.spp;
-    meta.seconds = result->stats.seconds;
-    meta.seed = ro.seed;
-    meta.scene_hash = desc->hash;
-    meta.scene_file = std::filesystem::path(o.scene).filename().string();
-    meta.threads = result->stats.threads;
-    meta.ranks = ranks ? ranked.ranks : 1;
-    meta.max_depth = ro.max_depth;
-    meta.strategy = to_string(ro.strategy);
-    if (auto w = write_render_exr(result->image, meta, o.out); !w) return failed(w.error().message);
-    ToneMapOptions tm;
-    tm.exposure_ev = o.exposure_given ? o.exposure_ev : desc->camera.exposure_ev;
-    tm.curve = o.tonemap == "clamp" ? ToneCurve::Clamp : ToneCurve::Aces;
-    if (!o.png.empty())
-        if (auto w = write_tonemapped_png(result->image, tm, o.png); !w) return failed(w.error().message);
-    if (!o.shadow_out.empty()) {
-        // The catcher's shadow factor alone (1 where the camera does not see the catcher).
-        if (std::filesystem::path(o.shadow_out).extension() == ".png") {
-            // A picture of the factor: S itself, sRGB-encoded, clipped to [0, 1].
-            ToneMapOptions sm;
-            sm.curve = ToneCurve::Clamp;
-            if (auto w = write_tonemapped_png(result->shadow_factor, sm, o.shadow_out); !w) return failed(w.error().message);
-        } else {
-            RenderMetadata shadow_meta = meta;
-            shadow_meta.strategy += ", shadow factor";
-            if (auto w = write_render_exr(result->shadow_factor, shadow_meta, o.shadow_out); !w) return failed(w.error().message);
-        }
-    }
-    const RenderStats& s = result->stats;
-    nlohmann::json catcher_json;
-    if (scene->shadow_catcher()) catcher_json = catcher_numbers(*scene, *result);
-    nlohmann::json j{{"out", o.out},
-                     {"png", o.png},
-                     {"shadow_out", o.shadow_out},
-                     {"width", result->image.width},
-                     {"height", result->image.height},
-                     {"spp", s.spp},
-                     {"seconds", s.seconds},
-                     {"camera_samples", s.camera_samples},
-                     {"rays", s.rays},
-                     {"rays_per_second", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
-                     {"threads", s.threads},
-                     {"seed", ro.seed},
-                     {"scene_hash", desc->hash}};
-    if (ranks) {
-        // Over ranks: seconds is the wall time of the passes and the reduction; threads the sum.
-        j["ranks"] = ranked.ranks;
-        j["reduce_seconds"] = ranked.reduce_seconds;
-        j["render_seconds"] = ranked.render_seconds;
-        if (!o.checkpoint.empty()) j["resumed_spp"] = ranked.resumed_spp;
-    }
-    if (!catcher_json.is_null()) j["catcher"] = catcher_json;
+    auto image = render_image(*scene, ro, desc->hash, o, ranks.get());
+    if (!image) return failed(image.error().message);
+    if (!image->root) return kExitOk;  // rank 0 writes the outputs
+    const RenderMetadata meta = render_metadata(*image, ro, *desc, o, ranks != nullptr);
+    const ToneMapOptions tm = png_tone_map(o, *desc);
+    if (auto w = write_render_outputs(image->result, meta, tm, o); !w) return failed(w.error().message);
+    const nlohmann::json j = render_numbers(o, *image, ro, *desc, *scene, ranks != nullptr);
     if (report_target)
-        if (auto w = write_render_report(*report_target, o, meta, tm, *result, j); !w) return failed(w.error().message);
-    if (o.json) {
-        std::printf("%s\n", j.dump(2).c_str());
-    } else {
-        std::printf("rendered %dx%d, %d spp in %.2f s (%.2f M camera samples/s, %.2f M rays/s, %d threads)\n",
-                    result->image.width, result->image.height, s.spp, s.seconds,
-                    s.seconds > 0 ? double(s.camera_samples) / s.seconds / 1e6 : 0.0,
-                    s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.threads);
-        std::printf("wrote %s%s%s\n", o.out.c_str(), o.png.empty() ? "" : " and ", o.png.c_str());
-        if (!o.shadow_out.empty()) std::printf("wrote %s (shadow factor)\n", o.shadow_out.c_str());
-    }
-    if (report_target) std::fprintf(o.json ? stderr : stdout, "wrote %s\n", report_target->main_file().c_str());
+        if (auto w = write_render_report(*report_target, o, meta, tm, image->result, j); !w)
+            return failed(w.error().message);
+    print_render_summary(o, image->result, j, report_target);
     return kExitOk;
 }
 
