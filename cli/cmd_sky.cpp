@@ -87,22 +87,23 @@ bool parse_time(const std::string& s, DateTime& t) {
     return false;
 }
 
-int run_sky(const SkyCliOptions& o) {
+// The usage error in how the sun is given, if any: by angles or by date, time and place, not
+// both, and each way complete.
+std::optional<std::string> sun_usage_error(const SkyCliOptions& o) {
     const bool by_angles = o.sun_elevation_deg || o.sun_azimuth_deg;
     const bool by_date = !o.date.empty() || !o.time.empty() || o.lat || o.lon;
     if (by_angles && by_date)
-        return usage("give the sun either as --sun-elevation/--sun-azimuth or as --date/--time/--lat/--lon, not both");
+        return "give the sun either as --sun-elevation/--sun-azimuth or as --date/--time/--lat/--lon, not both";
     if (!by_angles && !by_date)
-        return usage("the sun's position is missing: --sun-elevation E --sun-azimuth A, or --date --time --lat --lon");
-    if (by_angles && !(o.sun_elevation_deg && o.sun_azimuth_deg))
-        return usage("--sun-elevation and --sun-azimuth go together");
+        return "the sun's position is missing: --sun-elevation E --sun-azimuth A, or --date --time --lat --lon";
+    if (by_angles && !(o.sun_elevation_deg && o.sun_azimuth_deg)) return "--sun-elevation and --sun-azimuth go together";
     if (by_date && (o.date.empty() || o.time.empty() || !o.lat || !o.lon))
-        return usage("--date, --time, --lat and --lon go together");
-    const std::string ext = std::filesystem::path(o.out).extension().string();
-    if (ext != ".exr" && ext != ".hdr") return usage("--out must end in .exr or .hdr, not '" + o.out + "'");
-    auto report_target = open_report_target(o.report);  // made (and checked) before the work
-    if (!report_target) return fail(report_target.error());
+        return "--date, --time, --lat and --lon go together";
+    return std::nullopt;
+}
 
+// The sky's options from the command line, the sun not placed yet.
+CieSkyOptions sky_options(const SkyCliOptions& o) {
     CieSkyOptions sky;
     sky.type = o.type;
     sky.width = o.width;
@@ -111,97 +112,132 @@ int run_sky(const SkyCliOptions& o) {
     sky.zenith_luminance_cd_m2 = o.zenith_luminance;
     if (o.turbidity) sky.turbidity = *o.turbidity;
     sky.sun_normal_illuminance_lux = o.sun_illuminance;
-    std::optional<SolarPosition> solar;
-    if (by_angles) {
-        sky.sun_elevation_rad = *o.sun_elevation_deg * kRadPerDeg;
-        sky.sun_azimuth_rad = *o.sun_azimuth_deg * kRadPerDeg;
-    } else {
-        DateTime t;
-        if (!parse_date(o.date, t)) return usage("--date '" + o.date + "' is not YYYY-MM-DD");
-        if (!parse_time(o.time, t)) return usage("--time '" + o.time + "' is not HH:MM or HH:MM:SS");
-        t.utc_offset_hours = o.utc_offset;
-        SolarSite where;
-        where.latitude_deg = *o.lat;
-        where.longitude_deg = *o.lon;
-        auto p = solar_position(t, where);
-        if (!p) return usage(p.error().message);
-        if (p->elevation_deg < 0)
-            return fail(str("at ", t.to_string(), " the sun is below the horizon (elevation ", p->elevation_deg,
-                            " deg, azimuth ", p->azimuth_deg, " deg): no daylight sky to make"));
-        solar = *p;
-        sky.sun_elevation_rad = p->elevation_deg * kRadPerDeg;
-        sky.sun_azimuth_rad = p->azimuth_deg * kRadPerDeg;
-        sky.day_of_year = day_of_year(t.year, t.month, t.day);
-    }
-    auto made = make_cie_sky(sky);
-    // Every make_cie_sky error is a value the user typed: a usage error.
-    if (!made) return usage(made.error().message);
-    Result<void> written;
-    if (ext == ".exr") {
+    return sky;
+}
+
+// Places the sun at the solar position of --date, --time, --lat and --lon (and sets the day of
+// year). Returns kExitOk, or the exit code of the error it printed: a usage error for a date
+// or time that is not one, a runtime error for a sun below the horizon.
+int place_sun_by_date(const SkyCliOptions& o, CieSkyOptions& sky, std::optional<SolarPosition>& solar) {
+    DateTime t;
+    if (!parse_date(o.date, t)) return usage("--date '" + o.date + "' is not YYYY-MM-DD");
+    if (!parse_time(o.time, t)) return usage("--time '" + o.time + "' is not HH:MM or HH:MM:SS");
+    t.utc_offset_hours = o.utc_offset;
+    SolarSite where;
+    where.latitude_deg = *o.lat;
+    where.longitude_deg = *o.lon;
+    auto p = solar_position(t, where);
+    if (!p) return usage(p.error().message);
+    if (p->elevation_deg < 0)
+        return fail(str("at ", t.to_string(), " the sun is below the horizon (elevation ", p->elevation_deg,
+                        " deg, azimuth ", p->azimuth_deg, " deg): no daylight sky to make"));
+    solar = *p;
+    sky.sun_elevation_rad = p->elevation_deg * kRadPerDeg;
+    sky.sun_azimuth_rad = p->azimuth_deg * kRadPerDeg;
+    sky.day_of_year = day_of_year(t.year, t.month, t.day);
+    return kExitOk;
+}
+
+Result<void> write_sky_image(const HdrImage& image, const std::string& out) {
+    if (std::filesystem::path(out).extension() == ".exr") {
         ExrWriteOptions w;
         w.pixel_type = ExrPixelType::Float;  // the sun is far above half's 65504
-        written = write_exr(made->image, o.out, w);
-    } else {
-        written = write_rgbe(made->image, o.out);
+        return write_exr(image, out, w);
     }
-    if (!written) return fail(written.error());
+    return write_rgbe(image, out);
+}
 
-    const HorizonAngles a = horizon_angles(made->sun_dir);
-    const auto [u, v] = equirect_uv(made->sun_dir);
-    const double ratio = made->sky_horizontal_lux > 0 ? made->sun_horizontal_lux / made->sky_horizontal_lux : 0;
-    {
-        nlohmann::json j{{"out", o.out},
-                         {"type", o.type},
-                         {"class", to_string(cie_sky_class(o.type))},
-                         {"width", made->image.width},
-                         {"height", made->image.height},
-                         {"sun_elevation_deg", a.elevation_rad / kRadPerDeg},
-                         {"sun_azimuth_deg", a.azimuth_rad / kRadPerDeg},
-                         {"sun_pixel", {u * made->image.width, v * made->image.height}},
-                         {"zenith_luminance_cd_m2", made->zenith_luminance_cd_m2},
-                         {"sun_disc", made->has_sun_disc},
-                         {"sun_luminance_cd_m2", made->sun_luminance_cd_m2},
-                         {"sun_normal_lux", made->sun_normal_lux},
-                         {"sun_horizontal_lux", made->sun_horizontal_lux},
-                         {"sky_horizontal_lux", made->sky_horizontal_lux},
-                         {"sun_to_sky_ratio", ratio},
-                         {"ground_luminance_cd_m2", made->ground_luminance_cd_m2},
-                         {"min_luminance_cd_m2", made->min_luminance_cd_m2},
-                         {"max_luminance_cd_m2", made->max_luminance_cd_m2},
-                         {"dynamic_range", made->dynamic_range},
-                         {"efficacy_lm_per_w", o.efficacy}};
-        if (solar) {
-            j["solar_position"] = {{"algorithm", "Meeus ch. 25 (NOAA), SPA refraction; ~0.01 deg"},
-                                   {"elevation_deg", solar->elevation_deg},
-                                   {"azimuth_deg", solar->azimuth_deg},
-                                   {"declination_deg", solar->declination_deg},
-                                   {"equation_of_time_min", solar->equation_of_time_min}};
-        }
-        if (*report_target)
-            if (auto w = write_sky_report(**report_target, o, sky, *made, ratio, j); !w) return fail(w.error());
-        if (o.json) {
-            std::printf("%s\n", j.dump(2).c_str());
-            if (*report_target) std::fprintf(stderr, "wrote %s\n", (*report_target)->main_file().c_str());
-            return kExitOk;
-        }
+// E_sun : E_sky of the sky made (0 without sky light).
+double sun_to_sky_ratio(const CieSkyImage& made) {
+    return made.sky_horizontal_lux > 0 ? made.sun_horizontal_lux / made.sky_horizontal_lux : 0;
+}
+
+// The numbers of --json and sky_report.json.
+nlohmann::json sky_numbers(const SkyCliOptions& o, const CieSkyImage& made, const std::optional<SolarPosition>& solar) {
+    const HorizonAngles a = horizon_angles(made.sun_dir);
+    const auto [u, v] = equirect_uv(made.sun_dir);
+    nlohmann::json j{{"out", o.out},
+                     {"type", o.type},
+                     {"class", to_string(cie_sky_class(o.type))},
+                     {"width", made.image.width},
+                     {"height", made.image.height},
+                     {"sun_elevation_deg", a.elevation_rad / kRadPerDeg},
+                     {"sun_azimuth_deg", a.azimuth_rad / kRadPerDeg},
+                     {"sun_pixel", {u * made.image.width, v * made.image.height}},
+                     {"zenith_luminance_cd_m2", made.zenith_luminance_cd_m2},
+                     {"sun_disc", made.has_sun_disc},
+                     {"sun_luminance_cd_m2", made.sun_luminance_cd_m2},
+                     {"sun_normal_lux", made.sun_normal_lux},
+                     {"sun_horizontal_lux", made.sun_horizontal_lux},
+                     {"sky_horizontal_lux", made.sky_horizontal_lux},
+                     {"sun_to_sky_ratio", sun_to_sky_ratio(made)},
+                     {"ground_luminance_cd_m2", made.ground_luminance_cd_m2},
+                     {"min_luminance_cd_m2", made.min_luminance_cd_m2},
+                     {"max_luminance_cd_m2", made.max_luminance_cd_m2},
+                     {"dynamic_range", made.dynamic_range},
+                     {"efficacy_lm_per_w", o.efficacy}};
+    if (solar) {
+        j["solar_position"] = {{"algorithm", "Meeus ch. 25 (NOAA), SPA refraction; ~0.01 deg"},
+                               {"elevation_deg", solar->elevation_deg},
+                               {"azimuth_deg", solar->azimuth_deg},
+                               {"declination_deg", solar->declination_deg},
+                               {"equation_of_time_min", solar->equation_of_time_min}};
     }
-    std::printf("wrote %s: %dx%d, CIE type %d (%s; %s)\n", o.out.c_str(), made->image.width, made->image.height,
+    return j;
+}
+
+void print_sky_text(const SkyCliOptions& o, const CieSkyImage& made, const std::optional<SolarPosition>& solar) {
+    const HorizonAngles a = horizon_angles(made.sun_dir);
+    const auto [u, v] = equirect_uv(made.sun_dir);
+    std::printf("wrote %s: %dx%d, CIE type %d (%s; %s)\n", o.out.c_str(), made.image.width, made.image.height,
                 o.type, to_string(cie_sky_class(o.type)), cie_sky_description(o.type));
     if (solar)
         std::printf("solar position (Meeus/NOAA, ~0.01 deg): %s\n", solar->to_string().c_str());
     std::printf("sun: elevation %.4f deg, azimuth %.4f deg from north clockwise; image pixel (%.1f, %.1f)\n",
-                a.elevation_rad / kRadPerDeg, a.azimuth_rad / kRadPerDeg, u * made->image.width, v * made->image.height);
-    std::printf("zenith luminance: %.6g cd/m2\n", made->zenith_luminance_cd_m2);
-    if (made->has_sun_disc)
+                a.elevation_rad / kRadPerDeg, a.azimuth_rad / kRadPerDeg, u * made.image.width, v * made.image.height);
+    std::printf("zenith luminance: %.6g cd/m2\n", made.zenith_luminance_cd_m2);
+    if (made.has_sun_disc)
         std::printf("sun disc: 0.53 deg, %.6g cd/m2; E_sun %.6g lx normal, %.6g lx horizontal\n",
-                    made->sun_luminance_cd_m2, made->sun_normal_lux, made->sun_horizontal_lux);
+                    made.sun_luminance_cd_m2, made.sun_normal_lux, made.sun_horizontal_lux);
     else
         std::printf("sun disc: none (type %d shows no sun)\n", o.type);
-    std::printf("E_sky: %.6g lx horizontal; E_sun : E_sky = %.4g\n", made->sky_horizontal_lux, ratio);
-    std::printf("ground: albedo %.3g, %.6g cd/m2\n", o.ground_albedo, made->ground_luminance_cd_m2);
+    std::printf("E_sky: %.6g lx horizontal; E_sun : E_sky = %.4g\n", made.sky_horizontal_lux, sun_to_sky_ratio(made));
+    std::printf("ground: albedo %.3g, %.6g cd/m2\n", o.ground_albedo, made.ground_luminance_cd_m2);
     std::printf("luminance: min %.6g, max %.6g cd/m2; dynamic range %.6g (values below 1 cd/m2 count as 1)\n",
-                made->min_luminance_cd_m2, made->max_luminance_cd_m2, made->dynamic_range);
+                made.min_luminance_cd_m2, made.max_luminance_cd_m2, made.dynamic_range);
     std::printf("pixels: luminance / %.6g lm/W (R = G = B)\n", o.efficacy);
+}
+
+int run_sky(const SkyCliOptions& o) {
+    if (auto bad = sun_usage_error(o)) return usage(*bad);
+    const std::string ext = std::filesystem::path(o.out).extension().string();
+    if (ext != ".exr" && ext != ".hdr") return usage("--out must end in .exr or .hdr, not '" + o.out + "'");
+    auto report_target = open_report_target(o.report);  // made (and checked) before the work
+    if (!report_target) return fail(report_target.error());
+
+    CieSkyOptions sky = sky_options(o);
+    std::optional<SolarPosition> solar;
+    if (o.sun_elevation_deg) {
+        sky.sun_elevation_rad = *o.sun_elevation_deg * kRadPerDeg;
+        sky.sun_azimuth_rad = *o.sun_azimuth_deg * kRadPerDeg;
+    } else if (const int placed = place_sun_by_date(o, sky, solar); placed != kExitOk) {
+        return placed;
+    }
+    auto made = make_cie_sky(sky);
+    // Every make_cie_sky error is a value the user typed: a usage error.
+    if (!made) return usage(made.error().message);
+    if (auto w = write_sky_image(made->image, o.out); !w) return fail(w.error());
+
+    const nlohmann::json j = sky_numbers(o, *made, solar);
+    if (*report_target)
+        if (auto w = write_sky_report(**report_target, o, sky, *made, sun_to_sky_ratio(*made), j); !w)
+            return fail(w.error());
+    if (o.json) {
+        std::printf("%s\n", j.dump(2).c_str());
+        if (*report_target) std::fprintf(stderr, "wrote %s\n", (*report_target)->main_file().c_str());
+        return kExitOk;
+    }
+    print_sky_text(o, *made, solar);
     if (*report_target) std::printf("wrote %s\n", (*report_target)->main_file().c_str());
     return kExitOk;
 }
