@@ -36,56 +36,54 @@ struct CaptureCliOptions {
     double reconnect_timeout_s = 10;
 };
 
-int run_capture_command(const CaptureCliOptions& o) {
+// The instruments of the capture, and the gonio options whose kinematics and motion the plan
+// is checked against (the simulator's; the defaults for USB devices).
+struct CaptureBench {
     std::unique_ptr<Instruments> instruments;
-    GonioSimOptions sim_gonio;
+    GonioSimOptions gonio;
+};
+
+Result<CaptureBench> open_instruments(const CaptureCliOptions& o) {
     if (o.device == "usb") {
         UsbInstrumentOptions uo;
         uo.gonio_serial = o.gonio_serial;
         uo.camera_serial = o.camera_serial;
         uo.reconnect_timeout_s = o.reconnect_timeout_s;
-        instruments = make_usb_instruments(uo);
-    } else {
-        SimInstrumentOptions so;
-        so.seed = o.seed;
-        so.material = o.sim_material;
-        so.gonio_faults = o.gonio_faults;
-        so.camera_faults = o.camera_faults;
-        so.stream_faults = o.stream_faults;
-        so.replug_after_s = o.sim_no_replug ? -1 : 3;
-        so.cooled_sensor = o.sim_cooled;
-        if (!o.gonio_serial.empty()) so.gonio_serial = o.gonio_serial;
-        if (!o.camera_serial.empty()) so.camera_serial = o.camera_serial;
-        auto sim = SimInstruments::create(so);
-        if (!sim) return fail(sim.error());
-        sim_gonio = (*sim)->options().gonio;
-        instruments = std::move(*sim);
+        return CaptureBench{make_usb_instruments(uo), GonioSimOptions{}};
     }
+    SimInstrumentOptions so;
+    so.seed = o.seed;
+    so.material = o.sim_material;
+    so.gonio_faults = o.gonio_faults;
+    so.camera_faults = o.camera_faults;
+    so.stream_faults = o.stream_faults;
+    so.replug_after_s = o.sim_no_replug ? -1 : 3;
+    so.cooled_sensor = o.sim_cooled;
+    if (!o.gonio_serial.empty()) so.gonio_serial = o.gonio_serial;
+    if (!o.camera_serial.empty()) so.camera_serial = o.camera_serial;
+    auto sim = SimInstruments::create(so);
+    if (!sim) return sim.error();
+    GonioSimOptions gonio = (*sim)->options().gonio;
+    return CaptureBench{std::move(*sim), std::move(gonio)};
+}
 
-    // The plan: given, or (on resume) the session's own copy.
-    const GonioKinematics kinematics(sim_gonio.kinematics);
-    const PlanMotion motion = plan_motion_from(sim_gonio);
-    Result<MeasurementPlan> plan = Error{};
-    if (!o.plan.empty()) {
-        plan = read_plan(o.plan, kinematics, motion);
-    } else if (o.resume) {
-        plan = read_session_plan(o.out, kinematics, motion);
-    } else {
-        return fail("--plan PLAN is required (make one with `brdfkit plan`)");
-    }
-    if (!plan) return fail(plan.error());
-    if (o.resume && !o.plan.empty()) {
-        auto stored = read_session_plan(o.out, kinematics, motion);
-        if (!stored) return fail(stored.error());
-        if (serialize_plan(*stored) != serialize_plan(*plan))
-            return fail(o.plan + ": differs from the plan of session " + o.out + " (omit --plan to use the session's)");
-    }
+// The plan: given, or (on resume) the session's own copy; a plan given on resume must be the
+// session's.
+Result<MeasurementPlan> capture_plan(const CaptureCliOptions& o, const GonioSimOptions& gonio) {
+    const GonioKinematics kinematics(gonio.kinematics);
+    const PlanMotion motion = plan_motion_from(gonio);
+    if (o.plan.empty()) return read_session_plan(o.out, kinematics, motion);
+    auto plan = read_plan(o.plan, kinematics, motion);
+    if (!plan || !o.resume) return plan;
+    auto stored = read_session_plan(o.out, kinematics, motion);
+    if (!stored) return stored.error();
+    if (serialize_plan(*stored) != serialize_plan(*plan))
+        return unexpected(ErrorCode::InvalidArgument, o.plan + ": differs from the plan of session " + o.out +
+                                                          " (omit --plan to use the session's)");
+    return plan;
+}
 
-    // The report folder is made (and checked) before the capture, not after it.
-    auto opened = open_report_target(o.report);
-    if (!opened) return fail(opened.error());
-    const std::optional<ReportTarget> report_target = std::move(*opened);
-
+CaptureOptions capture_options(const CaptureCliOptions& o) {
     CaptureOptions co;
     co.session = o.out;
     co.resume = o.resume;
@@ -94,15 +92,49 @@ int run_capture_command(const CaptureCliOptions& o) {
     co.cancel = &g_cancel;
     co.extra_metadata = {{"device", o.device}, {"seed", o.seed}};
     if (o.device == "sim") co.extra_metadata["sim_material"] = o.sim_material;
+    return co;
+}
+
+// Runs the capture with Ctrl-C (and SIGTERM) stopping it cleanly after the current geometry.
+Result<CaptureSummary> capture_until_done_or_stopped(Instruments& instruments, const MeasurementPlan& plan,
+                                                     const CaptureOptions& co, CaptureSummary& summary) {
     std::signal(SIGINT, on_interrupt);
     std::signal(SIGTERM, on_interrupt);
-
-    std::fprintf(stderr, "capture: %zu positions on %s into %s%s\n", plan->positions.size(),
-                 instruments->describe().c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
-    CaptureSummary summary;
-    auto r = run_capture(*instruments, *plan, co, &summary);
+    auto r = run_capture(instruments, plan, co, &summary);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    return r;
+}
+
+// `--report`: the capture section for the whole session's samples (a resumed run's earlier
+// rows included), as fit reads them.
+Result<void> write_capture_report(const ReportTarget& target, const CaptureCliOptions& o, const MeasurementPlan& plan,
+                                  const CaptureSummary& summary, const std::string& instruments) {
+    auto samples = read_sample_set(summary.journal);
+    if (!samples) return samples.error();
+    HtmlReport report("brdfkit capture: " + std::filesystem::path(o.out).filename().string());
+    report.set_subtitle(command_report_subtitle("capture --device " + o.device + (o.resume ? " --resume" : "")));
+    write_capture_section(report, plan, &summary, *samples, instruments);
+    return write_report(target, report, "capture_report.json", capture_numbers(plan, &summary, *samples));
+}
+
+int run_capture_command(const CaptureCliOptions& o) {
+    auto bench = open_instruments(o);
+    if (!bench) return fail(bench.error());
+    Instruments& instruments = *bench->instruments;
+    if (o.plan.empty() && !o.resume) return fail("--plan PLAN is required (make one with `brdfkit plan`)");
+    auto plan = capture_plan(o, bench->gonio);
+    if (!plan) return fail(plan.error());
+    // The report folder is made (and checked) before the capture, not after it.
+    auto opened = open_report_target(o.report);
+    if (!opened) return fail(opened.error());
+    const std::optional<ReportTarget> report_target = std::move(*opened);
+
+    const CaptureOptions co = capture_options(o);
+    std::fprintf(stderr, "capture: %zu positions on %s into %s%s\n", plan->positions.size(),
+                 instruments.describe().c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
+    CaptureSummary summary;
+    auto r = capture_until_done_or_stopped(instruments, *plan, co, summary);
     if (!r) {
         std::fprintf(stderr, "capture: %s\n", summary.to_string().c_str());
         return fail(r.error());
@@ -111,14 +143,7 @@ int run_capture_command(const CaptureCliOptions& o) {
     for (const auto& [fault, count] : r->faults) std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
     std::printf("wrote %s\n", r->journal.string().c_str());
     if (report_target) {
-        // The whole session's samples (a resumed run's earlier rows included), as fit reads them.
-        auto samples = read_sample_set(r->journal);
-        if (!samples) return fail(samples.error());
-        HtmlReport report("brdfkit capture: " + std::filesystem::path(o.out).filename().string());
-        report.set_subtitle(command_report_subtitle("capture --device " + o.device + (o.resume ? " --resume" : "")));
-        write_capture_section(report, *plan, &*r, *samples, instruments->describe());
-        if (auto w = write_report(*report_target, report, "capture_report.json", capture_numbers(*plan, &*r, *samples)); !w)
-            return fail(w.error());
+        if (auto w = write_capture_report(*report_target, o, *plan, *r, instruments.describe()); !w) return fail(w.error());
         std::printf("wrote %s\n", report_target->main_file().c_str());
     }
     return kExitOk;
