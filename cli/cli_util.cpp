@@ -16,6 +16,11 @@ int fail(const std::string& message) {
     return kExitRuntimeError;
 }
 
+int usage_error(const std::string& command, const std::string& message) {
+    std::fprintf(stderr, "%s: %s (see %s --help)\n", command.c_str(), message.c_str(), command.c_str());
+    return kExitUsage;
+}
+
 ProgressCallback progress_bar() {
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     auto last_decile = std::make_shared<int64_t>(-1);

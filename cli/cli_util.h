@@ -48,6 +48,11 @@ void add_batch_command(CLI::App& root, CommandList& commands);     // cmd_batch.
 int fail(const Error& error);
 int fail(const std::string& message);
 
+// A usage error (a wrong command line, not a failure of the work): prints "COMMAND: MESSAGE
+// (see COMMAND --help)" on stderr, COMMAND being e.g. "brdfkit convert" or "brdfkit hdri
+// extract", and returns kExitUsage.
+int usage_error(const std::string& command, const std::string& message);
+
 // A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
 ProgressCallback progress_bar();
 

@@ -41,10 +41,7 @@ struct SkyCliOptions {
     std::string report;
 };
 
-int usage(const std::string& message) {
-    std::fprintf(stderr, "brdfkit sky: %s (see brdfkit sky --help)\n", message.c_str());
-    return kExitUsage;
-}
+int usage(const std::string& message) { return usage_error("brdfkit sky", message); }
 
 // The HDRI section for the sky just made: its analysis (the same as `hdri analyze` of the file),
 // the overlay, and a note with how it was made and its true E_sun : E_sky.
