@@ -1,5 +1,6 @@
 // brdfkit — one binary, one file per subcommand (cmd_<name>.cpp). Exit codes: 0 success,
-// 1 runtime error (a one-line message naming the file or device), 2 usage error.
+// 1 runtime error (a one-line message naming the file or device), 2 usage error (a one-line
+// message naming the command and what was wrong; `brdfkit help COMMAND` says how to use it).
 #include "cli_util.h"
 
 #include <CLI/CLI.hpp>
@@ -40,6 +41,42 @@ std::vector<std::string> arguments(const CLI::App& root, int argc, char** argv) 
     return args;
 }
 
+// The subcommands chosen on the command line, outermost first (during a failed parse: those
+// reached so far).
+std::vector<CLI::App*> chosen_subcommands(CLI::App& root) {
+    std::vector<CLI::App*> chain;
+    for (CLI::App* app = &root;;) {
+        const std::vector<CLI::App*> parsed = app->get_subcommands();
+        if (parsed.empty()) return chain;
+        app = parsed.front();
+        chain.push_back(app);
+    }
+}
+
+// What no option or positional argument took, named: "unknown option '--bogus'",
+// "unexpected argument 'x'"; empty when there was nothing left over.
+std::string left_over_arguments(CLI::App& root, const std::vector<CLI::App*>& chain) {
+    std::vector<std::string> extras = root.remaining();
+    for (const CLI::App* app : chain)
+        for (const std::string& a : app->remaining()) extras.push_back(a);
+    std::string text;
+    for (const std::string& a : extras) {
+        const bool option = a.size() > 1 && a[0] == '-' && !(a[1] >= '0' && a[1] <= '9') && a[1] != '.';
+        text += std::string(text.empty() ? "" : "; ") + (option ? "unknown option '" : "unexpected argument '") + a + "'";
+    }
+    return text;
+}
+
+// A parse error as one line naming the command; what was left over (a mistyped option) first,
+// since it is usually why a required option then seems missing.
+int report_parse_error(CLI::App& root, const CLI::ParseError& e) {
+    const std::vector<CLI::App*> chain = chosen_subcommands(root);
+    std::string command = "brdfkit";
+    for (const CLI::App* app : chain) command += " " + app->get_name();
+    const std::string left_over = left_over_arguments(root, chain);
+    return usage_error(command, left_over.empty() ? std::string(e.what()) : left_over);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -72,8 +109,7 @@ int main(int argc, char** argv) {
     } catch (const CLI::Success& e) {
         return app.exit(e);  // --help, --version: printed, exit 0
     } catch (const CLI::ParseError& e) {
-        app.exit(e);
-        return kExitUsage;
+        return report_parse_error(app, e);
     }
     try {
         for (const Command& c : commands)
