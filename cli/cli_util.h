@@ -53,6 +53,19 @@ int fail(const std::string& message);
 // extract", and returns kExitUsage.
 int usage_error(const std::string& command, const std::string& message);
 
+// A CLI11 check running `parse` (a library's parser of the option's text, returning a Result)
+// while the command line is parsed, so a bad value is a usage error (exit 2) that names the
+// option and says what the parser wants, before any work starts.
+template <class Parse>
+CLI::Validator checked_by(Parse parse) {
+    return CLI::Validator(
+        [parse](std::string& value) -> std::string {
+            auto parsed = parse(value);
+            return parsed ? std::string() : parsed.error().message;
+        },
+        "");
+}
+
 // A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
 ProgressCallback progress_bar();
 

@@ -298,11 +298,10 @@ std::string format_error(double v) {
 }
 
 int run_batch_fit(const BatchFitCliOptions& o) {
-    if (o.task_index >= o.task_count) {
-        std::fprintf(stderr, "brdfkit: error: --task-index %d is not below --task-count %d (tasks are 0 .. %d)\n",
-                     o.task_index, o.task_count, o.task_count - 1);
-        return kExitUsage;
-    }
+    if (o.task_index >= o.task_count)
+        return usage_error("brdfkit batch fit", "--task-index " + std::to_string(o.task_index) +
+                                                    " is not below --task-count " + std::to_string(o.task_count) +
+                                                    " (tasks are 0 .. " + std::to_string(o.task_count - 1) + ")");
     auto entries = read_fit_manifest(o.manifest);
     if (!entries) return fail(entries.error());
     std::vector<const ManifestEntry*> mine;

@@ -10,6 +10,7 @@
 #include <brdfkit/acquisition/capture.h>
 #include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/acquisition/sim_faults.h>
 #include <brdfkit/data_formats/sample_set.h>
 
 #include <atomic>
@@ -119,10 +120,12 @@ Result<void> write_capture_report(const ReportTarget& target, const CaptureCliOp
 }
 
 int run_capture_command(const CaptureCliOptions& o) {
+    if (o.plan.empty() && !o.resume)
+        return usage_error("brdfkit capture", "--plan PLAN is required (make one with `brdfkit plan`), unless --resume "
+                                              "continues a session with its own plan");
     auto bench = open_instruments(o);
     if (!bench) return fail(bench.error());
     Instruments& instruments = *bench->instruments;
-    if (o.plan.empty() && !o.resume) return fail("--plan PLAN is required (make one with `brdfkit plan`)");
     auto plan = capture_plan(o, bench->gonio);
     if (!plan) return fail(plan.error());
     // The report folder is made (and checked) before the capture, not after it.
@@ -162,9 +165,12 @@ void add_capture_command(CLI::App& root, CommandList& commands) {
     app->add_option("--seed", o->seed, "Simulated bench: seed of the sensor maps, noise and faults");
     app->add_option("--sim-material", o->sim_material,
                     "Simulated bench: the sample's ground truth (analytic:NAME, a .bkt table or a MERL file)");
-    app->add_option("--sim-faults-gonio", o->gonio_faults, "Simulated bench: gonio faults, e.g. stall-in:0.01,unplug@40");
-    app->add_option("--sim-faults-camera", o->camera_faults, "Simulated bench: camera control-channel faults");
-    app->add_option("--sim-faults-stream", o->stream_faults, "Simulated bench: camera stream faults");
+    const CLI::Validator fault_rules = checked_by([](const std::string& spec) { return parse_fault_rules(spec); });
+    app->add_option("--sim-faults-gonio", o->gonio_faults, "Simulated bench: gonio faults, e.g. stall-in:0.01,unplug@40")
+        ->check(fault_rules);
+    app->add_option("--sim-faults-camera", o->camera_faults, "Simulated bench: camera control-channel faults")
+        ->check(fault_rules);
+    app->add_option("--sim-faults-stream", o->stream_faults, "Simulated bench: camera stream faults")->check(fault_rules);
     app->add_flag("--sim-no-replug", o->sim_no_replug, "Simulated bench: an unplugged device never comes back");
     app->add_flag("--sim-cooled", o->sim_cooled, "Simulated bench: a cooled sensor (no dark-current drift)");
     app->add_option("--gonio-serial", o->gonio_serial, "Serial of the gonio to use (default: the first found)");

@@ -17,6 +17,10 @@
 namespace brdfkit::cli {
 namespace {
 
+// The compressions write_exr knows (ExrWriteOptions::compression in hdr_image.h).
+const std::vector<std::string> kExrCompressions = {"zip", "none", "rle", "zips", "piz", "pxr24", "b44", "b44a", "dwaa",
+                                                   "dwab"};
+
 struct ConvertOptions {
     std::string in, out;
     std::string grid = "balanced";
@@ -129,14 +133,18 @@ void add_convert_command(CLI::App& root, CommandList& commands) {
     CLI::App* app = root.add_subcommand("convert", "Convert between BRDF, sample and HDR image formats");
     app->add_option("in", o->in, "Input file, or analytic:NAME")->required();
     app->add_option("out", o->out, "Output file; its extension picks the format")->required();
-    app->add_option("--grid", o->grid, "Table grid: fast, balanced, accurate or NsxNvxNp (default balanced)");
+    app->add_option("--grid", o->grid, "Table grid: fast, balanced, accurate or NsxNvxNp (default balanced)")
+        ->check(checked_by([](const std::string& g) { return parse_table_grid(g); }));
     app->add_option("--merl-positions", o->merl_positions, "MERL bin positions: center (default) or edge")
         ->check(CLI::IsMember({"center", "edge"}));
     app->add_option("--bands", o->bands, "Sample bands: input (default), rgb or xyz")
         ->check(CLI::IsMember({"input", "rgb", "xyz"}));
     app->add_option("--exr-pixel", o->exr_pixel, "EXR pixel type: half (default) or float")
         ->check(CLI::IsMember({"half", "float"}));
-    app->add_option("--exr-compression", o->exr_compression, "EXR compression (default zip)");
+    app->add_option("--exr-compression", o->exr_compression,
+                    "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa or dwab "
+                    "(pxr24, b44, b44a, dwaa, dwab are lossy)")
+        ->check(CLI::IsMember(kExrCompressions, CLI::ignore_case));
     app->add_option("--rgbe-encoding", o->rgbe_encoding, "Radiance scanlines: rle (default) or flat")
         ->check(CLI::IsMember({"rle", "flat"}));
     commands.push_back({app, [o] { return run_convert(*o); }});

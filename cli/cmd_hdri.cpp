@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 
 namespace brdfkit::cli {
@@ -50,11 +51,15 @@ bool parse_pair(const std::string& s, double& a, double& b) {
     }
 }
 
-CLI::Validator pair_validator(const char* what) {
+// "AxB" with 0 < A <= max_a and 0 < B <= max_b, whole numbers when `whole` (the view
+// check_resolution accepts): `what` names the form in the help, `limits` the ranges too.
+CLI::Validator pair_validator(const char* what, const char* limits, double max_a, double max_b, bool whole) {
     return CLI::Validator(
-        [what](std::string& s) -> std::string {
+        [=](std::string& s) -> std::string {
             double a = 0, b = 0;
-            return parse_pair(s, a, b) ? std::string() : std::string("expected ") + what + ", got '" + s + "'";
+            const bool ok = parse_pair(s, a, b) && a <= max_a && b <= max_b &&
+                            (!whole || (a == std::floor(a) && b == std::floor(b)));
+            return ok ? std::string() : std::string("expected ") + limits + ", got '" + s + "'";
         },
         what);
 }
@@ -146,23 +151,19 @@ int run_analyze(const HdriCliOptions& o) {
 }
 
 int run_extract(const HdriCliOptions& o) {
-    auto spec = parse_sun_ratio(o.sun_ratio);
-    if (!spec) {
-        std::fprintf(stderr, "brdfkit: error: --sun-ratio: %s\n", spec.error().message.c_str());
-        return kExitUsage;
-    }
+    const SunRatioSpec spec = parse_sun_ratio(o.sun_ratio).value();  // checked while parsing
     auto report_target = open_report_target(o.report);  // made (and checked) before the work
     if (!report_target) return fail(report_target.error());
     auto img = read_hdr_image(o.file);
     if (!img) return fail(img.error());
     HdriAnalysisOptions ao = analysis_options(o);
     // Only the model needs the sky's class.
-    ao.classify = spec->mode == SunRatioMode::Model;
+    ao.classify = spec.mode == SunRatioMode::Model;
     ExtractionResult x;
     auto a = analyze_hdri(*img, ao, &x);
     if (!a) return fail(o.file + ": " + a.error().message);
     SunCorrectionOptions co;
-    co.ratio = *spec;
+    co.ratio = spec;
     co.day_of_year = o.day_of_year;
     std::optional<SkyClass> cls;
     if (a->sky) cls = a->sky->sky_class;
@@ -215,9 +216,9 @@ void add_hdri_command(CLI::App& root, CommandList& commands) {
                                                         "resolution for a view, and a verdict");
     add_common(analyze, *a);
     auto* fov = analyze->add_option("--view-fov", a->view_fov, "Background view field of view, degrees (e.g. 60x45)")
-                    ->check(pair_validator("HxV degrees"));
+                    ->check(pair_validator("HxV degrees", "HxV degrees with H in (0, 360] and V in (0, 180]", 360, 180, false));
     auto* res = analyze->add_option("--view-res", a->view_res, "Background view resolution (e.g. 2000x1500)")
-                    ->check(pair_validator("WxH pixels"));
+                    ->check(pair_validator("WxH pixels", "WxH whole pixels, each in [1, 1000000]", 1e6, 1e6, true));
     fov->needs(res);
     res->needs(fov);
     analyze->add_option("--overlay", a->overlay, "Write the HDRI with segments and sources drawn (PNG)");
@@ -232,7 +233,8 @@ void add_hdri_command(CLI::App& root, CommandList& commands) {
     extract->add_option("--out-hdri", e->out_hdri, "The clipped HDRI to write (.exr or .hdr)")->required();
     extract->add_option("--out-lights", e->out_lights, "The lights to write (JSON)")->required();
     extract->add_option("--sun-ratio", e->sun_ratio,
-                        "Sun correction: model (default), fixed:K, measured:DNI,DHI, or none");
+                        "Sun correction: model (default), fixed:K, measured:DNI,DHI, or none")
+        ->check(checked_by([](const std::string& text) { return parse_sun_ratio(text); }));
     commands.push_back({extract, [e] { return run_extract(*e); }});
 }
 

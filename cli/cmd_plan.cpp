@@ -25,13 +25,13 @@ struct PlanCliOptions {
 };
 
 int run_plan(const PlanCliOptions& o) {
+    if (o.kind == "file" && o.from.empty()) return usage_error("brdfkit plan", "--kind file needs --from PLAN");
     auto opened = open_report_target(o.report);
     if (!opened) return fail(opened.error());
     const GonioKinematics kinematics;
     const PlanMotion motion = plan_motion_from(GonioSimOptions{});
     Result<MeasurementPlan> plan = Error{};
     if (o.kind == "file") {
-        if (o.from.empty()) return fail("--kind file needs --from PLAN");
         plan = read_plan(o.from, kinematics, motion);
     } else {
         auto kind = parse_plan_kind(o.kind);

@@ -258,6 +258,8 @@ void print_render_summary(const RenderCliOptions& o, const RenderResult& result,
 }
 
 int run_render(const RenderCliOptions& o) {
+    if (o.time_s > 0 && (o.mpi || !o.checkpoint.empty() || mpi_launch_size() > 1))
+        return usage_error("brdfkit render", "--time cannot be split over MPI ranks or checkpointed: give --spp");
     auto started = start_ranks(o);
     if (!started) return fail(started.error());
     const std::unique_ptr<RenderRanks> ranks = std::move(*started);
