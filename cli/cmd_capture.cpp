@@ -13,6 +13,8 @@
 #include <brdfkit/acquisition/sim_faults.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -35,6 +37,7 @@ struct CaptureCliOptions {
     std::string report;
     int reference_every = 200;
     double reconnect_timeout_s = 10;
+    bool json = false;
 };
 
 // The instruments of the capture, and the gonio options whose kinematics and motion the plan
@@ -119,6 +122,35 @@ Result<void> write_capture_report(const ReportTarget& target, const CaptureCliOp
     return write_report(target, report, "capture_report.json", capture_numbers(plan, &summary, *samples));
 }
 
+// --json: where the session is, what ran on what, and the summary's counts.
+nlohmann::json capture_json(const CaptureCliOptions& o, const Instruments& instruments, const MeasurementPlan& plan,
+                            const CaptureSummary& s, const std::optional<ReportTarget>& target) {
+    nlohmann::json j = {{"session", o.out},
+                        {"journal", s.journal.string()},
+                        {"device", o.device},
+                        {"instruments", instruments.describe()},
+                        {"clock", instruments.simulated() ? "simulated" : "wall"},
+                        {"resume", o.resume},
+                        {"positions", plan.positions.size()},
+                        {"planned", s.planned},
+                        {"already_done", s.already_done},
+                        {"measured", s.measured},
+                        {"complete", s.complete},
+                        {"saturated", s.saturated},
+                        {"retries", s.retries},
+                        {"reconnects", s.reconnects},
+                        {"rehomes", s.rehomes},
+                        {"saturation_glitches", s.saturation_glitches},
+                        {"dark_refreshes", s.dark_refreshes},
+                        {"epochs", s.epochs},
+                        {"rechecks", s.rechecks},
+                        {"faults", s.faults},
+                        {"duration_s", s.duration_s},
+                        {"motor_s", s.motor_s}};
+    if (target) j["report"] = target->main_file().string();
+    return j;
+}
+
 int run_capture_command(const CaptureCliOptions& o) {
     if (o.plan.empty() && !o.resume)
         return usage_error("brdfkit capture", "--plan PLAN is required (make one with `brdfkit plan`), unless --resume "
@@ -142,13 +174,17 @@ int run_capture_command(const CaptureCliOptions& o) {
         std::fprintf(stderr, "capture: %s\n", summary.to_string().c_str());
         return fail(r.error());
     }
-    std::printf("capture: %s\n", r->to_string().c_str());
-    for (const auto& [fault, count] : r->faults) std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
-    std::printf("wrote %s\n", r->journal.string().c_str());
+    if (!o.json) {
+        std::printf("capture: %s\n", r->to_string().c_str());
+        for (const auto& [fault, count] : r->faults)
+            std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
+        std::printf("wrote %s\n", r->journal.string().c_str());
+    }
     if (report_target) {
         if (auto w = write_capture_report(*report_target, o, *plan, *r, instruments.describe()); !w) return fail(w.error());
-        std::printf("wrote %s\n", report_target->main_file().c_str());
+        std::fprintf(o.json ? stderr : stdout, "wrote %s\n", report_target->main_file().c_str());
     }
+    if (o.json) std::printf("%s\n", capture_json(o, instruments, *plan, *r, report_target).dump(2).c_str());
     return kExitOk;
 }
 
@@ -181,6 +217,11 @@ void add_capture_command(CLI::App& root, CommandList& commands) {
                     "USB: seconds to wait for an unplugged device to come back");
     app->add_option("--report", o->report,
                     "Also write the capture report: a folder DIR (DIR/index.html, DIR/capture_report.json) or R.json");
+    app->add_flag("--json", o->json,
+                  "Print JSON instead of the text: session, journal, device, instruments, clock (simulated or wall: "
+                  "what duration_s is on), resume, positions, planned, already_done, measured, complete, saturated, "
+                  "retries, reconnects, rehomes, saturation_glitches, dark_refreshes, epochs, rechecks, faults "
+                  "{code: count}, duration_s, motor_s, report");
     commands.push_back({app, [o] { return run_capture_command(*o); }});
 }
 

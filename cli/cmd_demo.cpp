@@ -379,6 +379,46 @@ void print_text_summary(const DemoRun& run, const DemoOutcome& d) {
     std::printf("report: %s\n", index_html(run).c_str());
 }
 
+// `--json`: the same facts as the text, and every file written (paths as DIR/...).
+void print_json_summary(const DemoRun& run, const DemoOutcome& d) {
+    auto path = [&](const std::string& name) { return (run.dir / name).string(); };
+    nlohmann::json hdri = nlohmann::json::array();
+    std::vector<std::string> overlays, renders;
+    for (const HdriReportEntry& e : d.hdri) {
+        nlohmann::json h = {{"name", e.name}, {"verdict", e.analysis.verdict}, {"fit_for_sunlight", e.analysis.fit_for_sunlight},
+                            {"correction_applied", e.correction && e.correction->applied}};
+        if (e.correction)
+            h["correction"] = {{"factor", e.correction->factor}, {"found_ratio", e.correction->found_ratio},
+                               {"after_ratio", e.correction->found_ratio * e.correction->factor},
+                               {"target_ratio", e.correction->target_ratio}};
+        hdri.push_back(h);
+        if (!e.overlay_png.empty()) overlays.push_back(path(e.overlay_png));
+    }
+    for (const RenderReportImage& i : d.images) renders.push_back(path(i.file));
+    nlohmann::json stages = nlohmann::json::array();
+    for (const StageTiming& t : run.timer.stages) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+    const FitReport& fr = d.fit;
+    const nlohmann::json j = {
+        {"out", run.dir.string()},
+        {"report", index_html(run)},
+        {"files", {{"plan", path(kPlanFile)}, {"session", path(kSessionFolder)}, {"journal", d.capture.summary.journal.string()},
+                   {"table", path(kDemoTableFile)}, {"overlays", overlays}, {"renders", renders},
+                   {"report_html", path("index.html")}, {"report_json", path("report.json")}}},
+        {"capture", {{"positions", d.plan.positions.size()}, {"unreachable", d.plan.unreachable.size()},
+                     {"samples", d.capture.samples.samples.size()}, {"motor_time_s", d.plan.motor_time_s},
+                     {"simulated_s", d.capture.summary.duration_s}}},
+        {"fit", {{"preset", fr.preset}, {"heldout_log_rmse_all", fr.heldout_log_rmse_all},
+                 {"noise_floor_log_rmse_all", fr.noise_floor_log_rmse_all},
+                 {"multi_angle_max_delta_e00", fr.multi_angle_max_delta_e00}}},
+        {"hdri", hdri},
+        {"renders", d.images.size()},
+        {"seconds", d.total_s},
+        {"stages", stages},
+        {"errors", run.errors}};
+    print_stage_errors(run);
+    std::printf("%s\n", j.dump(2).c_str());
+}
+
 int run_demo(const DemoOptions& o) {
     const auto t_start = std::chrono::steady_clock::now();
     DemoRun run(o, sizes_for(o.quick));
@@ -406,7 +446,10 @@ int run_demo(const DemoOptions& o) {
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     if (auto w = write_demo_report(run, total); !w) return fail(w.error());
     const DemoOutcome outcome{bench->plan, *captured, fit->report, entries, *images, total};
-    print_text_summary(run, outcome);
+    if (o.json)
+        print_json_summary(run, outcome);
+    else
+        print_text_summary(run, outcome);
     return run.errors.empty() ? kExitOk : kExitRuntimeError;
 }
 
@@ -421,6 +464,12 @@ void add_demo_command(CLI::App& root, CommandList& commands) {
         ->check(CLI::IsMember(analytic_brdf_names()));
     app->add_option("--hdri", o->hdri, "HDRI file name in ../shared/data/hdri (default syferfontein_18d_clear_1k.hdr)");
     app->add_option("--seed", o->seed, "Seed of the simulated bench, the held-out split and the renders (default 1)");
+    app->add_flag("--json", o->json,
+                  "Print the summary as JSON instead of text: out, report, files {plan, session, journal, table, "
+                  "overlays, renders, report_html, report_json}, capture {positions, unreachable, samples, motor_time_s, "
+                  "simulated_s}, fit {preset, heldout_log_rmse_all, noise_floor_log_rmse_all, multi_angle_max_delta_e00}, "
+                  "hdri [{name, verdict, fit_for_sunlight, correction_applied, correction}], renders, seconds, stages, "
+                  "errors");
     commands.push_back({app, [o] { return run_demo(*o); }});
 }
 

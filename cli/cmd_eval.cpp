@@ -10,6 +10,8 @@
 #include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include <nlohmann/json.hpp>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +38,7 @@ std::string format_double(double v) {
 
 struct EvalOptions {
     std::string brdf, geometries, out, merl_positions = "center";
+    bool json = false;
 };
 
 int run_eval(const EvalOptions& o) {
@@ -63,7 +66,7 @@ int run_eval(const EvalOptions& o) {
     for (const std::string& b : bands) out += "," + b;
     out += "\n";
     std::vector<double> f(bands.size());
-    int64_t line_no = 1, rows = 0;
+    int64_t line_no = 1, rows = 0, below_horizon = 0;
     while (std::getline(in, line)) {
         ++line_no;
         if (line.empty() || line == "\r") continue;
@@ -89,6 +92,7 @@ int run_eval(const EvalOptions& o) {
             (*source)->eval(wi, wo, f);
         } else {
             std::fill(f.begin(), f.end(), 0.0);
+            ++below_horizon;
         }
         // Angles are reported to 1e-9° (far below any goniometer's resolution), so the round
         // trip through radians does not print 45,0,45,180 as ϑ = 4.96e-15°; φ is undefined at
@@ -109,6 +113,14 @@ int run_eval(const EvalOptions& o) {
         return kExitOk;
     }
     if (auto w = write_file_atomic(o.out, out); !w) return fail(w.error());
+    if (o.json) {
+        const nlohmann::json j = {{"brdf", o.brdf},           {"source", (*source)->describe()},
+                                  {"geometries_file", o.geometries}, {"out", o.out},
+                                  {"geometries", rows},       {"below_horizon", below_horizon},
+                                  {"bands", bands}};
+        std::printf("%s\n", j.dump(2).c_str());
+        return kExitOk;
+    }
     std::fprintf(stderr, "wrote %s: %lld geometries, bands %zu (%s)\n", o.out.c_str(), static_cast<long long>(rows),
                  bands.size(), (*source)->describe().c_str());
     return kExitOk;
@@ -121,9 +133,13 @@ void add_eval_command(CLI::App& root, CommandList& commands) {
     CLI::App* app = root.add_subcommand("eval", "Evaluate a BRDF (table, MERL or analytic:NAME) at given geometries");
     app->add_option("brdf", o->brdf, "A .bkt table, a MERL .binary file, or analytic:NAME")->required();
     app->add_option("--geometries", o->geometries, "CSV with theta_i,phi_i,theta_o,phi_o in degrees")->required();
-    app->add_option("--out", o->out, "Output CSV (default: standard output)");
+    auto* out = app->add_option("--out", o->out, "Output CSV (default: standard output)");
     app->add_option("--merl-positions", o->merl_positions, "MERL bin positions: center (default) or edge")
         ->check(CLI::IsMember({"center", "edge"}));
+    app->add_flag("--json", o->json,
+                  "With --out: print JSON on standard output: brdf, source, geometries_file, out, geometries (rows "
+                  "written), below_horizon (rows with f = 0) and bands")
+        ->needs(out);
     commands.push_back({app, [o] { return run_eval(*o); }});
 }
 

@@ -32,6 +32,7 @@ struct DemoOptions {
     std::string paint = "pearl-colorshift";
     std::string hdri = "syferfontein_18d_clear_1k.hdr";
     uint64_t seed = 1;
+    bool json = false;  // the closing summary as JSON
 };
 
 // Sizes of each stage: --quick keeps the whole run under a minute on two loaded cores.
