@@ -66,8 +66,17 @@ CLI::Validator checked_by(Parse parse) {
         "");
 }
 
-// A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
-ProgressCallback progress_bar();
+// Which clock a piece of work reports its elapsed time on (Progress::elapsed_s).
+enum class ProgressClock {
+    Wall,       // the wall clock (real instruments, or no elapsed_s at all): one ETA
+    Simulated,  // a simulator's virtual time (the simulated bench): both clocks, labelled
+};
+
+// A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %) with the
+// ETA. For ProgressClock::Simulated work it gives the wall-clock ETA and, apart, the simulated
+// time so far and to go:
+//   capture (simulated time): 40% (eta 12s wall clock; simulated 141s, eta 212s simulated)
+ProgressCallback progress_bar(ProgressClock clock = ProgressClock::Wall);
 
 // The shared reference data folder: $BRDFKIT_SHARED_DATA, ../shared/data from the working
 // folder, or ../shared/data beside the checkout the binary was built in.

@@ -87,12 +87,13 @@ Result<MeasurementPlan> capture_plan(const CaptureCliOptions& o, const GonioSimO
     return plan;
 }
 
-CaptureOptions capture_options(const CaptureCliOptions& o) {
+CaptureOptions capture_options(const CaptureCliOptions& o, const Instruments& instruments) {
     CaptureOptions co;
     co.session = o.out;
     co.resume = o.resume;
     co.reference_every = o.reference_every;
-    co.progress = progress_bar();
+    // The simulated bench runs on virtual time: its ETA is not the wall clock's.
+    co.progress = progress_bar(instruments.simulated() ? ProgressClock::Simulated : ProgressClock::Wall);
     co.cancel = &g_cancel;
     co.extra_metadata = {{"device", o.device}, {"seed", o.seed}};
     if (o.device == "sim") co.extra_metadata["sim_material"] = o.sim_material;
@@ -165,7 +166,7 @@ int run_capture_command(const CaptureCliOptions& o) {
     if (!opened) return fail(opened.error());
     const std::optional<ReportTarget> report_target = std::move(*opened);
 
-    const CaptureOptions co = capture_options(o);
+    const CaptureOptions co = capture_options(o, instruments);
     std::fprintf(stderr, "capture: %zu positions on %s into %s%s\n", plan->positions.size(),
                  instruments.describe().c_str(), o.out.c_str(), o.resume ? " (resuming)" : "");
     CaptureSummary summary;

@@ -163,7 +163,7 @@ Result<DemoCapture> capture_stage(DemoRun& run, DemoBench& bench) {
     if (std::filesystem::exists(session / kSessionFileName, ec)) std::filesystem::remove_all(session, ec);
     CaptureOptions co;
     co.session = session;
-    co.progress = progress_bar();
+    co.progress = progress_bar(ProgressClock::Simulated);
     co.extra_metadata = {{"device", "sim"}, {"seed", run.options.seed}, {"sim_material", bench.material}, {"demo", true}};
     CaptureSummary summary;
     auto captured =
