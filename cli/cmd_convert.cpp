@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 
 namespace brdfkit::cli {
@@ -22,6 +24,19 @@ namespace {
 // The compressions write_exr knows (ExrWriteOptions::compression in hdr_image.h).
 const std::vector<std::string> kExrCompressions = {"zip", "none", "rle", "zips", "piz", "pxr24", "b44", "b44a", "dwaa",
                                                    "dwab"};
+
+// --exr-compression: one of kExrCompressions in any case, lower-cased as write_exr reads it.
+CLI::Validator exr_compression_name() {
+    return CLI::Validator(
+        [](std::string& name) -> std::string {
+            std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+            if (std::find(kExrCompressions.begin(), kExrCompressions.end(), name) != kExrCompressions.end()) return {};
+            std::string valid;
+            for (const std::string& c : kExrCompressions) valid += (valid.empty() ? "" : ", ") + c;
+            return "'" + name + "' is none of " + valid;
+        },
+        "");
+}
 
 struct ConvertOptions {
     std::string in, out;
@@ -185,7 +200,7 @@ void add_convert_command(CLI::App& root, CommandList& commands) {
     app->add_option("--exr-compression", o->exr_compression,
                     "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa or dwab "
                     "(pxr24, b44, b44a, dwaa, dwab are lossy)")
-        ->check(CLI::IsMember(kExrCompressions, CLI::ignore_case));
+        ->transform(exr_compression_name());
     app->add_option("--rgbe-encoding", o->rgbe_encoding, "Radiance scanlines: rle (default) or flat")
         ->check(CLI::IsMember({"rle", "flat"}));
     app->add_flag("--json", o->json,

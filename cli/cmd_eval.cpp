@@ -66,7 +66,7 @@ int run_eval(const EvalOptions& o) {
     for (const std::string& b : bands) out += "," + b;
     out += "\n";
     std::vector<double> f(bands.size());
-    int64_t line_no = 1, rows = 0, below_horizon = 0;
+    int64_t line_no = 1, rows = 0;
     while (std::getline(in, line)) {
         ++line_no;
         if (line.empty() || line == "\r") continue;
@@ -92,7 +92,6 @@ int run_eval(const EvalOptions& o) {
             (*source)->eval(wi, wo, f);
         } else {
             std::fill(f.begin(), f.end(), 0.0);
-            ++below_horizon;
         }
         // Angles are reported to 1e-9° (far below any goniometer's resolution), so the round
         // trip through radians does not print 45,0,45,180 as ϑ = 4.96e-15°; φ is undefined at
@@ -114,10 +113,8 @@ int run_eval(const EvalOptions& o) {
     }
     if (auto w = write_file_atomic(o.out, out); !w) return fail(w.error());
     if (o.json) {
-        const nlohmann::json j = {{"brdf", o.brdf},           {"source", (*source)->describe()},
-                                  {"geometries_file", o.geometries}, {"out", o.out},
-                                  {"geometries", rows},       {"below_horizon", below_horizon},
-                                  {"bands", bands}};
+        const nlohmann::json j = {{"brdf", o.brdf},   {"source", (*source)->describe()}, {"geometries_file", o.geometries},
+                                  {"out", o.out},     {"geometries", rows},             {"bands", bands}};
         std::printf("%s\n", j.dump(2).c_str());
         return kExitOk;
     }
@@ -138,7 +135,7 @@ void add_eval_command(CLI::App& root, CommandList& commands) {
         ->check(CLI::IsMember({"center", "edge"}));
     app->add_flag("--json", o->json,
                   "With --out: print JSON on standard output: brdf, source, geometries_file, out, geometries (rows "
-                  "written), below_horizon (rows with f = 0) and bands")
+                  "written) and bands")
         ->needs(out);
     commands.push_back({app, [o] { return run_eval(*o); }});
 }
