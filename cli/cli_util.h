@@ -48,8 +48,35 @@ void add_batch_command(CLI::App& root, CommandList& commands);     // cmd_batch.
 int fail(const Error& error);
 int fail(const std::string& message);
 
-// A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %).
-ProgressCallback progress_bar();
+// A usage error (a wrong command line, not a failure of the work): prints "COMMAND: MESSAGE
+// (see COMMAND --help)" on stderr, COMMAND being e.g. "brdfkit convert" or "brdfkit hdri
+// extract", and returns kExitUsage.
+int usage_error(const std::string& command, const std::string& message);
+
+// A CLI11 check running `parse` (a library's parser of the option's text, returning a Result)
+// while the command line is parsed, so a bad value is a usage error (exit 2) that names the
+// option and says what the parser wants, before any work starts.
+template <class Parse>
+CLI::Validator checked_by(Parse parse) {
+    return CLI::Validator(
+        [parse](std::string& value) -> std::string {
+            auto parsed = parse(value);
+            return parsed ? std::string() : parsed.error().message;
+        },
+        "");
+}
+
+// Which clock a piece of work reports its elapsed time on (Progress::elapsed_s).
+enum class ProgressClock {
+    Wall,       // the wall clock (real instruments, or no elapsed_s at all): one ETA
+    Simulated,  // a simulator's virtual time (the simulated bench): both clocks, labelled
+};
+
+// A progress bar on stderr (only when stderr is a terminal; otherwise a line per 10 %) with the
+// ETA. For ProgressClock::Simulated work it gives the wall-clock ETA and, apart, the simulated
+// time so far and to go:
+//   capture (simulated time): 40% (eta 12s wall clock; simulated 141s, eta 212s simulated)
+ProgressCallback progress_bar(ProgressClock clock = ProgressClock::Wall);
 
 // The shared reference data folder: $BRDFKIT_SHARED_DATA, ../shared/data from the working
 // folder, or ../shared/data beside the checkout the binary was built in.

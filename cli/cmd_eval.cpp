@@ -5,20 +5,20 @@
 // per band (1/sr); geometries below the horizon get f = 0.
 #include "cli_util.h"
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/file_io.h>
 
+#include <nlohmann/json.hpp>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <sstream>
 
 namespace brdfkit::cli {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // The fields of one IN.csv line. Owned strings: the header row outlives the getline buffer.
 // Only spaces are trimmed, plus the '\r' a CRLF file leaves at the end of a line (hence '\r'
@@ -38,6 +38,7 @@ std::string format_double(double v) {
 
 struct EvalOptions {
     std::string brdf, geometries, out, merl_positions = "center";
+    bool json = false;
 };
 
 int run_eval(const EvalOptions& o) {
@@ -84,8 +85,8 @@ int run_eval(const EvalOptions& o) {
         if (deg[0] < 0 || deg[0] > 90 || deg[2] < 0 || deg[2] > 90)
             return fail(o.geometries + " line " + std::to_string(line_no) +
                         ": theta_i and theta_o must lie in [0, 90] degrees");
-        const Vec3d wi = spherical_direction(deg[0] * kDegToRad, deg[1] * kDegToRad);
-        const Vec3d wo = spherical_direction(deg[2] * kDegToRad, deg[3] * kDegToRad);
+        const Vec3d wi = spherical_direction(deg[0] * kRadPerDeg, deg[1] * kRadPerDeg);
+        const Vec3d wo = spherical_direction(deg[2] * kRadPerDeg, deg[3] * kRadPerDeg);
         const SpecularCoordsd c = to_specular(wi, wo);
         if (wi.z > 0 && wo.z > 0) {
             (*source)->eval(wi, wo, f);
@@ -96,11 +97,11 @@ int run_eval(const EvalOptions& o) {
         // trip through radians does not print 45,0,45,180 as ϑ = 4.96e-15°; φ is undefined at
         // ϑ = 0 and then reported as 0, as to_specular() does for the exact mirror direction.
         auto snap = [](double angle_deg) { return std::round(angle_deg * 1e9) / 1e9 + 0.0; };
-        const double vartheta_deg = snap(c.vartheta / kDegToRad);
-        const double phi_deg = vartheta_deg == 0 ? 0.0 : snap(c.phi / kDegToRad);
+        const double vartheta_deg = snap(c.vartheta / kRadPerDeg);
+        const double phi_deg = vartheta_deg == 0 ? 0.0 : snap(c.phi / kRadPerDeg);
         std::string row = line;
         while (!row.empty() && row.back() == '\r') row.pop_back();
-        row += "," + format_double(snap(c.sigma / kDegToRad)) + "," + format_double(vartheta_deg) + "," +
+        row += "," + format_double(snap(c.sigma / kRadPerDeg)) + "," + format_double(vartheta_deg) + "," +
                format_double(phi_deg);
         for (double v : f) row += "," + format_double(v);
         out += row + "\n";
@@ -111,6 +112,12 @@ int run_eval(const EvalOptions& o) {
         return kExitOk;
     }
     if (auto w = write_file_atomic(o.out, out); !w) return fail(w.error());
+    if (o.json) {
+        const nlohmann::json j = {{"brdf", o.brdf},   {"source", (*source)->describe()}, {"geometries_file", o.geometries},
+                                  {"out", o.out},     {"geometries", rows},             {"bands", bands}};
+        std::printf("%s\n", j.dump(2).c_str());
+        return kExitOk;
+    }
     std::fprintf(stderr, "wrote %s: %lld geometries, bands %zu (%s)\n", o.out.c_str(), static_cast<long long>(rows),
                  bands.size(), (*source)->describe().c_str());
     return kExitOk;
@@ -123,9 +130,13 @@ void add_eval_command(CLI::App& root, CommandList& commands) {
     CLI::App* app = root.add_subcommand("eval", "Evaluate a BRDF (table, MERL or analytic:NAME) at given geometries");
     app->add_option("brdf", o->brdf, "A .bkt table, a MERL .binary file, or analytic:NAME")->required();
     app->add_option("--geometries", o->geometries, "CSV with theta_i,phi_i,theta_o,phi_o in degrees")->required();
-    app->add_option("--out", o->out, "Output CSV (default: standard output)");
+    auto* out = app->add_option("--out", o->out, "Output CSV (default: standard output)");
     app->add_option("--merl-positions", o->merl_positions, "MERL bin positions: center (default) or edge")
         ->check(CLI::IsMember({"center", "edge"}));
+    app->add_flag("--json", o->json,
+                  "With --out: print JSON on standard output: brdf, source, geometries_file, out, geometries (rows "
+                  "written) and bands")
+        ->needs(out);
     commands.push_back({app, [o] { return run_eval(*o); }});
 }
 
