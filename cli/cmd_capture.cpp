@@ -1,5 +1,5 @@
 // brdfkit capture --device sim|usb --plan PLAN --out SESSION [--resume] [--seed N]
-//   [--report DIR|R.json] — runs a measurement plan on the gonio and the camera (real ones over
+//   [--report DIR|R.json] [--json] — runs a measurement plan on the gonio and the camera (real ones over
 // USB, or the simulated bench) into a session folder: calibrated absolute BRDF samples with
 // uncertainties, journaled row by row so a run cut off anywhere continues with --resume. Ctrl-C
 // stops cleanly after the current geometry. --report writes the capture section of the lab

@@ -1,6 +1,6 @@
-// brdfkit convert IN OUT — by content and extension: MERL or analytic:NAME → table (.bkt),
-// table or analytic:NAME → MERL (.binary), Cornell/ALTA/ASTM/sample set → sample set
-// (.samples.csv), HDR ⇄ EXR.
+// brdfkit convert IN OUT [--json] — by content and extension: MERL or analytic:NAME → table
+// (.bkt), table or analytic:NAME → MERL (.binary), Cornell/ALTA/ASTM/sample set → sample set
+// (.samples.csv), HDR ⇄ EXR. --json prints what was written as JSON instead of the text line.
 #include "cli_util.h"
 #include "file_kind.h"
 

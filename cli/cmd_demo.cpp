@@ -1,4 +1,4 @@
-// brdfkit demo [--out DIR] [--quick] — a simulated lab session end to end, through the library
+// brdfkit demo [--out DIR] [--quick] [--json] — a simulated lab session end to end, through the library
 // APIs: plan → capture of the colour-shifting paint on the simulated gonio and camera → fit →
 // HDRI analysis of a real HDRI (../shared/data/hdri) and of a generated CIE clear sky whose sun
 // was clipped the way a camera clips it (the source paper's case: E_sun : E_sky about 1:5) →

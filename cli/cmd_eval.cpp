@@ -1,5 +1,5 @@
-// brdfkit eval FILE --geometries IN.csv [--out OUT.csv] — evaluate any BRDF (table, MERL,
-// analytic:NAME) at listed geometries. IN.csv: a header row with columns theta_i, phi_i,
+// brdfkit eval FILE --geometries IN.csv [--out OUT.csv [--json]] — evaluate any BRDF (table,
+// MERL, analytic:NAME) at listed geometries. IN.csv: a header row with columns theta_i, phi_i,
 // theta_o, phi_o (degrees, sample frame, normal +z; other columns are carried through), plain
 // comma-separated values without quoting. OUT adds sigma, vartheta, phi (degrees) and one column
 // per band (1/sr); geometries below the horizon get f = 0.

@@ -1,8 +1,9 @@
-// brdfkit plan --kind uniform|multiangle|mirror-dense|file [...] --out PLAN — a measurement plan:
-// the geometries, the gonio pose for each, ordered to minimise motor time on the simulator's
-// kinematics; prints the estimated motor time (given order, ordered, lower bound), the coverage,
-// and every unreachable geometry with the reason. --report DIR|R.json writes the plan's part of
-// the lab report (counts, motor times, coverage of the planned geometries, unreachable ones).
+// brdfkit plan --kind uniform|multiangle|mirror-dense|file [...] --out PLAN [--json] — a
+// measurement plan: the geometries, the gonio pose for each, ordered to minimise motor time on
+// the simulator's kinematics; prints the estimated motor time (given order, ordered, lower
+// bound), the coverage, and every unreachable geometry with the reason. --report DIR|R.json
+// writes the plan's part of the lab report (counts, motor times, coverage of the planned
+// geometries, unreachable ones).
 #include "cli_util.h"
 #include "report_sections.h"
 
