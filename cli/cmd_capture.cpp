@@ -178,7 +178,7 @@ int run_capture_command(const CaptureCliOptions& o) {
     if (!o.json) {
         std::printf("capture: %s\n", r->to_string().c_str());
         for (const auto& [fault, count] : r->faults)
-            std::printf("recovered from %lld %s fault(s)\n", (long long)count, fault.c_str());
+            std::printf("recovered from %lld fault(s): %s\n", (long long)count, fault.c_str());
         std::printf("wrote %s\n", r->journal.string().c_str());
     }
     if (report_target) {
