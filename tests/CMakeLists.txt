@@ -90,11 +90,12 @@ endif()
 # ---- end of umockdev integration tests --------------------------------------------------------
 
 # The repo's structural rules (docs/design.md#the-dependency-rule): the include graph, each
-# outside library in its home, no citation of a document the repo does not hold.
+# outside library in its home, no library file over 800 lines and no function outside tests over
+# 120, no citation of a document the repo does not hold.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME layout_check COMMAND Python3::Interpreter "${CMAKE_SOURCE_DIR}/scripts/check_layout.py"
-                                     --root "${CMAKE_SOURCE_DIR}" includes libraries citations)
+                                     --root "${CMAKE_SOURCE_DIR}" includes libraries sizes citations)
   set_tests_properties(layout_check PROPERTIES LABELS unit)
 endif()
 
