@@ -6,8 +6,6 @@
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/file_io.h>
 
-#include <fcntl.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <stdexcept>
@@ -35,15 +33,6 @@ json quantities() {
             {"t_s", "s since the session started"}};
 }
 
-// fsync of a folder, so a rename inside it survives a power cut.
-Result<void> sync_directory(const std::filesystem::path& dir) {
-    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-    if (fd < 0) return unexpected(ErrorCode::Io, dir.string() + ": cannot open the folder to sync it");
-    const int r = ::fsync(fd);
-    ::close(fd);
-    if (r != 0) return unexpected(ErrorCode::Io, dir.string() + ": fsync of the folder failed");
-    return {};
-}
 
 }  // namespace
 
@@ -151,7 +140,7 @@ Result<void> CaptureRun::create_session() {
     fs::remove(dir, ec);  // an empty folder the user made
     fs::rename(partial, dir, ec);
     if (ec) return unexpected(ErrorCode::Io, dir.string() + ": cannot move the new session into place: " + ec.message());
-    BRDFKIT_TRY(sync_directory(dir.parent_path().empty() ? fs::path(".") : dir.parent_path()));
+    BRDFKIT_TRY(sync_parent_folder(dir));
     auto j = SampleJournal::open_append(dir / kSessionJournalName);
     if (!j) return j.error();
     journal_.emplace(std::move(*j));

@@ -92,11 +92,20 @@ Result<void> write_file_atomic(const std::filesystem::path& file, std::string_vi
         ::unlink(tmp.c_str());
         return unexpected(ErrorCode::Io, msg);
     }
-    std::filesystem::path dir = file.parent_path();
-    if (dir.empty()) dir = ".";
+    return sync_parent_folder(file);
+}
+
+Result<void> sync_folder(const std::filesystem::path& dir) {
     FileDescriptor dfd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-    if (dfd.get() >= 0) ::fsync(dfd.get());  // best effort: some file systems refuse it
+    if (dfd.get() < 0) return unexpected(ErrorCode::Io, os_error("cannot open the folder", dir) + " (to sync it)");
+    if (::fsync(dfd.get()) != 0 && errno != EINVAL && errno != ENOTSUP)
+        return unexpected(ErrorCode::Io, os_error("cannot sync the folder", dir));
     return {};
+}
+
+Result<void> sync_parent_folder(const std::filesystem::path& path) {
+    const std::filesystem::path dir = path.parent_path();
+    return sync_folder(dir.empty() ? std::filesystem::path(".") : dir);
 }
 
 std::string lower_extension(const std::filesystem::path& file) {

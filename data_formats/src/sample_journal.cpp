@@ -39,16 +39,6 @@ Result<void> write_all(int fd, std::string_view bytes, const std::filesystem::pa
     return {};
 }
 
-void sync_parent_folder(const std::filesystem::path& file) {
-    std::filesystem::path dir = file.parent_path();
-    if (dir.empty()) dir = ".";
-    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dfd >= 0) {
-        ::fsync(dfd);  // best effort: some file systems refuse it
-        ::close(dfd);
-    }
-}
-
 }  // namespace
 
 using internal::append_row;
@@ -113,7 +103,10 @@ Result<SampleJournal> SampleJournal::create(const std::filesystem::path& file, n
     if (::flock(j.fd_, LOCK_EX | LOCK_NB) != 0) return fail("cannot lock journal");
     if (!write_all(j.fd_, head, file)) return fail("cannot write journal");
     if (::fsync(j.fd_) != 0) return fail("cannot sync journal");
-    sync_parent_folder(file);  // the new name must survive a crash too
+    if (auto synced = sync_parent_folder(file); !synced) {  // the new name must survive a crash too
+        ::unlink(file.c_str());
+        return synced.error();
+    }
     j.path_ = file;
     j.metadata_ = std::move(metadata);
     j.metadata_["units"] = "1/sr";
