@@ -1,6 +1,7 @@
 // Gonio geometry: forward/inverse kinematics round trips, coverage of the isotropic domain,
 // the arm-separation zone, travel limits, the trapezoidal profile maths.
 #include <brdfkit/acquisition/gonio_kinematics.h>
+#include <brdfkit/core/angles.h>
 
 #include <gtest/gtest.h>
 
@@ -11,7 +12,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 Vec3d random_hemisphere(std::mt19937_64& rng) {
     std::uniform_real_distribution<double> u(0, 1);

@@ -2,6 +2,7 @@
 // unreachable geometries), ordering vs given order vs the MST lower bound, the move-time model,
 // plan file round trip and rejection of malformed files.
 #include <brdfkit/acquisition/plan.h>
+#include <brdfkit/core/angles.h>
 
 #include <gtest/gtest.h>
 
@@ -18,7 +19,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 double angle_between(const Vec3d& a, const Vec3d& b) { return 2 * std::atan2(length(a - b), length(a + b)); }
 

@@ -1,6 +1,7 @@
 // The double frame from the command line: a backplate made with brdfkit itself (the HDRI
 // rendered through a known camera), `brdfkit backplate align` recovering that camera, and a
 // render of a sphere on the shadow catcher in front of the aligned backplate with --shadow-out.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
 #include "cli_run.h"
@@ -18,13 +19,12 @@ namespace {
 
 using test::quoted;
 
-constexpr double kDeg = std::numbers::pi / 180;
 
 std::filesystem::path hdri() { return test::shared_data("hdri/syferfontein_18d_clear_1k.hdr"); }
 
 // The HDRI alone seen from (0, 0, 1.6) toward yaw 25°, pitch 3°, 60° wide: a backplate.
 void make_plate(const test::TempDir& dir) {
-    const double yaw = 25 * kDeg, pitch = 3 * kDeg;
+    const double yaw = 25 * kRadPerDeg, pitch = 3 * kRadPerDeg;
     const std::string target = "[" + std::to_string(std::cos(pitch) * std::cos(yaw)) + ", " +
                                std::to_string(std::cos(pitch) * std::sin(yaw)) + ", " +
                                std::to_string(1.6 + std::sin(pitch)) + "]";

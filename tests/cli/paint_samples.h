@@ -2,6 +2,7 @@
 // only, not the acquisition simulator): θi, θo uniform in [0°, 80°], φo uniform, u = 2 % + 1e-4.
 #pragma once
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/sample_set.h>
 
@@ -33,9 +34,8 @@ inline SampleSet analytic_samples(const std::string& paint_name, int n, uint64_t
         s.theta_o_deg = 80 * u(rng);
         s.phi_o_deg = 360 * u(rng) - 180;
         fill_specular_coords(s);
-        const double k = std::numbers::pi / 180;
-        const Rgb f = (*paint)->eval(spherical_direction(s.theta_i_deg * k, 0.0),
-                                     spherical_direction(s.theta_o_deg * k, s.phi_o_deg * k));
+        const Rgb f = (*paint)->eval(spherical_direction(s.theta_i_deg * kRadPerDeg, 0.0),
+                                     spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg));
         for (double v : {f.r, f.g, f.b}) {
             const double sd = 0.02 * v + 1e-4;
             s.f.push_back(noisy ? v + sd * noise(rng) : v);

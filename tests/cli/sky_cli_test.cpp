@@ -1,6 +1,7 @@
 // brdfkit sky: the real binary writes a CIE sky whose dynamic range, as `brdfkit info` reports
 // it, is the one expected from the requested sun, zenith luminance and albedo; the sun by date
 // and place; exit codes 2 (usage) and 1 (runtime) with their messages.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
 #include "cli_run.h"
@@ -20,8 +21,6 @@ namespace {
 using test::quoted;
 using test::RunResult;
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // cli_tests links data_formats only, so the CIE clear sky (type 12, docs/sky.md) is written out
 // here: L / Lz for unit element and sun directions, z up.
@@ -33,7 +32,7 @@ double clear_sky_relative(const Vec3d& d, const Vec3d& s) {
 }
 // x east, y north, z up; azimuth from north, clockwise.
 Vec3d compass(double elevation_deg, double azimuth_deg) {
-    const double e = elevation_deg * kDeg, a = azimuth_deg * kDeg;
+    const double e = elevation_deg * kRadPerDeg, a = azimuth_deg * kRadPerDeg;
     return {std::sin(a) * std::cos(e), std::cos(a) * std::cos(e), std::sin(e)};
 }
 
@@ -53,12 +52,12 @@ TEST(SkyCli, InfoReportsTheExpectedDynamicRange) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_NEAR(j["sun_elevation_deg"].get<double>(), elevation, 1e-9);
-    EXPECT_NEAR(j["sun_horizontal_lux"].get<double>() / (e_n * std::sin(elevation * kDeg)), 1, 0.005);
+    EXPECT_NEAR(j["sun_horizontal_lux"].get<double>() / (e_n * std::sin(elevation * kRadPerDeg)), 1, 0.005);
 
     // Expected extremes, from the formulas: the brightest pixel is the disc plus the sky behind
     // it; the darkest is the ground or the darkest sky pixel.
     const Vec3d sun = compass(elevation, azimuth);
-    const double l_sun = e_n / (kPi * std::pow(std::sin(0.265 * kDeg), 2));
+    const double l_sun = e_n / (kPi * std::pow(std::sin(0.265 * kRadPerDeg), 2));
     const double max_l = l_sun + lz * clear_sky_relative(sun, sun);
     double min_sky = HUGE_VAL;
     for (int y = 0; y < h / 2; ++y)
@@ -75,7 +74,7 @@ TEST(SkyCli, InfoReportsTheExpectedDynamicRange) {
             e_sky += lz * clear_sky_relative(d, sun) * std::cos(z) * std::sin(z) * (kPi / 2 / nz) * (2 * kPi / na);
         }
     }
-    const double ground = albedo * (e_sky + e_n * std::sin(elevation * kDeg)) / kPi;
+    const double ground = albedo * (e_sky + e_n * std::sin(elevation * kRadPerDeg)) / kPi;
     const double expected = max_l / std::min(min_sky, ground);
 
     RunResult info = test::run_cli(dir, "info --json " + quoted(dir / "sky.exr"));

@@ -1,4 +1,5 @@
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 
 #include <gtest/gtest.h>
@@ -13,8 +14,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool finite_non_negative(const Rgb& c) {
@@ -67,10 +66,10 @@ TEST(Fresnel, NormalIncidenceMatchesClosedForm) {
 
 TEST(Fresnel, MatchesExactFormulaAtTabulatedAngles) {
     // Textbook value for glass: F(45°, 1.5) = (0.0920 + 0.00847) / 2 = 0.0502.
-    EXPECT_NEAR(fresnel_dielectric(std::cos(45 * kDeg), 1.5), 0.05023, 5e-5);
+    EXPECT_NEAR(fresnel_dielectric(std::cos(45 * kRadPerDeg), 1.5), 0.05023, 5e-5);
     for (double eta : {1.33, 1.5, 2.0}) {
         for (double deg : {5.0, 10.0, 30.0, 45.0, 60.0, 75.0, 80.0, 85.0, 89.0}) {
-            const double t = deg * kDeg;
+            const double t = deg * kRadPerDeg;
             EXPECT_NEAR(fresnel_dielectric(std::cos(t), eta), fresnel_sin_tan(t, eta), 1e-13)
                 << "eta " << eta << " at " << deg << " deg";
         }
@@ -100,7 +99,7 @@ TEST(Fresnel, GrazingInfiniteEtaAndSchlick) {
     const double f0 = 0.04;
     double worst = 0;
     for (double deg = 0; deg <= 90; deg += 0.25) {
-        const double c = std::cos(deg * kDeg);
+        const double c = std::cos(deg * kRadPerDeg);
         const double schlick = f0 + (1 - f0) * std::pow(1 - c, 5);
         worst = std::max(worst, std::abs(fresnel_dielectric(c, 1.5) - schlick));
     }
@@ -338,7 +337,7 @@ double hue_difference(double a, double b) {
 TEST(AnalyticPresets, PearlShiftsHueBetweenFaceAndFlop) {
     // The industry's aspecular angles at 45° incidence, in the plane of incidence toward the normal.
     auto at = [](const AnalyticBrdf& b, double aspecular_deg) {
-        const DirectionPair<double> p = from_specular(SpecularCoordsd{45 * kDeg, aspecular_deg * kDeg, 0});
+        const DirectionPair<double> p = from_specular(SpecularCoordsd{45 * kRadPerDeg, aspecular_deg * kRadPerDeg, 0});
         return b.eval(p.wi, p.wo);
     };
     auto pearl = make_analytic_brdf("pearl-colorshift").value();
@@ -361,7 +360,7 @@ TEST(AnalyticPresets, PearlShiftsHueBetweenFaceAndFlop) {
 TEST(DirectionalAlbedo, LambertEqualsAlbedo) {
     const LambertBrdf l({0.2, 0.5, 0.99});
     for (double deg : {0.0, 30.0, 60.0, 85.0, 89.9}) {
-        const AlbedoResult r = integrate_directional_albedo(l, deg * kDeg, 1e-4);
+        const AlbedoResult r = integrate_directional_albedo(l, deg * kRadPerDeg, 1e-4);
         std::printf("lambert at %5.1f deg: %s\n", deg, r.to_string().c_str());
         EXPECT_TRUE(r.converged);
         EXPECT_NEAR(r.albedo.r, 0.2, 1e-4);
@@ -447,8 +446,8 @@ TEST(DirectionalAlbedo, ConvergesWhenToleranceTightens) {
     cases.emplace_back(make_analytic_brdf("pearl-colorshift").value(), 70.0);
     cases.emplace_back(make_analytic_brdf("glossy-black").value(), 89.9);
     for (const auto& [b, deg] : cases) {
-        const AlbedoResult loose = integrate_directional_albedo(*b, deg * kDeg, 1e-3);
-        const AlbedoResult tight = integrate_directional_albedo(*b, deg * kDeg, 1.25e-4);
+        const AlbedoResult loose = integrate_directional_albedo(*b, deg * kRadPerDeg, 1e-3);
+        const AlbedoResult tight = integrate_directional_albedo(*b, deg * kRadPerDeg, 1.25e-4);
         std::printf("%s at %.1f deg:\n  tol 1e-3:    %s\n  tol 1.25e-4: %s\n", b->to_string().c_str(), deg,
                     loose.to_string().c_str(), tight.to_string().c_str());
         EXPECT_TRUE(loose.converged);
@@ -458,7 +457,7 @@ TEST(DirectionalAlbedo, ConvergesWhenToleranceTightens) {
         EXPECT_LE(max_channel(tight.albedo), 1 + 1.25e-4);
     }
     // F ≡ 1, α = 1e-4 at 60°: almost no masking for a near-mirror, so ρ ≈ 1.
-    const AlbedoResult mirror = integrate_directional_albedo(*cases[1].first, 60 * kDeg, 1e-4);
+    const AlbedoResult mirror = integrate_directional_albedo(*cases[1].first, 60 * kRadPerDeg, 1e-4);
     EXPECT_NEAR(mirror.albedo.r, 1.0, 1e-3);
 }
 
@@ -471,7 +470,7 @@ TEST(DirectionalAlbedo, NearDeltaGgxMatchesFresnelTimesMasking) {
     const double alpha = 1e-4;
     const GgxBrdf g(GgxParams{alpha, 1.5, {1, 1, 1}});
     for (double deg : {0.0, 30.0, 60.0, 85.0, 89.0, 89.9}) {
-        const double t = deg * kDeg;
+        const double t = deg * kRadPerDeg;
         const double lambda = 0.5 * (std::sqrt(1 + alpha * alpha * std::tan(t) * std::tan(t)) - 1);
         const double expected = fresnel_dielectric(std::cos(t), 1.5) / (1 + 2 * lambda);
         const AlbedoResult r = integrate_directional_albedo(g, t, 1e-4);
@@ -502,7 +501,7 @@ TEST(DirectionalAlbedo, LayeredEnergyMatchesClosedForm) {
 
 void expect_energy_bounded(const AnalyticBrdf& b, const std::vector<double>& degs, double tol) {
     for (double deg : degs) {
-        const AlbedoResult r = integrate_directional_albedo(b, deg * kDeg, tol);
+        const AlbedoResult r = integrate_directional_albedo(b, deg * kRadPerDeg, tol);
         EXPECT_TRUE(r.converged) << b.to_string() << " at " << deg << ": " << r.to_string();
         EXPECT_LE(max_channel(r.albedo), 1 + tol) << b.to_string() << " at " << deg << ": " << r.to_string();
         EXPECT_TRUE(finite_non_negative(r.albedo));
@@ -513,8 +512,8 @@ TEST(DirectionalAlbedo, PresetsBoundedFastSubset) {
     for (const auto& b : all_presets()) {
         expect_energy_bounded(*b, {0.0, 60.0, 89.9}, 1e-3);
         std::printf("%-18s albedo at 0/60/89.9 deg: %.4f %.4f %.4f (green)\n", b->name().c_str(),
-                    directional_albedo(*b, 0.0).g, directional_albedo(*b, 60 * kDeg).g,
-                    directional_albedo(*b, 89.9 * kDeg).g);
+                    directional_albedo(*b, 0.0).g, directional_albedo(*b, 60 * kRadPerDeg).g,
+                    directional_albedo(*b, 89.9 * kRadPerDeg).g);
     }
 }
 
@@ -554,7 +553,7 @@ TEST(DirectionalAlbedoSlow, RandomLayeredParamsBounded) {
         p.base_color = colour();
         const LayeredPaintBrdf b(p);
         for (double deg : degs) {
-            const AlbedoResult r = integrate_directional_albedo(b, deg * kDeg, 1e-3);
+            const AlbedoResult r = integrate_directional_albedo(b, deg * kRadPerDeg, 1e-3);
             if (max_channel(r.albedo) > worst) {
                 worst = max_channel(r.albedo);
                 worst_case = b.to_string() + " at " + std::to_string(deg) + " deg";

@@ -1,3 +1,4 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 
 #include <gtest/gtest.h>
@@ -12,7 +13,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 Vec3d random_hemisphere(std::mt19937_64& rng) {
     std::uniform_real_distribution<double> u(0.0, 1.0);

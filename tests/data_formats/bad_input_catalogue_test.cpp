@@ -13,6 +13,7 @@
 //
 // The plan reader lives in acquisition/ (not linked here); its bad inputs are in
 // tests/cli/bad_input_cli_test.cpp and tests/acquisition/plan_test.cpp.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/measured_import.h>
@@ -43,7 +44,6 @@ namespace brdfkit {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kPi = std::numbers::pi;
 
 // ---- valid inputs, written by our own writers ---------------------------------------------------
 

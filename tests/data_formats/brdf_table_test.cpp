@@ -1,3 +1,4 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/brdf_table.h>
 
 #include "test_util.h"
@@ -15,7 +16,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // A table whose value is a known linear function of the node indices, so trilinear
 // interpolation must reproduce it exactly between nodes.

@@ -1,5 +1,6 @@
 // Tests of hdr_image.h that are not codec-specific: the equirectangular convention, luminance
 // statistics, HdrImage validation and the read/write dispatch.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
 #include "test_util.h"
@@ -17,7 +18,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 using test::TempDir;
 

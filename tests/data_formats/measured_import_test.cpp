@@ -1,5 +1,6 @@
 // Tests of the measured-data readers on the real files in ../shared/data/brdf and on small
 // generated fixtures (ASTM, and every bad-input case).
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/measured_import.h>
@@ -22,7 +23,6 @@ namespace brdfkit {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kRad = std::numbers::pi / 180;
 
 fs::path shared(const std::string& name) { return fs::path(BRDFKIT_SHARED_DATA_DIR) / "brdf" / name; }
 
@@ -34,10 +34,10 @@ using test::TempDir;
 void expect_coords_consistent(const SampleSet& set) {
     double worst = 0;
     for (const Sample& s : set.samples) {
-        const SpecularCoordsd c{s.sigma_deg * kRad, s.vartheta_deg * kRad, s.phi_deg * kRad};
-        const auto d = from_specular(c, s.phi_i_deg * kRad);
-        const Vec3d wi = spherical_direction(s.theta_i_deg * kRad, s.phi_i_deg * kRad);
-        const Vec3d wo = spherical_direction(s.theta_o_deg * kRad, s.phi_o_deg * kRad);
+        const SpecularCoordsd c{s.sigma_deg * kRadPerDeg, s.vartheta_deg * kRadPerDeg, s.phi_deg * kRadPerDeg};
+        const auto d = from_specular(c, s.phi_i_deg * kRadPerDeg);
+        const Vec3d wi = spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg);
+        const Vec3d wo = spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg);
         worst = std::max({worst, length(d.wi - wi), length(d.wo - wo)});
         ASSERT_LT(length(d.wo - wo), 1e-9) << s.to_string();
         ASSERT_LT(length(d.wi - wi), 1e-9) << s.to_string();
@@ -173,7 +173,7 @@ TEST(CornellBrdf, ReadsFixtureAndRejectsBadInput) {
     ASSERT_TRUE(set) << set.error().to_string();
     ASSERT_EQ(set->samples.size(), 2u);
     EXPECT_EQ(set->bands[1].name, "550nm");
-    EXPECT_NEAR(set->samples[0].theta_i_deg, 0.5 / kRad, 1e-12);
+    EXPECT_NEAR(set->samples[0].theta_i_deg, 0.5 / kRadPerDeg, 1e-12);
     EXPECT_EQ(set->samples[1].f, (std::vector<double>{1, 2, 3}));
     EXPECT_EQ(set->metadata["material"], "Test paint");
 
@@ -249,10 +249,10 @@ TEST(AltaData, ReadsRetroReflectiveTape) {
     double retro = 0, diffuse = 1e9;
     for (const Sample& s : set->samples) {
         if (std::lround(s.theta_i_deg) != 30) continue;
-        const Vec3d wi = spherical_direction(s.theta_i_deg * kRad, s.phi_i_deg * kRad);
-        const Vec3d wo = spherical_direction(s.theta_o_deg * kRad, s.phi_o_deg * kRad);
-        if (angle_between(wi, wo) < 2 * kRad) retro = std::max(retro, s.f[0]);
-        if (s.vartheta_deg > 40 && angle_between(wi, wo) > 40 * kRad) diffuse = std::min(diffuse, s.f[0]);
+        const Vec3d wi = spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg);
+        const Vec3d wo = spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg);
+        if (angle_between(wi, wo) < 2 * kRadPerDeg) retro = std::max(retro, s.f[0]);
+        if (s.vartheta_deg > 40 && angle_between(wi, wo) > 40 * kRadPerDeg) diffuse = std::min(diffuse, s.f[0]);
     }
     std::printf("  [alta] retro peak at 30 deg incidence %.4g 1/sr, lowest off-peak %.4g 1/sr\n", retro, diffuse);
     EXPECT_GT(retro, 10);
@@ -267,7 +267,7 @@ TEST(AltaData, ReadsPinkFeltSlice) {
     EXPECT_EQ(set->bands[0].name, "r");
     const Sample& first = set->samples.front();
     EXPECT_NEAR(first.f[0], 0.109704419970512, 1e-15);
-    EXPECT_NEAR(std::cos(first.theta_i_deg * kRad), 0.999984567305837, 1e-12);
+    EXPECT_NEAR(std::cos(first.theta_i_deg * kRadPerDeg), 0.999984567305837, 1e-12);
     for (const Sample& s : set->samples) {
         // θd = 0: light and view both along the half vector.
         EXPECT_EQ(s.theta_i_deg, s.theta_o_deg);

@@ -1,3 +1,4 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/merl.h>
 
 #include <brdfkit/core/analytic_brdf.h>
@@ -17,7 +18,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 Vec3d random_hemisphere(std::mt19937_64& rng, double max_theta) {
     std::uniform_real_distribution<double> u(0.0, 1.0);

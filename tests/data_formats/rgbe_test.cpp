@@ -1,6 +1,7 @@
 // Radiance RGBE codec: the shared Poly Haven HDRIs (read, statistics against SOURCES.md, round
 // trips through .hdr and .exr), the decoding convention, orientations, old-style RLE, the
 // float → RGBE rules, and bad input.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/hdr_image.h>
 
@@ -21,7 +22,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 using test::LogCapture;
 using test::read_bytes;

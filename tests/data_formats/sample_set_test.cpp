@@ -1,4 +1,5 @@
 // Tests of the *.samples.csv format, its torn-row handling, the journal and band reduction.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/color.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/core/log.h>
@@ -270,9 +271,9 @@ TEST(SampleSet, FillSpecularCoordsMatchesCoords) {
     EXPECT_NEAR(std::abs(s.phi_deg), 180, 1e-9);
     s.theta_i_deg = 30, s.phi_i_deg = 20, s.theta_o_deg = 50, s.phi_o_deg = -100;
     fill_specular_coords(s);
-    constexpr double k = std::numbers::pi / 180;
-    const auto d = from_specular(SpecularCoordsd{s.sigma_deg * k, s.vartheta_deg * k, s.phi_deg * k}, 20 * k);
-    const Vec3d wo = spherical_direction(50 * k, -100 * k);
+    const auto d = from_specular(
+        SpecularCoordsd{s.sigma_deg * kRadPerDeg, s.vartheta_deg * kRadPerDeg, s.phi_deg * kRadPerDeg}, 20 * kRadPerDeg);
+    const Vec3d wo = spherical_direction(50 * kRadPerDeg, -100 * kRadPerDeg);
     EXPECT_LT(length(d.wo - wo), 1e-12);
 }
 

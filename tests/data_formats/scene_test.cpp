@@ -1,5 +1,6 @@
 // Scene file parser: a full scene, strictness (unknown keys, types, ranges), missing files,
 // unknown materials, the field-of-view conversion and the input hash.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/scene.h>
 
 #include "test_util.h"
@@ -12,7 +13,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
 
 std::string full_scene(const std::string& hdri) {
     return R"({
@@ -41,8 +41,8 @@ TEST(Scene, ParsesAFullScene) {
     EXPECT_EQ(s->camera.width, 320);
     EXPECT_EQ(s->camera.height, 240);
     // 40° horizontal on a 4:3 image: tan(v/2) = tan(20°)·3/4 → v = 30.537°.
-    EXPECT_NEAR(s->camera.vfov_rad / kDeg, 2 * std::atan(std::tan(20 * kDeg) * 0.75) / kDeg, 1e-12);
-    EXPECT_NEAR(s->camera.vfov_rad / kDeg, 30.537, 0.001);
+    EXPECT_NEAR(s->camera.vfov_rad / kRadPerDeg, 2 * std::atan(std::tan(20 * kRadPerDeg) * 0.75) / kRadPerDeg, 1e-12);
+    EXPECT_NEAR(s->camera.vfov_rad / kRadPerDeg, 30.537, 0.001);
     EXPECT_EQ(s->camera.exposure_ev, -1);
     ASSERT_EQ(s->materials.size(), 3u);
     // Materials are kept in name order (JSON objects are unordered).
@@ -53,7 +53,7 @@ TEST(Scene, ParsesAFullScene) {
     EXPECT_EQ(s->objects[0].shape, SceneShape::Sphere);
     EXPECT_EQ(s->materials[size_t(s->objects[0].material_index)].name, "gloss");
     EXPECT_EQ(s->materials[size_t(s->objects[3].material_index)].preset, "pearl-colorshift");
-    EXPECT_NEAR(s->objects[1].rotate_rad.z, 30 * kDeg, 1e-15);
+    EXPECT_NEAR(s->objects[1].rotate_rad.z, 30 * kRadPerDeg, 1e-15);
     EXPECT_EQ(s->objects[3].shape, SceneShape::Car);
     EXPECT_EQ(s->objects[3].size.x, 4.2);  // the default car size
     EXPECT_EQ(s->environment.kind, SceneEnvironment::Kind::Hdri);
@@ -63,7 +63,7 @@ TEST(Scene, ParsesAFullScene) {
     const Vec3d d = s->lights[0].direction;
     EXPECT_NEAR(d.z, 0.5, 1e-12);
     EXPECT_NEAR(d.x, d.y, 1e-12);
-    EXPECT_NEAR(s->lights[0].angular_radius_rad, 0.265 * kDeg, 1e-15);
+    EXPECT_NEAR(s->lights[0].angular_radius_rad, 0.265 * kRadPerDeg, 1e-15);
     EXPECT_EQ(s->render.spp, 32);
     EXPECT_EQ(s->render.seed, 7u);
     EXPECT_EQ(s->hash.size(), 16u);

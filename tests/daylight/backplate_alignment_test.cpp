@@ -1,3 +1,4 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/ldr_image.h>
 #include <brdfkit/daylight/backplate_alignment.h>
@@ -16,7 +17,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::string hdri_path(const std::string& name) { return std::string(BRDFKIT_SHARED_DATA_DIR) + "/hdri/" + name; }
 
@@ -53,7 +53,7 @@ TEST(Backplate, ViewCameraProjectsWhatItCasts) {
             EXPECT_NEAR(y, py, 1e-9);
         }
     // The left and right image edges are hfov apart.
-    EXPECT_NEAR(angle_between(cam.direction(0, 213.5), cam.direction(640, 213.5)) / kDeg, 70, 1e-9);
+    EXPECT_NEAR(angle_between(cam.direction(0, 213.5), cam.direction(640, 213.5)) / kRadPerDeg, 70, 1e-9);
     double x = 0, y = 0;
     EXPECT_FALSE(cam.project(-cam.orientation.forward, x, y));
 }

@@ -2,6 +2,7 @@
 // again here (own coefficient table, acos-based angles), the sun disc's horizontal illuminance
 // and centroid as measured on the generated image, the sky's E_h against an independent
 // numerical integral, the ground, the IES model's table in docs/sky.md, bad options.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/daylight/cie_sky.h>
 #include <brdfkit/daylight/solar_position.h>
@@ -15,8 +16,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // docs/sky.md's coefficient table, typed in again independently of the library's.
 struct Abcde {
@@ -50,7 +49,7 @@ TEST(CieSky, RelativeLuminanceMatchesFormulaForAllTypes) {
         EXPECT_EQ(k->a, t.a);
         EXPECT_EQ(k->e, t.e);
         for (double zs_deg : {0.0, 20.0, 45.0, 75.0, 89.0}) {
-            const double zs = zs_deg * kDeg, saz = 200 * kDeg;
+            const double zs = zs_deg * kRadPerDeg, saz = 200 * kRadPerDeg;
             const Vec3d sun = dir_za(zs, saz);
             // The zenith is 1 by definition.
             EXPECT_NEAR(cie_relative_luminance(*k, {0, 0, 1}, sun), 1.0, 1e-12) << type;
@@ -64,8 +63,8 @@ TEST(CieSky, RelativeLuminanceMatchesFormulaForAllTypes) {
             // A spread of directions.
             for (double z_deg : {5.0, 30.0, 60.0, 85.0, 89.99})
                 for (double daz_deg : {0.0, 30.0, 90.0, 170.0, 300.0}) {
-                    const double want = expected_relative(t, z_deg * kDeg, zs, daz_deg * kDeg);
-                    const double got = cie_relative_luminance(*k, dir_za(z_deg * kDeg, saz + daz_deg * kDeg), sun);
+                    const double want = expected_relative(t, z_deg * kRadPerDeg, zs, daz_deg * kRadPerDeg);
+                    const double got = cie_relative_luminance(*k, dir_za(z_deg * kRadPerDeg, saz + daz_deg * kRadPerDeg), sun);
                     EXPECT_NEAR(got, want, 1e-6 * want) << "type " << type << " Z " << z_deg << " daz " << daz_deg;
                 }
         }
@@ -86,7 +85,7 @@ TEST(CieSky, IesModelReproducesDesignTable) {
     const double h[] = {5, 10, 20, 30, 40, 45, 60, 80};
     const double ratio[] = {0.18, 0.88, 2.31, 3.44, 4.32, 4.68, 5.50, 6.06};
     for (int i = 0; i < 8; ++i)
-        EXPECT_NEAR(ies_daylight_availability(SkyClass::Clear, h[i] * kDeg, 172).ratio(), ratio[i], 0.006) << h[i];
+        EXPECT_NEAR(ies_daylight_availability(SkyClass::Clear, h[i] * kRadPerDeg, 172).ratio(), ratio[i], 0.006) << h[i];
     EXPECT_EQ(ies_daylight_availability(SkyClass::Overcast, 0.5, 172).direct_normal_lux, 0);
 }
 
@@ -114,8 +113,8 @@ TEST(CieSky, SunDiscHorizontalIlluminanceMatchesRequestAtAnyWidth) {
                 CieSkyOptions o;
                 o.type = 12;
                 o.width = width;
-                o.sun_elevation_rad = el * kDeg;
-                o.sun_azimuth_rad = az * kDeg;
+                o.sun_elevation_rad = el * kRadPerDeg;
+                o.sun_azimuth_rad = az * kRadPerDeg;
                 o.sun_normal_illuminance_lux = e_n;
                 o.zenith_luminance_cd_m2 = 6000;
                 auto with = make_cie_sky(o);
@@ -126,7 +125,7 @@ TEST(CieSky, SunDiscHorizontalIlluminanceMatchesRequestAtAnyWidth) {
                 ASSERT_FALSE(without->has_sun_disc);
                 // Measured on the pixels: the sun layer is the difference of the two images.
                 const double eh = image_eh(with->image, kRadianceEfficacyLmPerW, &without->image);
-                const double want = e_n * std::sin(el * kDeg);
+                const double want = e_n * std::sin(el * kRadPerDeg);
                 const double rel = std::abs(eh / want - 1);
                 EXPECT_LT(rel, 0.005) << "width " << width << " elevation " << el;
                 EXPECT_NEAR(with->sun_horizontal_lux / want, 1, 0.005);
@@ -139,7 +138,7 @@ TEST(CieSky, SunDiscHorizontalIlluminanceMatchesRequestAtAnyWidth) {
                                          equirect_pixel_solid_angle(y, width, width / 2);
                         c += q * equirect_direction((x + 0.5) / width, (y + 0.5) / (width / 2));
                     }
-                const double err = angle_between(normalize(c), with->sun_dir) / kDeg;
+                const double err = angle_between(normalize(c), with->sun_dir) / kRadPerDeg;
                 EXPECT_LT(err, 0.01) << "width " << width << " elevation " << el;
                 worst_dir = std::max(worst_dir, err);
             }
@@ -153,11 +152,11 @@ TEST(CieSky, DiscWiderThanPixelsHasTheDiscLuminance) {
     CieSkyOptions o;
     o.type = 12;
     o.width = 6144;  // 0.059° pixels: the disc is 9 pixels across
-    o.sun_elevation_rad = 30 * kDeg;
+    o.sun_elevation_rad = 30 * kRadPerDeg;
     o.sun_normal_illuminance_lux = 100000;
     auto s = make_cie_sky(o);
     ASSERT_TRUE(s);
-    const double l_sun = 100000 / (kPi * std::pow(std::sin(0.265 * kDeg), 2));
+    const double l_sun = 100000 / (kPi * std::pow(std::sin(0.265 * kRadPerDeg), 2));
     EXPECT_NEAR(s->sun_luminance_cd_m2 / l_sun, 1, 1e-12);
     const auto [u, v] = equirect_uv(s->sun_dir);
     const int x = int(u * o.width), y = int(v * o.width / 2);
@@ -176,7 +175,7 @@ TEST(CieSky, SkyIlluminanceMatchesIntegralOfFormula) {
     for (int type : {1, 5, 9, 12, 15}) {
         for (double el : {5.0, 40.0, 80.0}) {
             const Abcde& t = kTable[type - 1];
-            const double zs = (90 - el) * kDeg;
+            const double zs = (90 - el) * kRadPerDeg;
             // Independent midpoint integral of L/Lz cos Z over the hemisphere in (Z, Δaz).
             constexpr int nz = 800, na = 1600;
             double integral = 0;
@@ -192,7 +191,7 @@ TEST(CieSky, SkyIlluminanceMatchesIntegralOfFormula) {
             CieSkyOptions o;
             o.type = type;
             o.width = 1024;
-            o.sun_elevation_rad = el * kDeg;
+            o.sun_elevation_rad = el * kRadPerDeg;
             o.sun_azimuth_rad = 1.0;
             o.zenith_luminance_cd_m2 = 5000;
             if (cie_sky_has_visible_sun(type)) o.sun_normal_illuminance_lux = 0;
@@ -211,7 +210,7 @@ TEST(CieSky, GroundIsLambertianUnderSkyAndSun) {
     CieSkyOptions o;
     o.type = 13;
     o.width = 1024;
-    o.sun_elevation_rad = 35 * kDeg;
+    o.sun_elevation_rad = 35 * kRadPerDeg;
     o.ground_albedo = 0.3;
     auto s = make_cie_sky(o);
     ASSERT_TRUE(s);
@@ -221,15 +220,15 @@ TEST(CieSky, GroundIsLambertianUnderSkyAndSun) {
     EXPECT_NEAR(ground / (0.3 * eh / kPi), 1, 1e-5);
     EXPECT_EQ(s->image.at(100, 256, 0), s->image.at(900, 511, 2));
     // Defaults: the IES clear-day sun and the gensky zenith luminance.
-    const DaylightAvailability ies = ies_daylight_availability(SkyClass::Clear, 35 * kDeg, 172);
+    const DaylightAvailability ies = ies_daylight_availability(SkyClass::Clear, 35 * kRadPerDeg, 172);
     EXPECT_NEAR(s->sun_normal_lux, ies.direct_normal_lux, 1e-9);
-    EXPECT_NEAR(s->zenith_luminance_cd_m2, 1000 * ((1.376 * 2.45 - 1.81) * std::tan(35 * kDeg) + 0.38), 1e-9);
+    EXPECT_NEAR(s->zenith_luminance_cd_m2, 1000 * ((1.376 * 2.45 - 1.81) * std::tan(35 * kRadPerDeg) + 0.38), 1e-9);
 }
 
 TEST(CieSky, DefaultLevelsByClass) {
     CieSkyOptions o;
     o.width = 256;
-    o.sun_elevation_rad = 30 * kDeg;
+    o.sun_elevation_rad = 30 * kRadPerDeg;
     o.type = 1;
     auto over = make_cie_sky(o);
     ASSERT_TRUE(over);
@@ -238,7 +237,7 @@ TEST(CieSky, DefaultLevelsByClass) {
     o.type = 7;  // partly cloudy: the sky's E_h is the IES partly cloudy diffuse illuminance
     auto part = make_cie_sky(o);
     ASSERT_TRUE(part);
-    const DaylightAvailability ies = ies_daylight_availability(SkyClass::PartlyCloudy, 30 * kDeg, 172);
+    const DaylightAvailability ies = ies_daylight_availability(SkyClass::PartlyCloudy, 30 * kRadPerDeg, 172);
     EXPECT_NEAR(part->sky_horizontal_lux / ies.diffuse_horizontal_lux, 1, 2e-3);
     EXPECT_NEAR(part->sun_normal_lux, ies.direct_normal_lux, 1e-9);
 }
@@ -293,7 +292,7 @@ TEST(CieSky, SunOnTheHorizonLosesItsLowerHalf) {
     // Nothing of the sun goes into the ground; the ground is uniform.
     EXPECT_EQ(s->image.at(0, 1024, 0), s->image.at(2048, 1024, 0));
     EXPECT_GE(s->sun_horizontal_lux, 0);
-    EXPECT_LT(s->sun_horizontal_lux, 1000 * std::sin(0.265 * kDeg));
+    EXPECT_LT(s->sun_horizontal_lux, 1000 * std::sin(0.265 * kRadPerDeg));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // HDRI analysis: the resolution rule, dynamic range with the 1 cd/m² floor, sun and E_sun:E_sky
 // against the model on generated CIE skies (clear, clipped, overcast), the verdict, the JSON and
 // text reports and the overlay; and what it finds on the shared real HDRIs.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/daylight/cie_sky.h>
 #include <brdfkit/daylight/hdri_analysis.h>
 
@@ -17,7 +18,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 CieSkyImage sky(int type, double elevation_deg, double azimuth_deg, int width) {
     return test::cie_sky(type, elevation_deg, azimuth_deg, width);

@@ -2,6 +2,7 @@
 // "cloud" perturbation and an arbitrary scale, are classified as their own type or a type of
 // the same class — with the sun given (as sun extraction provides it) and with the sun searched;
 // the real HDRIs of the shared data; bad input.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/daylight/cie_sky.h>
 #include <brdfkit/daylight/sky_classify.h>
@@ -20,8 +21,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // A CIE sky (with its sun disc where the type has one) times `scale`, times per-pixel
 // lognormal noise of `pixel_noise` (σ of ln) and a smooth perturbation of amplitude `smooth`.
@@ -30,8 +29,8 @@ CieSkyImage noisy_sky(int type, int width, double elevation_deg, double azimuth_
     CieSkyOptions o;
     o.type = type;
     o.width = width;
-    o.sun_elevation_rad = elevation_deg * kDeg;
-    o.sun_azimuth_rad = azimuth_deg * kDeg;
+    o.sun_elevation_rad = elevation_deg * kRadPerDeg;
+    o.sun_azimuth_rad = azimuth_deg * kRadPerDeg;
     o.zenith_luminance_cd_m2 = 4000;
     if (!disc && cie_sky_has_visible_sun(type)) o.sun_normal_illuminance_lux = 0;
     CieSkyImage s = make_cie_sky(o).value();
@@ -124,7 +123,7 @@ TEST(SkyClassify, SlowNoisySkiesWithSunSearched) {
             // Types with a strong circumsolar peak give the sun's position back.
             const auto& fit = c->fits[size_t(type - 1)];
             if (type >= 7 && type != 9 && fit.sun_dir) {
-                const double err = angle_between(*fit.sun_dir, s.sun_dir) / kDeg;
+                const double err = angle_between(*fit.sun_dir, s.sun_dir) / kRadPerDeg;
                 EXPECT_LT(err, 2.0) << "type " << type;
                 worst_sun = std::max(worst_sun, err);
             }

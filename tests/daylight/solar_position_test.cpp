@@ -1,6 +1,7 @@
 // Solar position against published reference values: the SPA paper's worked example (Reda &
 // Andreas, NREL/TP-560-34302, Table A5.1) and Meeus's example 25.a; the compass convention and
 // its mapping to the equirect image; bad input.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/daylight/solar_position.h>
 
@@ -13,7 +14,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 // Meeus ch. 25's stated accuracy of the lower-accuracy solar coordinates.
 constexpr double kStatedAccuracyDeg = 0.01;
 
@@ -87,17 +87,17 @@ TEST(SolarPosition, AzimuthIsFromNorthClockwise) {
 
 TEST(SolarPosition, DirectionFrameAndEquirectMapping) {
     // x east, y north, z up.
-    const Vec3d n = horizon_direction(0, 0), e = horizon_direction(0, 90 * kDeg);
+    const Vec3d n = horizon_direction(0, 0), e = horizon_direction(0, 90 * kRadPerDeg);
     EXPECT_NEAR(n.y, 1, 1e-15);
     EXPECT_NEAR(e.x, 1, 1e-15);
-    EXPECT_NEAR(horizon_direction(90 * kDeg, 1.0).z, 1, 1e-15);
+    EXPECT_NEAR(horizon_direction(90 * kRadPerDeg, 1.0).z, 1, 1e-15);
     for (double el : {-80.0, -10.0, 0.0, 5.0, 45.0, 89.9}) {
         for (double az : {0.0, 10.0, 90.0, 180.0, 269.0, 359.5}) {
-            const HorizonAngles a = horizon_angles(horizon_direction(el * kDeg, az * kDeg));
-            EXPECT_NEAR(a.elevation_rad / kDeg, el, 1e-10);
-            EXPECT_NEAR(a.azimuth_rad / kDeg, az, 1e-10);
+            const HorizonAngles a = horizon_angles(horizon_direction(el * kRadPerDeg, az * kRadPerDeg));
+            EXPECT_NEAR(a.elevation_rad / kRadPerDeg, el, 1e-10);
+            EXPECT_NEAR(a.azimuth_rad / kRadPerDeg, az, 1e-10);
             // Image column: u_deg = 90 + azimuth (mod 360); elevation = 90 − 180 v.
-            const auto [u, v] = equirect_uv(horizon_direction(el * kDeg, az * kDeg));
+            const auto [u, v] = equirect_uv(horizon_direction(el * kRadPerDeg, az * kRadPerDeg));
             EXPECT_NEAR(std::remainder(360 * u - 90 - az, 360.0), 0, 1e-9) << el << " " << az;
             EXPECT_NEAR(90 - 180 * v, el, 1e-9);
         }

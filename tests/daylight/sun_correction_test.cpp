@@ -1,6 +1,7 @@
 // Sun correction: the IES clear-day ratio table of docs/sky.md, the sun-ratio parser, and generated
 // clear skies whose sun was clipped to a camera-like saturation (E_sun : E_sky about 1:1 and
 // 1:5, the source paper's two cases) restored to the model ratio.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/daylight/cie_sky.h>
 #include <brdfkit/daylight/daylight_model.h>
 #include <brdfkit/daylight/sun_correction.h>
@@ -17,13 +18,12 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 TEST(DaylightModel, ReproducesTheClearDayRatioTable) {
     const double h[] = {5, 10, 20, 30, 40, 45, 60, 80};
     const double table[] = {0.18, 0.88, 2.31, 3.44, 4.32, 4.68, 5.50, 6.06};
     for (int i = 0; i < 8; ++i) {
-        const SunSkyTarget t = daylight_model_target(SkyClass::Clear, h[i] * kDeg, 172);
+        const SunSkyTarget t = daylight_model_target(SkyClass::Clear, h[i] * kRadPerDeg, 172);
         std::printf("h %2.0f°: E_sun:E_sky %.4f (table %.2f)\n", h[i], t.ratio, table[i]);
         EXPECT_TRUE(t.correct);
         EXPECT_NEAR(t.ratio, table[i], 0.005) << "h = " << h[i];
@@ -32,16 +32,16 @@ TEST(DaylightModel, ReproducesTheClearDayRatioTable) {
 
 TEST(DaylightModel, PartlyCloudyOvercastAndMeasured) {
     // RP-21 partly cloudy at 45°, J = 172: E_dn = E_xt exp(-0.80 / sin h), E_sky = 0.3 + 45 sin h klx.
-    const double sh = std::sin(45 * kDeg);
+    const double sh = std::sin(45 * kRadPerDeg);
     const double ext = 127.5e3 * (1 + 0.034 * std::cos(2 * std::numbers::pi * 170 / 365));
     const double expect = ext * std::exp(-0.80 / sh) * sh / (300 + 45e3 * sh);
-    const SunSkyTarget p = daylight_model_target(SkyClass::PartlyCloudy, 45 * kDeg, 172);
+    const SunSkyTarget p = daylight_model_target(SkyClass::PartlyCloudy, 45 * kRadPerDeg, 172);
     EXPECT_TRUE(p.correct);
     EXPECT_NEAR(p.ratio, expect, 1e-9 * expect);
-    EXPECT_LT(p.ratio, daylight_model_target(SkyClass::Clear, 45 * kDeg, 172).ratio);
-    EXPECT_FALSE(daylight_model_target(SkyClass::Overcast, 45 * kDeg, 172).correct);
-    EXPECT_FALSE(daylight_model_target(SkyClass::Clear, -1 * kDeg, 172).correct);
-    const SunSkyTarget m = measured_target(80000, 20000, 30 * kDeg);
+    EXPECT_LT(p.ratio, daylight_model_target(SkyClass::Clear, 45 * kRadPerDeg, 172).ratio);
+    EXPECT_FALSE(daylight_model_target(SkyClass::Overcast, 45 * kRadPerDeg, 172).correct);
+    EXPECT_FALSE(daylight_model_target(SkyClass::Clear, -1 * kRadPerDeg, 172).correct);
+    const SunSkyTarget m = measured_target(80000, 20000, 30 * kRadPerDeg);
     EXPECT_NEAR(m.ratio, 2.0, 1e-12);
 }
 
@@ -72,8 +72,8 @@ TEST(SunRatio, Parses) {
 CieSkyImage model_clear_sky(double elevation_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
-    o.sun_elevation_rad = elevation_deg * kDeg;
-    o.sun_azimuth_rad = 200 * kDeg;
+    o.sun_elevation_rad = elevation_deg * kRadPerDeg;
+    o.sun_azimuth_rad = 200 * kRadPerDeg;
     o.width = width;
     o.ground_albedo = 0.2;
     o.ies_levels = true;
@@ -147,7 +147,7 @@ TEST_P(ClippedSunRestored, ToTheModelRatioWithinTwoPercent) {
     SunCorrectionOptions o;  // model
     auto r = correct_sun(*x, SkyClass::Clear, o);
     ASSERT_TRUE(r) << r.error().to_string();
-    const SunSkyTarget model = daylight_model_target(SkyClass::Clear, c.elevation_deg * kDeg, 172);
+    const SunSkyTarget model = daylight_model_target(SkyClass::Clear, c.elevation_deg * kRadPerDeg, 172);
     const double restored = extracted_sun_ratio(*x);
     std::printf("h %4.1f° %dx%d, saturation %.4g: found %.3f (asked %.2f), model %.3f, factor %.2f, restored %.4f, "
                 "sun E vs unclipped %+.3f%%\n",
@@ -233,7 +233,7 @@ TEST(SunCorrection, MeasuredRatio) {
     ASSERT_TRUE(r);
     EXPECT_TRUE(r->applied);
     // The clipped sun's centroid is within 0.1° of 30°; the target uses the found elevation.
-    EXPECT_NEAR(r->target_ratio, 90000 * std::sin(r->sun_elevation_deg * kDeg) / 15000, 1e-9);
+    EXPECT_NEAR(r->target_ratio, 90000 * std::sin(r->sun_elevation_deg * kRadPerDeg) / 15000, 1e-9);
     EXPECT_NEAR(r->target_ratio, 3.0, 0.01);
     EXPECT_NEAR(extracted_sun_ratio(*x), r->target_ratio, 1e-9);
 }

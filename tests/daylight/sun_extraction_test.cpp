@@ -1,6 +1,7 @@
 // Bright-source extraction on generated CIE skies (cie_sky.h) with known suns: one source per
 // sun, its direction and irradiance, none on overcast skies, the seam and the zenith, several
 // sources, exact energy for several surface normals, and bad input.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/daylight/cie_sky.h>
 #include <brdfkit/daylight/sun_extraction.h>
 
@@ -18,7 +19,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 CieSkyImage sky(int type, double elevation_deg, double azimuth_deg, int width) {
     return test::cie_sky(type, elevation_deg, azimuth_deg, width);
@@ -44,7 +44,7 @@ std::vector<Vec3d> test_normals(const Vec3d& sun) {
     candidates.push_back(normalize(cross(hs, Vec3d{0, 0, 1}) + hs * 0.5));  // horizontal, oblique
     std::vector<Vec3d> out;
     for (const Vec3d& n : candidates)
-        if (std::abs(dot(n, sun)) > std::sin(10 * kDeg)) out.push_back(n);
+        if (std::abs(dot(n, sun)) > std::sin(10 * kRadPerDeg)) out.push_back(n);
     return out;
 }
 
@@ -81,21 +81,21 @@ TEST_P(CieSunExtraction, OneSourceWithTheSunsDirectionAndIrradiance) {
     ASSERT_TRUE(x) << x.error().to_string();
     ASSERT_EQ(x->sources.size(), 1u) << describe(*x);
     const BrightSource& src = x->sources[0];
-    const double dir_err_deg = angle_between(src.direction, s.sun_dir) / kDeg;
+    const double dir_err_deg = angle_between(src.direction, s.sun_dir) / kRadPerDeg;
     // The disc's own E_n in image units (pixels are cd/m² / 179); the part below the horizon of a
     // sun lower than its radius is not in the image, so compare with the image's own sun layer.
-    const double sin_h = std::sin(c.elevation_deg * kDeg);
+    const double sin_h = std::sin(c.elevation_deg * kRadPerDeg);
     const double expected_e = s.sun_horizontal_lux / kRadianceEfficacyLmPerW / sin_h;
     const double e_err = src.irradiance_y / expected_e - 1;
     const double energy = energy_error(s.image, *x, s.sun_dir);
     std::printf("type %2d h %5.2f° A %6.2f° %4dx%-4d: direction error %.4f°, E error %+.5f%%, radius %.3f°, %d px, "
                 "energy error %.2e, %.0f ms\n",
                 c.type, c.elevation_deg, c.azimuth_deg, s.image.width, s.image.height, dir_err_deg, 100 * e_err,
-                src.angular_radius_rad / kDeg, src.pixel_count, energy, ms);
+                src.angular_radius_rad / kRadPerDeg, src.pixel_count, energy, ms);
     EXPECT_LE(dir_err_deg, 0.1);
     EXPECT_LE(std::abs(e_err), 0.01);
     EXPECT_LE(energy, 1e-3);
-    EXPECT_GE(src.angular_radius_rad, kSunAngularRadiusDeg * kDeg * (1 - 1e-12));
+    EXPECT_GE(src.angular_radius_rad, kSunAngularRadiusDeg * kRadPerDeg * (1 - 1e-12));
     EXPECT_NEAR(src.elevation_deg, c.elevation_deg, 0.1);
 }
 
@@ -168,10 +168,10 @@ TEST(SunExtraction, SeveralSources) {
     auto x = extract_bright_sources(s.image);
     ASSERT_TRUE(x);
     ASSERT_EQ(x->sources.size(), 3u);
-    EXPECT_LT(angle_between(x->sources[0].direction, s.sun_dir) / kDeg, 0.1);
+    EXPECT_LT(angle_between(x->sources[0].direction, s.sun_dir) / kRadPerDeg, 0.1);
     for (const Vec3d& d : lamp_dirs) {
         double best = 1e9;
-        for (const BrightSource& src : x->sources) best = std::min(best, angle_between(src.direction, d) / kDeg);
+        for (const BrightSource& src : x->sources) best = std::min(best, angle_between(src.direction, d) / kRadPerDeg);
         EXPECT_LT(best, 0.5);  // a 3×3 patch: its centre pixel, within half a pixel diagonal
     }
     EXPECT_LE(energy_error(s.image, *x, s.sun_dir), 1e-3);
@@ -204,7 +204,7 @@ TEST(SunExtraction, RealHdriEnergyIsConserved) {
     ASSERT_GE(x->sources.size(), 1u);
     const BrightSource& sun = x->sources[0];
     std::printf("syferfontein: %zu sources, sun elevation %.2f°, azimuth %.2f°, u %.1f°, radius %.2f°, %d px\n",
-                x->sources.size(), sun.elevation_deg, sun.azimuth_deg, sun.u_deg, sun.angular_radius_rad / kDeg,
+                x->sources.size(), sun.elevation_deg, sun.azimuth_deg, sun.u_deg, sun.angular_radius_rad / kRadPerDeg,
                 sun.pixel_count);
     // docs/equirect.md: the brightest pixel is at u_deg 216, elevation 18.5°.
     EXPECT_NEAR(sun.u_deg, 216, 1.0);

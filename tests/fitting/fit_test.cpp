@@ -2,6 +2,7 @@
 // inputs, outliers, and the real Cornell paints. Tests named *Slow* carry the heavy must-show
 // numbers of docs/fitting.md (ctest label slow).
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/data_formats/merl.h>
@@ -26,8 +27,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 
 #if defined(__SANITIZE_ADDRESS__)
 constexpr int kScale = 4;  // sanitizer builds: a quarter of the samples
@@ -192,7 +191,7 @@ TEST(Fit, AllSamplesInThePlaneOfIncidenceWarn) {
     EXPECT_TRUE(all_finite_positive(run.fit.table));
     // Off the plane the prior (an isotropic model) extrapolates: within a factor 2 of the truth at
     // φ = 90°, ϑ = 20°, σ = 30°.
-    const SpecularCoordsd c{30 * kDeg, 20 * kDeg, 90 * kDeg};
+    const SpecularCoordsd c{30 * kRadPerDeg, 20 * kRadPerDeg, 90 * kRadPerDeg};
     const DirectionPair<double> d = from_specular(c);
     EXPECT_NEAR(std::log(run.fit.table.eval(c, 0) / (*truth)->eval(d.wi, d.wo).r), 0, std::log(2.0));
 }
@@ -209,7 +208,7 @@ TEST(Fit, NoSamplesBeyondSigma60ExtrapolatesWithoutNanOrNegatives) {
     // region (ϑ 20–60°, φ = 0) printed and bounded (a factor 2).
     double worst = 0;
     for (double vt = 20; vt <= 60; vt += 10) {
-        const SpecularCoordsd c{75 * kDeg, vt * kDeg, 0};
+        const SpecularCoordsd c{75 * kRadPerDeg, vt * kRadPerDeg, 0};
         const DirectionPair<double> d = from_specular(c);
         worst = std::max(worst, std::abs(std::log(run.fit.table.eval(c, 1) / (*truth)->eval(d.wi, d.wo).g)));
     }
@@ -405,7 +404,7 @@ TEST(FitSlow, OutliersWithAndWithoutRobustLoss) {
             for (int iv = 0; iv < g.vartheta.count; ++iv)
                 for (int ip = 0; ip < g.phi.count; ++ip) {
                     const SpecularCoordsd c{g.sigma.node(is), g.vartheta.node(iv), g.phi.node(ip)};
-                    if (cos_theta_o(c) < 0.1 || c.sigma > 80 * kDeg) continue;
+                    if (cos_theta_o(c) < 0.1 || c.sigma > 80 * kRadPerDeg) continue;
                     for (int b = 0; b < 3; ++b)
                         d.push_back(std::abs(t.at(is, iv, ip, b) / clean.fit.table.at(is, iv, ip, b) - 1));
                 }
@@ -433,8 +432,8 @@ TEST(FitSlow, ClearcoatRoughness0005KeepsItsEnergy) {
     so.max_sigma_deg = 70;
     FitRun run = run_fit(truth, so, "balanced");
     for (double s_deg : {10.0, 30.0, 50.0}) {
-        const double table = table_directional_albedo(run.fit.table, s_deg * kDeg, 1, 16);
-        const double exact = directional_albedo(truth, s_deg * kDeg, 1e-5).g;
+        const double table = table_directional_albedo(run.fit.table, s_deg * kRadPerDeg, 1, 16);
+        const double exact = directional_albedo(truth, s_deg * kRadPerDeg, 1e-5).g;
         std::printf("clearcoat alpha 0.005, sigma %.0f deg: albedo table %.4f, truth %.4f (%.2f %%)\n", s_deg, table,
                     exact, 100 * (table / exact - 1));
         // Target 2 %: measured −0.9 %, −1.0 %, −1.95 % at σ = 10°, 30°, 50° with `balanced`

@@ -1,5 +1,6 @@
 // Tests of fitting/hue_travel.h: which samples form the in-plane path, the signed aspecular
 // convention, hue unwrapping, the comparison, and the hue travel in the real Mystique data.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/fitting/fit.h>
@@ -16,16 +17,14 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 
 Sample sample_at(double sigma_deg, double vartheta_deg, double phi_deg, std::vector<double> f) {
-    const DirectionPair<double> d = from_specular(SpecularCoordsd{sigma_deg * kDeg, vartheta_deg * kDeg, phi_deg * kDeg});
+    const DirectionPair<double> d = from_specular(SpecularCoordsd{sigma_deg * kRadPerDeg, vartheta_deg * kRadPerDeg, phi_deg * kRadPerDeg});
     Sample s;
-    s.theta_i_deg = std::acos(d.wi.z) / kDeg;
-    s.phi_i_deg = std::atan2(d.wi.y, d.wi.x) / kDeg;
-    s.theta_o_deg = std::acos(std::clamp(d.wo.z, -1.0, 1.0)) / kDeg;
-    s.phi_o_deg = std::atan2(d.wo.y, d.wo.x) / kDeg;
+    s.theta_i_deg = std::acos(d.wi.z) / kRadPerDeg;
+    s.phi_i_deg = std::atan2(d.wi.y, d.wi.x) / kRadPerDeg;
+    s.theta_o_deg = std::acos(std::clamp(d.wo.z, -1.0, 1.0)) / kRadPerDeg;
+    s.phi_o_deg = std::atan2(d.wo.y, d.wo.x) / kRadPerDeg;
     fill_specular_coords(s);
     s.u.assign(f.size(), std::nan(""));
     s.f = std::move(f);
@@ -40,7 +39,7 @@ BandColor rgb_color() {
 
 HuePathPoint point_with_hue(double hue_deg, double chroma) {
     HuePathPoint p;
-    p.lab = {50, chroma * std::cos(hue_deg * kDeg), chroma * std::sin(hue_deg * kDeg)};
+    p.lab = {50, chroma * std::cos(hue_deg * kRadPerDeg), chroma * std::sin(hue_deg * kRadPerDeg)};
     return p;
 }
 
@@ -80,9 +79,9 @@ TEST(HueTravel, ModelPathEvaluatesAtTheSignedAspecularGeometry) {
     const auto path = model_hue_path(eval, 3, rgb_color(), 45, gammas);
     ASSERT_EQ(path.size(), 3u);
     ASSERT_EQ(seen.size(), 3u);
-    EXPECT_NEAR(seen[0].vartheta, 20 * kDeg, 1e-12);
+    EXPECT_NEAR(seen[0].vartheta, 20 * kRadPerDeg, 1e-12);
     EXPECT_NEAR(seen[0].phi, kPi, 1e-12);  // toward grazing
-    EXPECT_NEAR(seen[2].vartheta, 45 * kDeg, 1e-12);
+    EXPECT_NEAR(seen[2].vartheta, 45 * kRadPerDeg, 1e-12);
     EXPECT_NEAR(seen[2].phi, 0, 1e-12);  // toward the normal: 45as45 looks along the normal
     EXPECT_NEAR(cos_theta_o(seen[2]), 1, 1e-12);
     // Grey: no chroma (up to the Rec.709 matrix's rounded white, ~0.015), hence no hue travel.

@@ -1,5 +1,6 @@
 // Tests of fitting/synthetic_samples.h: the noise model's statistics, determinism, geometry.
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/fitting/synthetic_samples.h>
 
@@ -11,10 +12,9 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
 
-Vec3d wi_of(const Sample& s) { return spherical_direction(s.theta_i_deg * kDeg, s.phi_i_deg * kDeg); }
-Vec3d wo_of(const Sample& s) { return spherical_direction(s.theta_o_deg * kDeg, s.phi_o_deg * kDeg); }
+Vec3d wi_of(const Sample& s) { return spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg); }
+Vec3d wo_of(const Sample& s) { return spherical_direction(s.theta_o_deg * kRadPerDeg, s.phi_o_deg * kRadPerDeg); }
 
 TEST(SyntheticSamples, NoiseIsUnbiasedWithTheStatedUncertainty) {
     auto truth = make_analytic_brdf("metallic-blue");
@@ -58,7 +58,7 @@ TEST(SyntheticSamples, GeometryIsConsistentAndInsideTheCone) {
         EXPECT_LE(s.theta_o_deg, 75 + 1e-9);
         EXPECT_NEAR(s.theta_i_deg, s.sigma_deg, 1e-9);  // σ = θi
         const SpecularCoordsd c = to_specular(wi_of(s), wo_of(s));
-        EXPECT_NEAR(c.vartheta / kDeg, s.vartheta_deg, 1e-9);
+        EXPECT_NEAR(c.vartheta / kRadPerDeg, s.vartheta_deg, 1e-9);
     }
     EXPECT_TRUE(validate_sample_set(*set));
 }

@@ -1,6 +1,7 @@
 // Tests of fitting/table_fit.h and table_metrics.h: the residuals' Jacobians, φ-constant
 // singular lines, albedo integration, and stability.
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/fitting/analytic_fit.h>
 #include <brdfkit/fitting/synthetic_samples.h>
@@ -16,7 +17,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 TEST(TableFitCosts, HandWrittenJacobiansPassGradientChecker) {
     // Forward numeric differences are good to ~1e-5 relative; a wrong derivative is off by O(1).

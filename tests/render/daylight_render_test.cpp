@@ -7,6 +7,7 @@
 //  - Under a generated clear sky whose sun was clipped to 1:5, the HDRI alone and extraction
 //    alone render far too dark a scene; the model correction brings the render to the
 //    unclipped sky's.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/data_formats/scene.h>
 #include <brdfkit/daylight/cie_sky.h>
@@ -30,7 +31,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // The sphere scene of scenes/daylight_sphere.json at 64×36 px. `environment` is the JSON object.
 std::string sphere_scene(const std::string& environment, const std::string& paint) {
@@ -124,8 +124,8 @@ TEST(DaylightRender, ExtractionKeepsTheImageAndLowersTheNoiseUnderSyferfontein) 
 CieSkyImage model_clear_sky(double elevation_deg, double compass_azimuth_deg, int width) {
     CieSkyOptions o;
     o.type = 12;
-    o.sun_elevation_rad = elevation_deg * kDeg;
-    o.sun_azimuth_rad = compass_azimuth_deg * kDeg;
+    o.sun_elevation_rad = elevation_deg * kRadPerDeg;
+    o.sun_azimuth_rad = compass_azimuth_deg * kRadPerDeg;
     o.width = width;
     o.ies_levels = true;
     auto s = make_cie_sky(o);
@@ -181,7 +181,7 @@ TEST(DaylightScene, EnvironmentGetsTheExtractedSunAsALight) {
     const Vec3d d = x->sources[0].direction;
     const Vec3d turned{-d.y, d.x, d.z};  // +90° about z
     const DirectionalLight& l = scene->lights()[0];
-    EXPECT_LT(angle_between(l.direction(), turned) / kDeg, 1e-9);
+    EXPECT_LT(angle_between(l.direction(), turned) / kRadPerDeg, 1e-9);
     EXPECT_NEAR(l.irradiance().g, 2 * x->sources[0].irradiance.g, 1e-9 * l.irradiance().g);
     // The map seen along the sun's world direction is the clipped fill, not the sun.
     const double seen = rec709_luminance(scene->environment().eval(turned));

@@ -6,6 +6,7 @@
 // Tolerances are k standard errors of the estimate, from the per-pixel variances the renderer
 // returns (keep_variance), plus stated model errors (tessellation, table interpolation).
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/frame.h>
 #include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/merl.h>
@@ -24,7 +25,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 double lum(const HdrImage& img, int x, int y) {
     return 0.2126 * img.at(x, y, 0) + 0.7152 * img.at(x, y, 1) + 0.0722 * img.at(x, y, 2);

@@ -1,5 +1,6 @@
 // Built-in shapes (exact normals, closed surfaces), the car body's implicit normals, OBJ
 // loading with each normal mode and bad OBJ files, transforms.
+#include <brdfkit/core/angles.h>
 #include <brdfkit/render/mesh.h>
 
 #include "test_util.h"
@@ -13,7 +14,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // Signed volume by the divergence theorem: a closed, consistently wound mesh gives its volume.
 double volume(const TriangleMesh& m) {

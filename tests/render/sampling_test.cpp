@@ -10,6 +10,7 @@
 // Significance: each test rejects at p < 1e-3 (fixed seeds; a correct sampler fails one run in
 // a thousand — with the seeds fixed, never).
 #include <brdfkit/core/analytic_brdf.h>
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/brdf_source.h>
 #include <brdfkit/data_formats/hdr_image.h>
@@ -38,7 +39,6 @@ namespace {
 using internal::fast_atan2;
 using internal::kFastAtan2MaxError;
 
-constexpr double kPi = std::numbers::pi;
 constexpr double kSignificance = 1e-3;
 
 // Regularised upper incomplete gamma Q(a, x) (Numerical Recipes: series below a + 1, Lentz's

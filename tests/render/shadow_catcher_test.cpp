@@ -1,3 +1,4 @@
+#include <brdfkit/core/angles.h>
 #include <brdfkit/data_formats/hdr_image.h>
 #include <brdfkit/render/integrator.h>
 #include <brdfkit/render/mesh.h>
@@ -13,7 +14,6 @@
 namespace brdfkit {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 std::string hdri_path(const std::string& name) { return std::string(BRDFKIT_SHARED_DATA_DIR) + "/hdri/" + name; }
 

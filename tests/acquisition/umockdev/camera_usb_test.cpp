@@ -7,6 +7,7 @@
 #include <brdfkit/acquisition/camera_sim.h>
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/acquisition/transport.h>
+#include <brdfkit/core/angles.h>
 
 #include <gtest/gtest.h>
 
@@ -16,7 +17,6 @@
 namespace brdfkit::test {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 DirectionPair<double> geometry_deg(double theta_i_deg, double theta_o_deg, double phi_o_deg) {
     const double ti = theta_i_deg * kPi / 180, to = theta_o_deg * kPi / 180, po = phi_o_deg * kPi / 180;
