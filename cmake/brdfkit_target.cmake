@@ -14,6 +14,14 @@ function(brdfkit_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>
                          -Wnon-virtual-dtor -Wno-missing-field-initializers
                          $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+  # GCC's -Wmaybe-uninitialized is not reliable with -fsanitize=address: the instrumentation
+  # changes what the optimiser can prove, and at -O1 GCC 12 flags std::regex's own NFA states
+  # (libstdc++ regex_automaton.h, _State's move constructor) as maybe-uninitialized. The
+  # Release build (stage 1 of CI) keeps the warning; only the sanitizer build drops it, where
+  # ASan and UBSan check the real thing at run time.
+  if(BRDFKIT_SANITIZE)
+    target_compile_options(${target} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+  endif()
   if(BRDFKIT_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
