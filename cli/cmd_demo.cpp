@@ -459,7 +459,7 @@ void add_demo_command(CLI::App& root, CommandList& commands) {
     auto o = std::make_shared<DemoOptions>();
     CLI::App* app = root.add_subcommand("demo", "A simulated lab session end to end, with an HTML report");
     app->add_option("--out", o->out, "Output folder (default demo-out); the report is OUT/index.html");
-    app->add_flag("--quick", o->quick, "Smaller plan, fast fit preset, small renders (about a minute)");
+    app->add_flag("--quick", o->quick, "Smaller plan, fast fit preset, small renders (seconds instead of half a minute)");
     app->add_option("--paint", o->paint, "Analytic paint preset to measure (default pearl-colorshift)")
         ->check(CLI::IsMember(analytic_brdf_names()));
     app->add_option("--hdri", o->hdri, "HDRI file name in ../shared/data/hdri (default syferfontein_18d_clear_1k.hdr)");
