@@ -32,12 +32,7 @@ endfunction()
 function(brdfkit_library name)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
   if(NOT sources)
-    # A module whose first sources are still being written: an interface target keeps the
-    # dependency graph valid until they land.
-    add_library(${name} INTERFACE)
-    add_library(brdfkit::${name} ALIAS ${name})
-    target_include_directories(${name} INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/include")
-    return()
+    message(FATAL_ERROR "brdfkit_library(${name}): no sources in ${CMAKE_CURRENT_SOURCE_DIR}/src")
   endif()
   add_library(${name} STATIC ${sources})
   add_library(brdfkit::${name} ALIAS ${name})
@@ -58,7 +53,7 @@ function(brdfkit_test_suite name dir)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
       BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}"
-      BRDFKIT_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
+      BRDFKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE "${CMAKE_SOURCE_DIR}/tests")
   brdfkit_warnings(${name})
   # A test that calls GTEST_SKIP is reported by CTest as skipped, never as passed.

@@ -1,7 +1,2 @@
 brdfkit_library(fitting)
-get_target_property(_fitting_type fitting TYPE)
-if(_fitting_type STREQUAL "INTERFACE_LIBRARY")
-  target_link_libraries(fitting INTERFACE brdfkit::data_formats)
-else()
-  target_link_libraries(fitting PUBLIC brdfkit::data_formats PRIVATE Ceres::ceres TBB::tbb)
-endif()
+target_link_libraries(fitting PUBLIC brdfkit::data_formats PRIVATE Ceres::ceres TBB::tbb)

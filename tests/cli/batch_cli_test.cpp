@@ -307,7 +307,7 @@ TEST(BatchCli, EntriesFailSkipAndResumeIndependently) {
 TEST(BatchCli, SlurmArrayTemplateTwoTasksCoverTheManifest) {
     test::TempDir dir;
     const std::filesystem::path script =
-        std::filesystem::path(BRDFKIT_TEST_DATA_DIR).parent_path().parent_path() / "scripts" / "slurm" / "fit_array.sbatch";
+        std::filesystem::path(BRDFKIT_SOURCE_DIR) / "scripts" / "slurm" / "fit_array.sbatch";
     ASSERT_TRUE(std::filesystem::exists(script)) << script;
     const char* paints[] = {"solid-red", "metallic-blue", "pearl-colorshift"};
     std::vector<Entry> entries;

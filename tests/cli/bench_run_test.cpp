@@ -21,8 +21,7 @@ namespace fs = std::filesystem;
 using test::quoted;
 using test::RunResult;
 
-// The repo: BRDFKIT_TEST_DATA_DIR is <repo>/tests/data.
-fs::path repo() { return fs::path(BRDFKIT_TEST_DATA_DIR).parent_path().parent_path(); }
+fs::path repo() { return fs::path(BRDFKIT_SOURCE_DIR); }
 // This build tree: BRDFKIT_CLI is <build>/cli/brdfkit.
 fs::path build_dir() { return fs::path(BRDFKIT_CLI).parent_path().parent_path(); }
 

@@ -26,7 +26,7 @@ namespace {
 namespace readme = test::readme;
 using test::RunResult;
 
-std::filesystem::path source_dir() { return std::filesystem::path(BRDFKIT_TEST_DATA_DIR).parent_path().parent_path(); }
+std::filesystem::path source_dir() { return std::filesystem::path(BRDFKIT_SOURCE_DIR); }
 
 std::vector<readme::Block> readme_blocks() {
     const std::string text = test::read_bytes(source_dir() / "README.md");

@@ -137,7 +137,7 @@ TEST(Scene, RelativePathsAreRelativeToTheSceneFileAndTheHashCoversFiles) {
 
 TEST(Scene, ShippedComparisonSceneParses) {
     // scenes/ names the shared HDRI by a path relative to the scene file.
-    const std::filesystem::path file = std::filesystem::path(BRDFKIT_TEST_DATA_DIR).parent_path().parent_path() /
+    const std::filesystem::path file = std::filesystem::path(BRDFKIT_SOURCE_DIR) /
                                        "scenes" / "cycles_comparison.json";
     auto s = read_scene(file);
     ASSERT_TRUE(s) << s.error().to_string();
