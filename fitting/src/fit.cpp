@@ -136,10 +136,14 @@ Result<FitOptions> fit_options_for_preset(std::string_view preset) {
     // 0.0401 on the pearl-colorshift plan).
     o.analytic.max_samples = 1000;
     o.analytic.max_iterations = 40;
+    // The smoothness is chosen by cross-validation in every preset (table_fit.h,
+    // SmoothnessSearch); fast uses 3 folds, the others 5.
+    o.table.smoothness_search.folds = 5;
     if (preset == "fast") {
         o.table.grid = grid(16, 48, 8);
         o.analytic.max_lobes = 2;
         o.table.max_iterations = 10;
+        o.table.smoothness_search.folds = 3;
     } else if (preset == "balanced") {
         o.table.grid = grid(23, 64, 16);
         o.table.max_iterations = 20;
@@ -276,6 +280,7 @@ Result<std::vector<float>> fit_stage2(const FitSamples& training, const Analytic
     options.threads = o.threads;
     options.progress = o.progress;
     options.band_names = report.bands;
+    options.smoothness_search.seed = o.seed;
     auto values = fit_table_values(training, prior, options, &report.stage2);
     if (!values) return values.error();
     if (o.max_albedo > 0) {

@@ -7,6 +7,7 @@
 
 #include "ceres_util.h"
 #include "table_fit_costs.h"
+#include "table_fit_cv.h"
 #include "table_fit_structure.h"
 
 #include <algorithm>
@@ -96,7 +97,8 @@ void add_regularisation_costs(const TableFitOptions& o, const Structure& st, con
     const double inv_empty = 1 / (o.prior_sigma_empty * o.prior_sigma_empty);
     for (size_t k = 0; k < prior_log.size(); ++k) {
         const double inv_s2 = inv_data + (inv_empty - inv_data) / (1 + 4 * st.density[k]);
-        costs.add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2), prior_log[k]), {&x[k]});
+        costs.add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2 * st.prior_cell_weight), prior_log[k]),
+                        {&x[k]});
     }
     if (o.reciprocity_sigma > 0)
         for (const Merged& m : st.reciprocity)
@@ -216,6 +218,10 @@ void run_passes(const TableFitOptions& o, BandCosts& costs, int ceres_threads, s
     rep.termination = internal::termination_name(summary);
 }
 
+}  // namespace
+
+namespace internal {
+
 // x = log f at every unknown of `band`, from the prior.
 TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, const TableFitOptions& o,
                            const Structure& st, int band, int ceres_threads, std::vector<double>& x,
@@ -235,7 +241,7 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
     return rep;
 }
 
-}  // namespace
+}  // namespace internal
 
 nlohmann::json TableBandReport::to_json() const {
     return {{"band", band},       {"iterations", iterations}, {"initial_cost", initial_cost},
@@ -247,7 +253,7 @@ nlohmann::json TableFitReport::to_json() const {
     nlohmann::json b = nlohmann::json::array();
     for (const TableBandReport& r : bands) b.push_back(r.to_json());
     return {{"nodes", nodes}, {"unknowns_per_band", unknowns_per_band}, {"reciprocity_terms", reciprocity_terms},
-            {"smoothness", smoothness},
+            {"smoothness", smoothness}, {"smoothness_choice", smoothness_choice.to_json()},
             {"seconds", seconds}, {"bands", b}};
 }
 
@@ -266,14 +272,6 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
     if (!(o.smoothness_reference_samples >= 0)) return bad("smoothness_reference_samples must be >= 0");
     if (o.max_iterations < 1) return bad("max_iterations must be >= 1");
 
-    const Structure st = internal::build_structure(s, o);
-    const int nb = s.bands;
-    const int threads = std::max(1, o.threads);
-    // Bands in parallel; leftover threads go to Ceres within a band. Up to threads + 1 bands run
-    // at once (3 RGB bands on 2 cores): the OS shares the cores among them, so the wall time is
-    // the total work / cores instead of two bands back to back on one core.
-    const int parallel_bands = nb <= threads + 1 ? nb : threads;
-    const int ceres_threads = std::max(1, threads / parallel_bands);
     std::mutex progress_mutex;
     ProgressCallback locked;
     if (o.progress)
@@ -281,6 +279,20 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
             std::lock_guard<std::mutex> lock(progress_mutex);
             o.progress(p);
         };
+    TableFitOptions searched = o;
+    searched.progress = locked;
+    const SmoothnessChoice choice = internal::choose_smoothness(s, prior, searched);
+    TableFitOptions chosen = o;
+    chosen.smoothness = o.smoothness * choice.factor;
+
+    const Structure st = internal::build_structure(s, chosen);
+    const int nb = s.bands;
+    const int threads = std::max(1, o.threads);
+    // Bands in parallel; leftover threads go to Ceres within a band. Up to threads + 1 bands run
+    // at once (3 RGB bands on 2 cores): the OS shares the cores among them, so the wall time is
+    // the total work / cores instead of two bands back to back on one core.
+    const int parallel_bands = nb <= threads + 1 ? nb : threads;
+    const int ceres_threads = std::max(1, threads / parallel_bands);
     std::vector<std::vector<double>> x(static_cast<size_t>(nb));
     std::vector<TableBandReport> reps(static_cast<size_t>(nb));
     // Plain threads pulling band indices, not a TBB arena: TBB caps its workers at the hardware
@@ -288,7 +300,7 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
     std::atomic<int> next_band{0};
     auto worker = [&] {
         for (int b = next_band++; b < nb; b = next_band++)
-            reps[size_t(b)] = solve_band(s, prior, o, st, b, ceres_threads, x[size_t(b)], locked);
+            reps[size_t(b)] = internal::solve_band(s, prior, chosen, st, b, ceres_threads, x[size_t(b)], locked);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < parallel_bands; ++t) pool.emplace_back(worker);
@@ -308,7 +320,8 @@ Result<std::vector<float>> fit_table_values(const FitSamples& s, const AnalyticP
         report->nodes = g.node_count();
         report->unknowns_per_band = int64_t(st.unknowns.rep_node.size());
         report->reciprocity_terms = int64_t(st.reciprocity.size());
-        report->smoothness = internal::effective_smoothness(o, s.size());
+        report->smoothness = internal::effective_smoothness(chosen, s.size());
+        report->smoothness_choice = choice;
         report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     return values;

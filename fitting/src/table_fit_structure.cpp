@@ -34,10 +34,8 @@ SpecularCoordsd node_coords(const TableGrid& g, int64_t n) {
     return {g.sigma.node(is), g.vartheta.node(iv), g.phi.node(ip)};
 }
 
-// Each sample's corners in unknown space, and into `own` the interpolation weight every unknown
-// receives from the samples.
-std::vector<Merged> sample_corners(const FitSamples& s, const TableGrid& g, const Unknowns& unknowns,
-                                   std::vector<double>& own) {
+// Each sample's corners in unknown space.
+std::vector<Merged> sample_corners(const FitSamples& s, const TableGrid& g, const Unknowns& unknowns) {
     std::vector<Merged> corners(s.size());
     for (size_t i = 0; i < s.size(); ++i) {
         const TableCorners c = g.corners(s.coords[i]);
@@ -46,38 +44,80 @@ std::vector<Merged> sample_corners(const FitSamples& s, const TableGrid& g, cons
             if (c.weight[size_t(k)] == 0) continue;
             const int id = unknowns.of_node[size_t(c.node[size_t(k)])];
             m.add(id, c.weight[size_t(k)], 0);
-            own[size_t(id)] += c.weight[size_t(k)];
         }
         corners[i] = m;
     }
     return corners;
 }
 
-// "Has data" judged over the node's neighbourhood (±1 node on every axis, reflecting at φ's
-// ends, clamped elsewhere), not the node alone: with more nodes than samples (the accurate
-// grid) most nodes between the samples of a plan carry no interpolation weight of their own,
-// yet the smoothness term ties them to samples one cell away; pulling them to the prior
-// there put the prior's missing colour travel back between the samples.
-std::vector<double> neighbourhood_density(const TableGrid& g, const Unknowns& unknowns, const std::vector<double>& own) {
-    std::vector<double> density(unknowns.rep_node.size(), 0.0);
+// The scale at which "a node's neighbourhood carries data" is judged: ±1 node of this grid on
+// every axis (the fast preset's spacing in the warped variables). Fixed in angle, not in nodes:
+// judged over ±1 node of the table's own grid, a finer grid found more of its nodes "empty"
+// between the same samples and pulled them to the prior, so on sparse real data the finer
+// presets fitted worse (docs/fitting.md, "Regularisation that does not depend on the grid").
+TableGrid density_reference_grid(const TableGrid& g) {
+    TableGrid ref = g;
+    ref.sigma.count = kDensityReferenceNodes[0];
+    ref.vartheta.count = kDensityReferenceNodes[1];
+    ref.phi.count = kDensityReferenceNodes[2];
+    return ref;
+}
+
+// Σ of the samples' interpolation weights over each node of `ref` and its 26 neighbours
+// (reflecting at φ's ends, clamped elsewhere): how much data lies within about one reference
+// cell of it. The smoothness ties a node to samples a cell away, so a node with none of its own
+// weight but samples next to it is not "empty".
+std::vector<double> reference_density(const FitSamples& s, const TableGrid& ref) {
+    std::vector<double> own(size_t(ref.node_count()), 0.0);
+    for (size_t i = 0; i < s.size(); ++i) {
+        const TableCorners c = ref.corners(s.coords[i]);
+        for (int k = 0; k < 8; ++k) own[size_t(c.node[size_t(k)])] += c.weight[size_t(k)];
+    }
+    std::vector<double> density(own.size(), 0.0);
+    for (int is = 0; is < ref.sigma.count; ++is)
+        for (int iv = 0; iv < ref.vartheta.count; ++iv)
+            for (int ip = 0; ip < ref.phi.count; ++ip) {
+                double d = 0;
+                for (int ds = -1; ds <= 1; ++ds)
+                    for (int dv = -1; dv <= 1; ++dv)
+                        for (int dp = -1; dp <= 1; ++dp) {
+                            const int js = std::clamp(is + ds, 0, ref.sigma.count - 1);
+                            const int jv = std::clamp(iv + dv, 0, ref.vartheta.count - 1);
+                            int jp = ip + dp;
+                            if (jp < 0) jp = 1;
+                            if (jp > ref.phi.count - 1) jp = ref.phi.count - 2;
+                            d += own[size_t(ref.node_id(js, jv, jp))];
+                        }
+                density[size_t(ref.node_id(is, iv, ip))] = d;
+            }
+    return density;
+}
+
+// The reference density interpolated at each unknown of the table's grid.
+std::vector<double> neighbourhood_density(const FitSamples& s, const TableGrid& g, const Structure& st) {
+    const TableGrid ref = density_reference_grid(g);
+    const std::vector<double> ref_density = reference_density(s, ref);
+    std::vector<double> density(st.unknown_coords.size(), 0.0);
     for (size_t k = 0; k < density.size(); ++k) {
-        const int64_t rep = unknowns.rep_node[k];
-        const int ip = int(rep % g.phi.count), iv = int((rep / g.phi.count) % g.vartheta.count),
-                  is = int(rep / (int64_t(g.phi.count) * g.vartheta.count));
+        const TableCorners c = ref.corners(st.unknown_coords[k]);
         double d = 0;
-        for (int ds = -1; ds <= 1; ++ds)
-            for (int dv = -1; dv <= 1; ++dv)
-                for (int dp = -1; dp <= 1; ++dp) {
-                    const int js = std::clamp(is + ds, 0, g.sigma.count - 1);
-                    const int jv = std::clamp(iv + dv, 0, g.vartheta.count - 1);
-                    int jp = ip + dp;
-                    if (jp < 0) jp = 1;
-                    if (jp > g.phi.count - 1) jp = g.phi.count - 2;
-                    d += own[size_t(unknowns.of_node[size_t(g.node_id(js, jv, jp))])];
-                }
+        for (int j = 0; j < 8; ++j)
+            if (c.weight[size_t(j)] > 0) d += c.weight[size_t(j)] * ref_density[size_t(c.node[size_t(j)])];
         density[k] = d;
     }
     return density;
+}
+
+// Each unknown's share of the prior term, so that Σ_n w_n (x_n − log p_n)² approximates the same
+// integral over the unit cube of warped coordinates on every grid: the cell volume of the grid
+// relative to the reference grid's (1 on the fast grid). Without it the total pull grew with the
+// node count (6k nodes fast, 104k accurate) while the data stayed the same.
+double prior_cell_weight(const TableGrid& g) {
+    const TableGrid ref = density_reference_grid(g);
+    auto cell = [](const TableGrid& t) {
+        return 1.0 / (double(t.sigma.count - 1) * double(t.vartheta.count - 1) * double(t.phi.count - 1));
+    };
+    return cell(g) / cell(ref);
 }
 
 // Second differences in u along each axis, deduplicated in unknown space (tied rows would
@@ -155,9 +195,9 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     const size_t nu = st.unknowns.rep_node.size();
     st.unknown_coords.resize(nu);
     for (size_t k = 0; k < nu; ++k) st.unknown_coords[k] = node_coords(g, st.unknowns.rep_node[k]);
-    std::vector<double> own(nu, 0.0);
-    st.sample_corners = sample_corners(s, g, st.unknowns, own);
-    st.density = neighbourhood_density(g, st.unknowns, own);
+    st.sample_corners = sample_corners(s, g, st.unknowns);
+    st.density = neighbourhood_density(s, g, st);
+    st.prior_cell_weight = prior_cell_weight(g);
     add_smoothness_stencils(g, o, s.size(), st);
     if (o.reciprocity_sigma > 0) st.reciprocity = reciprocity_pairs(g, st);
     return st;

@@ -46,7 +46,10 @@ struct Merged {
 struct Structure {
     Unknowns unknowns;
     std::vector<Merged> sample_corners;  // per training sample
-    std::vector<double> density;         // per unknown: Σ of the samples' interpolation weights
+    // Per unknown: the samples' interpolation weight within about one reference cell
+    // (kDensityReferenceNodes), the same angular scale on every grid.
+    std::vector<double> density;
+    double prior_cell_weight = 1;        // the grid's cell volume over the reference grid's
     struct Triple { int a, b, c; double weight; };
     std::vector<Triple> second_differences;
     struct Pair { int a, b; double weight; };
@@ -55,9 +58,19 @@ struct Structure {
     std::vector<SpecularCoordsd> unknown_coords;
 };
 
+// The grid (σ × ϑ × φ nodes, the fast preset's) whose cells set the scale of "near the data"
+// and the unit of the prior term's weight, whatever grid is fitted.
+inline constexpr int kDensityReferenceNodes[3] = {16, 48, 8};
+
 // λ after the sparse-data scaling of TableFitOptions::smoothness_reference_samples.
 double effective_smoothness(const TableFitOptions& o, size_t samples);
 
 Structure build_structure(const FitSamples& s, const TableFitOptions& o);
+
+// x = log f at every unknown of `band`, started from the prior: every pass of table_fit.h over
+// the terms `st` gives (table_fit.cpp).
+TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, const TableFitOptions& o,
+                           const Structure& st, int band, int ceres_threads, std::vector<double>& x,
+                           const ProgressCallback& progress);
 
 }  // namespace brdfkit::internal

@@ -2,6 +2,7 @@
 // singular lines, albedo integration, and stability.
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/core/angles.h>
+#include <brdfkit/core/coords.h>
 #include <brdfkit/data_formats/merl.h>
 #include <brdfkit/fitting/analytic_fit.h>
 #include <brdfkit/fitting/synthetic_samples.h>
@@ -113,6 +114,133 @@ TEST(TableFit, RejectsMismatchedPriorAndTinyGrids) {
     auto r = fit_table_values(fs, prior, to);
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("3 nodes"), std::string::npos);
+}
+
+// One band (g) of a layered paint, sampled sparsely, with the prior fitted to it.
+struct SparseBand {
+    FitSamples samples;
+    AnalyticPrior prior;
+};
+
+SparseBand sparse_band(int count, double relative_noise, uint64_t seed) {
+    auto truth = make_analytic_brdf("metallic-blue");
+    SyntheticSampleOptions so;
+    so.count = count;
+    so.noise.relative = relative_noise;
+    so.seed = seed;
+    auto set = synthesize_samples(**truth, so);
+    EXPECT_TRUE(set);
+    SparseBand b{samples_of(*set), {}};
+    AnalyticFitOptions ao;
+    ao.max_lobes = 1;
+    auto prior = fit_analytic_prior(b.samples, ao);
+    EXPECT_TRUE(prior);
+    b.prior = *prior;
+    return b;
+}
+
+// log-RMSE of band 1 of `values` against the truth at 3000 fresh geometries drawn like the
+// samples (the distribution a held-out row comes from), offset `eps`.
+double truth_log_rmse(const AnalyticBrdf& truth, const TableGrid& g, const std::vector<float>& values, double eps) {
+    auto table = BrdfTable::create(g, rgb_bands(), values);
+    EXPECT_TRUE(table);
+    SyntheticSampleOptions so;
+    so.count = 3000;
+    so.noise.relative = 0;
+    so.noise.floor_per_sr = 0;
+    so.seed = 12345;
+    auto fresh = synthesize_samples(truth, so);
+    EXPECT_TRUE(fresh);
+    const FitSamples s = samples_of(*fresh);
+    double sum = 0;
+    for (size_t i = 0; i < s.size(); ++i) {
+        const double f_true = truth.eval(s.wi[i], s.wo[i]).g;
+        const double r = std::log(double(table->eval(s.coords[i], 1)) + eps) - std::log(f_true + eps);
+        sum += r * r;
+    }
+    return std::sqrt(sum / double(s.size()));
+}
+
+TEST(TableFitSmoothness, CrossValidationPicksAFactorNearTheBestAgainstTheTruth) {
+    // What cross-validation is for: among the candidate factors, the one it picks (from the
+    // samples alone) must be about as good against the truth, where the samples come from, as
+    // the best one (known only here).
+    // Two noise levels, so the answer is not one fixed factor.
+    auto truth = make_analytic_brdf("metallic-blue");
+    const std::vector<double> factors = {1.0 / 27, 1.0 / 9, 1.0 / 3, 1, 3, 9, 27};
+    for (const double noise : {0.02, 0.3}) {
+        const SparseBand b = sparse_band(1500, noise, 7);
+        TableFitOptions to;
+        to.grid = *parse_table_grid("fast");
+        to.max_iterations = 6;
+        to.smoothness_search.folds = 3;
+        to.smoothness_search.band = 1;
+        to.smoothness_search.factors = factors;
+        TableFitReport rep;
+        auto searched = fit_table_values(b.samples, b.prior, to, &rep);
+        ASSERT_TRUE(searched);
+        const SmoothnessChoice& c = rep.smoothness_choice;
+        ASSERT_TRUE(c.searched) << c.reason;
+        EXPECT_EQ(c.costs.size(), factors.size());
+        EXPECT_EQ(c.folds, 3);
+        EXPECT_EQ(c.band, 1);
+        const double chosen_error = truth_log_rmse(**truth, to.grid, *searched, b.samples.eps[1]);
+        double best_error = 1e300, best_factor = 0;
+        for (const double f : factors) {
+            TableFitOptions fixed = to;
+            fixed.smoothness_search.folds = 0;
+            fixed.smoothness = to.smoothness * f;
+            auto values = fit_table_values(b.samples, b.prior, fixed);
+            ASSERT_TRUE(values);
+            const double e = truth_log_rmse(**truth, to.grid, *values, b.samples.eps[1]);
+            if (e < best_error) best_error = e, best_factor = f;
+        }
+        EXPECT_LE(chosen_error, 1.1 * best_error) << "noise " << noise << ": chosen factor " << c.factor << " (error "
+                                                  << chosen_error << "), best " << best_factor << " (" << best_error << ")";
+    }
+}
+
+TEST(TableFitSmoothness, TooFewSamplesForTheFoldsMeansNoSearch) {
+    const SparseBand b = sparse_band(40, 0.02, 3);
+    TableFitOptions to;
+    to.grid = *parse_table_grid("fast");
+    to.max_iterations = 3;
+    to.smoothness_search.folds = 5;
+    TableFitReport rep;
+    ASSERT_TRUE(fit_table_values(b.samples, b.prior, to, &rep));
+    EXPECT_FALSE(rep.smoothness_choice.searched);
+    EXPECT_NE(rep.smoothness_choice.reason.find("too few"), std::string::npos) << rep.smoothness_choice.reason;
+    EXPECT_EQ(rep.smoothness_choice.factor, 1.0);
+}
+
+// Training log-RMSE of band 1 of a fitted table at the training samples.
+double training_log_rmse(const FitSamples& s, const TableGrid& g, const std::vector<float>& values) {
+    auto table = BrdfTable::create(g, rgb_bands(), values);
+    EXPECT_TRUE(table);
+    double sum = 0;
+    for (size_t i = 0; i < s.size(); ++i) {
+        const double r = std::log(double(table->eval(s.coords[i], 1)) + s.eps[1]) - s.y_at(i, 1);
+        sum += r * r;
+    }
+    return std::sqrt(sum / double(s.size()));
+}
+
+TEST(TableFit, AFinerGridFitsSparseDataAtLeastAsCloselyAsACoarseOne) {
+    // 600 samples, far fewer than the finer grid's 23 552 nodes: with the prior's pull counted
+    // per node (not per volume) and "near the data" judged in nodes, the finer grid pulled more
+    // of itself to the prior and fitted its own training samples worse than the coarse grid.
+    const SparseBand b = sparse_band(600, 0.02, 11);
+    double rmse[2] = {0, 0};
+    const char* grids[2] = {"16x48x8", "23x64x16"};
+    for (int k = 0; k < 2; ++k) {
+        TableFitOptions to;
+        to.grid = *parse_table_grid(grids[k]);
+        to.max_iterations = 10;
+        auto values = fit_table_values(b.samples, b.prior, to);
+        ASSERT_TRUE(values) << values.error().message;
+        rmse[k] = training_log_rmse(b.samples, to.grid, *values);
+    }
+    EXPECT_LE(rmse[1], rmse[0] * 1.02) << grids[0] << ": " << rmse[0] << ", " << grids[1] << ": " << rmse[1];
 }
 
 }  // namespace

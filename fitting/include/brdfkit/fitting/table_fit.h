@@ -43,6 +43,37 @@ namespace brdfkit {
 
 enum class TableLinearSolver { SparseCholesky, Cgnr };
 
+// The smoothness chosen by the data (docs/fitting.md, "Regularisation chosen by the data"):
+// K-fold cross-validation on the training samples. For each factor, one band is fitted K times
+// with λ·factor on K − 1 folds and scored on the fold left out by a robust mean relative error
+// (mean of log(1 + (Δlog f / 0.1)²) over its values above 3 ε: what the fit report judges a
+// table by); the factor with the lowest score, refined by a parabola in log factor, multiplies λ
+// for the real fit. Why cross-validation and not a fixed λ per preset: on real paints a fixed λ made
+// the finer presets fit worse, and the right amount depends on the sample count, their spread
+// and their noise, which only the data know.
+struct SmoothnessSearch {
+    int folds = 0;                                        // < 2: no search, λ as given
+    std::vector<double> factors = {1.0 / 9, 1.0 / 3, 1, 3, 9};  // candidate multipliers of λ
+    size_t max_samples = 3000;   // at most this many training samples (a seeded subset) take part
+    // Each fold's fit is cheaper than the real one (a score, not a table): at most this many
+    // Levenberg–Marquardt iterations per pass and CG iterations per step, one re-weighting round.
+    int max_iterations = 6;
+    int max_linear_iterations = 80;
+    uint64_t seed = 1;           // the folds' shuffle
+    int band = -1;               // the band searched; -1: the middle one (g of RGB, Y of XYZ)
+};
+
+struct SmoothnessChoice {
+    bool searched = false;
+    std::string reason;                  // why there was no search, when there was none
+    int band = 0, folds = 0;
+    size_t samples = 0;                  // training samples that took part
+    std::vector<double> factors, costs;  // each factor's cross-validated cost
+    double factor = 1;                   // the multiplier of λ chosen
+    double seconds = 0;
+    nlohmann::json to_json() const;
+};
+
 struct TableFitOptions {
     TableGrid grid = table_grid_preset_balanced();
     // Smoothness λ and its multipliers for σ, ϑ, φ. Measured on the pearl-colorshift plan of
@@ -85,6 +116,7 @@ struct TableFitOptions {
     int threads = 2;
     ProgressCallback progress;                    // per solver iteration; called under a lock
     std::vector<std::string> band_names;          // for progress and the report; default b0, b1, ...
+    SmoothnessSearch smoothness_search;           // off unless folds ≥ 2 (the presets turn it on)
 };
 
 struct TableBandReport {
@@ -101,7 +133,8 @@ struct TableFitReport {
     std::vector<TableBandReport> bands;
     int64_t nodes = 0, unknowns_per_band = 0;
     int64_t reciprocity_terms = 0;
-    double smoothness = 0;  // the λ used (after the sparse-data scaling)
+    double smoothness = 0;  // the λ used (after the sparse-data scaling and the search's factor)
+    SmoothnessChoice smoothness_choice;
     double seconds = 0;
     nlohmann::json to_json() const;
 };
