@@ -1,0 +1,430 @@
+// fit_cv_bench.cpp — k-fold cross-validation of the fit on real measured files against a naive
+// baseline (docs/accuracy.md, "Real paints: k-fold cross-validation against naive
+// interpolation"): the yardstick every change of the fitter is judged by.
+//
+//   fit_cv_bench [--files=A,B,...] [--folds=10] [--presets=fast,balanced,accurate] [--seed=1]
+//                [--threads=2] [--quick] [--json=FILE]
+//
+// Per input file (default: the Cornell garnet red and Mystique paints and the ALTA 3M
+// retro-reflective tape in BRDFKIT_SHARED_DATA_DIR/brdf; the ALTA pink-felt slice is not a
+// default, see the doc): the usable rows (the ones fit_brdf itself would use) are split into K
+// folds (bench/cross_validation.h, seeded); for each fold the naive baseline
+// (bench/naive_interpolation.h) and every preset's fit (fit_options_for_preset + fit_brdf, the
+// input's own bands, holdout_fraction 0: the fold's training rows are the whole sample set) are
+// evaluated at the fold's held-out rows. The metric is the fit report's: relative error
+// |f_model − f| / f over the values with f > 3 ε_b, ε_b the band's absolute noise floor
+// computed once on the whole file; pooled over bands and folds: median, p90, the median signed
+// error (bias), the same at ϑ > 20°, the same on the training rows (overfitting shows as a gap),
+// by ϑ range, and the preset's stage-1 prior alone on the same held-out rows. Wall and CPU time
+// of every fit (this process's CPU clock around fit_brdf: the fit is all the process does then).
+//
+// --quick: 3 folds, the fast preset (and the baseline). Folds run one after another; each fit
+// uses --threads threads (2 by default, the machine's cores). Progress goes to stderr, a table
+// per file to stdout, everything to --json=FILE for bench/run (job fit-cv).
+#include "cross_validation.h"
+#include "naive_interpolation.h"
+
+#include <brdfkit/core/log.h>
+#include <brdfkit/data_formats/measured_import.h>
+#include <brdfkit/fitting/fit.h>
+#include <brdfkit/fitting/fit_samples.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace brdfkit {
+namespace {
+
+using bench::ErrorSummary;
+using bench::RelativeErrors;
+
+// The files of docs/accuracy.md's cross-validation section, in BRDFKIT_SHARED_DATA_DIR/brdf.
+const std::vector<std::string> kDefaultFiles = {"cornell_garnet_red.brdf", "cornell_mystique.brdf",
+                                                "alta_retro-3M-jaune.dat"};
+constexpr int kDefaultFolds = 10, kQuickFolds = 3;
+
+// The ϑ ranges (degrees, lower bound exclusive) of the breakdown: the specular peak of a
+// gloss paint is a few degrees wide, the base beyond 20° (bench::kSmoothVarthetaDeg).
+const std::vector<std::pair<double, double>> kVarthetaRanges = {{-1, 2},  {2, 5},   {5, 10},  {10, 20},
+                                                                 {20, 45}, {45, 90}, {90, 180}};
+
+struct CvArgs {
+    std::vector<std::string> files;
+    std::vector<std::string> presets = {"fast", "balanced", "accurate"};
+    int folds = kDefaultFolds;
+    uint64_t seed = 1;
+    int threads = 2;
+    bool quick = false, folds_given = false, presets_given = false;
+    std::string json_path;
+};
+
+// One input file prepared for the folds.
+struct CvInput {
+    std::string name;               // the file name, without its folder
+    SampleSet set;                  // as read_measured returns it
+    std::vector<size_t> usable;     // positions in set.samples of the rows fit_brdf would use
+    std::vector<double> floor;      // ε_b per band, on every usable row
+    std::vector<SpecularCoordsd> coords;  // per usable row, φ folded (as the fit's validation)
+    std::vector<Vec3d> wi, wo;      // per usable row
+    std::vector<int> fold_of;       // per usable row
+};
+
+// The rule of fit_brdf's usable samples (fitting/src/fit.cpp): not saturated, finite angles
+// with both directions above the horizon, finite values. Rows it drops are neither trained on
+// nor held out here.
+bool usable_row(const Sample& s) {
+    bool ok = !s.saturated && std::isfinite(s.theta_i_deg) && std::isfinite(s.theta_o_deg) && s.theta_i_deg >= 0 &&
+              s.theta_i_deg < 90 && s.theta_o_deg >= 0 && s.theta_o_deg < 90;
+    for (double f : s.f) ok = ok && std::isfinite(f);
+    return ok;
+}
+
+Result<CvInput> load_input(const std::string& file, int folds, uint64_t seed) {
+    auto set = read_measured(file);
+    if (!set) return set.error();
+    CvInput in;
+    in.name = std::filesystem::path(file).filename().string();
+    in.set = std::move(*set);
+    for (size_t i = 0; i < in.set.samples.size(); ++i)
+        if (usable_row(in.set.samples[i])) in.usable.push_back(i);
+    if (in.usable.size() < size_t(folds) * 20)
+        return unexpected(ErrorCode::InvalidArgument, in.name + ": " + std::to_string(in.usable.size()) +
+                                                          " usable rows, too few for " + std::to_string(folds) + " folds");
+    in.floor = absolute_noise_floor(in.set, in.usable);
+    FitSamples geometry = prepare_fit_samples(in.set, in.usable, in.floor);
+    in.coords = std::move(geometry.coords);
+    in.wi = std::move(geometry.wi);
+    in.wo = std::move(geometry.wo);
+    in.fold_of = bench::assign_folds(in.usable.size(), folds, seed);
+    return in;
+}
+
+// The fold's training rows as a sample set of their own (same bands and metadata).
+SampleSet training_set(const CvInput& in, const std::vector<size_t>& rows) {
+    SampleSet s;
+    s.metadata = in.set.metadata;
+    s.bands = in.set.bands;
+    s.samples.reserve(rows.size());
+    for (size_t r : rows) s.samples.push_back(in.set.samples[in.usable[r]]);
+    return s;
+}
+
+// A model's value per band at usable row r, into out.
+using RowPredictor = std::function<void(size_t r, std::span<double> out)>;
+
+void add_rows(const CvInput& in, const std::vector<size_t>& rows, const RowPredictor& at, RelativeErrors& errors) {
+    std::vector<double> model(in.set.bands.size());
+    for (size_t r : rows) {
+        at(r, model);
+        errors.add(model, in.set.samples[in.usable[r]].f, in.coords[r].vartheta * kDegPerRad);
+    }
+}
+
+double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+struct Stopwatch {
+    std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+    double cpu = cpu_seconds();
+    double wall_s() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count(); }
+    double cpu_s() const { return cpu_seconds() - cpu; }
+};
+
+// What one model (the baseline or a preset) did over all folds of one file.
+struct ModelOutcome {
+    std::string model, grid;
+    bool ok = true;
+    std::string failure;
+    RelativeErrors heldout, training, prior;  // prior: the preset's stage-1 model, held out
+    std::vector<double> fold_heldout_median, fold_wall_s, fold_cpu_s;
+    int converged_folds = 0;
+    std::set<std::string> warnings;
+
+    explicit ModelOutcome(const CvInput& in, std::string name)
+        : model(std::move(name)), heldout(in.floor), training(in.floor), prior(in.floor) {}
+};
+
+void progress(const CvInput& in, const ModelOutcome& m, int fold, int folds, const Stopwatch& fit,
+              const Stopwatch& since_start) {
+    std::fprintf(stderr, "[fit_cv_bench] %s %s fold %d/%d: %.2f s wall, %.2f s CPU (elapsed %.0f s)\n", in.name.c_str(),
+                 m.model.c_str(), fold + 1, folds, fit.wall_s(), fit.cpu_s(), since_start.wall_s());
+}
+
+// The fold's held-out errors into the pooled ones, and its own median.
+void add_fold(const CvInput& in, const bench::FoldRows& rows, const RowPredictor& at, ModelOutcome& m) {
+    RelativeErrors fold(in.floor);
+    add_rows(in, rows.held_out, at, fold);
+    add_rows(in, rows.held_out, at, m.heldout);
+    m.fold_heldout_median.push_back(fold.all().median);
+}
+
+ModelOutcome run_naive(const CvInput& in, int folds, const Stopwatch& since_start) {
+    ModelOutcome m(in, "naive");
+    for (int k = 0; k < folds; ++k) {
+        const Stopwatch t;
+        const bench::FoldRows rows = bench::fold_rows(in.fold_of, k);
+        std::vector<size_t> positions;
+        for (size_t r : rows.training) positions.push_back(in.usable[r]);
+        const bench::NaiveInterpolation naive(in.set, positions);
+        const RowPredictor at = [&](size_t r, std::span<double> out) { naive.eval(in.set.samples[in.usable[r]], out); };
+        add_fold(in, rows, at, m);
+        add_rows(in, rows.training, at, m.training);
+        m.fold_wall_s.push_back(t.wall_s());
+        m.fold_cpu_s.push_back(t.cpu_s());
+        ++m.converged_folds;  // nothing to converge
+        progress(in, m, k, folds, t, since_start);
+    }
+    return m;
+}
+
+// Every band's stage-2 solve stopped on a tolerance, not on its iteration cap.
+bool converged(const FitReport& r) {
+    bool all = !r.stage2.bands.empty();
+    for (const TableBandReport& b : r.stage2.bands) all = all && b.termination == "CONVERGENCE";
+    return all;
+}
+
+// One fold's fit with `preset`, or the error; its time into m.
+Result<FitResult> fit_fold(const CvInput& in, const std::string& preset, const std::vector<size_t>& training, int threads,
+                           ModelOutcome& m, const Stopwatch& since_start, int k, int folds) {
+    auto options = fit_options_for_preset(preset);
+    if (!options) return options.error();
+    options->bands = FitBands::Input;
+    options->holdout_fraction = 0;  // the fold's held-out rows are the validation
+    options->threads = threads;
+    const SampleSet set = training_set(in, training);
+    const Stopwatch t;
+    auto fit = fit_brdf(set, *options);
+    m.fold_wall_s.push_back(t.wall_s());
+    m.fold_cpu_s.push_back(t.cpu_s());
+    progress(in, m, k, folds, t, since_start);
+    return fit;
+}
+
+ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds, int threads,
+                        const Stopwatch& since_start) {
+    ModelOutcome m(in, preset);
+    std::vector<float> table_values(in.set.bands.size());
+    for (int k = 0; k < folds; ++k) {
+        const bench::FoldRows rows = bench::fold_rows(in.fold_of, k);
+        auto fit = fit_fold(in, preset, rows.training, threads, m, since_start, k, folds);
+        if (!fit) {
+            m.ok = false;
+            m.failure = "fold " + std::to_string(k + 1) + ": " + fit.error().to_string();
+            return m;
+        }
+        m.grid = fit->report.grid;
+        m.converged_folds += converged(fit->report) ? 1 : 0;
+        m.warnings.insert(fit->report.warnings.begin(), fit->report.warnings.end());
+        const RowPredictor table_at = [&](size_t r, std::span<double> out) {
+            fit->table.eval(in.coords[r], std::span<float>(table_values));
+            for (size_t b = 0; b < out.size(); ++b) out[b] = table_values[b];
+        };
+        const RowPredictor prior_at = [&](size_t r, std::span<double> out) { fit->prior.eval(in.wi[r], in.wo[r], out); };
+        add_fold(in, rows, table_at, m);
+        add_rows(in, rows.training, table_at, m.training);
+        add_rows(in, rows.held_out, prior_at, m.prior);
+    }
+    return m;
+}
+
+// ---- output -----------------------------------------------------------------------------------
+
+nlohmann::json summary_json(const ErrorSummary& s) {
+    return {{"values", s.values}, {"median", s.median}, {"p90", s.p90}, {"signed_median", s.signed_median}};
+}
+
+double sum(const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s;
+}
+
+nlohmann::json model_json(const ModelOutcome& m) {
+    nlohmann::json by_vartheta = nlohmann::json::array();
+    for (const auto& [lo, hi] : kVarthetaRanges) {
+        nlohmann::json r = summary_json(m.heldout.between(lo, hi));
+        r["min_deg"] = std::max(lo, 0.0);
+        r["max_deg"] = hi;
+        by_vartheta.push_back(r);
+    }
+    const double fits = double(std::max<size_t>(m.fold_wall_s.size(), 1));
+    const bool baseline = m.model == "naive";
+    return {{"model", m.model},
+            {"baseline", baseline},
+            {"grid", m.grid},
+            {"ok", m.ok},
+            {"failure", m.failure},
+            {"heldout", summary_json(m.heldout.all())},
+            {"heldout_smooth", summary_json(m.heldout.smooth())},
+            {"training", summary_json(m.training.all())},
+            {"prior_heldout", baseline ? nlohmann::json(nullptr) : summary_json(m.prior.all())},
+            {"heldout_by_vartheta", by_vartheta},
+            {"fold_heldout_median", m.fold_heldout_median},
+            {"fold_wall_s", m.fold_wall_s},
+            {"fold_cpu_s", m.fold_cpu_s},
+            {"wall_s", sum(m.fold_wall_s)},
+            {"cpu_s", sum(m.fold_cpu_s)},
+            {"wall_s_per_fit", sum(m.fold_wall_s) / fits},
+            {"cpu_s_per_fit", sum(m.fold_cpu_s) / fits},
+            {"converged_folds", m.converged_folds},
+            {"warnings", m.warnings}};
+}
+
+nlohmann::json input_json(const CvInput& in, int folds) {
+    std::vector<std::string> bands;
+    for (const Band& b : in.set.bands) bands.push_back(b.name);
+    std::vector<int> sizes(size_t(folds), 0);
+    for (int f : in.fold_of) ++sizes[size_t(f)];
+    return {{"input", in.name},
+            {"rows", in.set.samples.size()},
+            {"usable", in.usable.size()},
+            {"bands", bands},
+            {"noise_floor_per_sr", in.floor},
+            {"fold_sizes", sizes},
+            {"models", nlohmann::json::array()}};
+}
+
+void print_header(const CvInput& in, int folds) {
+    std::printf("%s: %zu usable of %zu rows, %zu bands, %d folds\n", in.name.c_str(), in.usable.size(),
+                in.set.samples.size(), in.set.bands.size(), folds);
+    std::printf("  %-9s %9s %8s %8s %8s %9s %9s %9s %9s %9s %9s %9s\n", "model", "values", "median", "p90", "bias",
+                "smooth_md", "smooth_90", "smooth_bs", "train_md", "train_90", "wall_s", "cpu_s");
+}
+
+void print_row(const ModelOutcome& m) {
+    if (!m.ok) {
+        std::printf("  %-9s failed: %s\n", m.model.c_str(), m.failure.c_str());
+        return;
+    }
+    const ErrorSummary h = m.heldout.all(), s = m.heldout.smooth(), t = m.training.all();
+    std::printf("  %-9s %9lld %7.2f%% %7.2f%% %+7.2f%% %8.2f%% %8.2f%% %+8.2f%% %8.2f%% %8.2f%% %9.2f %9.2f\n",
+                m.model.c_str(), (long long)h.values, 100 * h.median, 100 * h.p90, 100 * h.signed_median, 100 * s.median,
+                100 * s.p90, 100 * s.signed_median, 100 * t.median, 100 * t.p90, sum(m.fold_wall_s), sum(m.fold_cpu_s));
+    std::fflush(stdout);
+}
+
+// ---- the command line --------------------------------------------------------------------------
+
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, sep);)
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+void print_usage() {
+    std::fprintf(stderr,
+                 "usage: fit_cv_bench [--files=A,B,...] [--folds=K] [--presets=fast,balanced,accurate] [--seed=N]\n"
+                 "                    [--threads=N] [--quick] [--json=FILE]\n");
+}
+
+// One option into `args`; false (with a message) when it is unknown or its value is bad. Numbers
+// go through std::sto*, which throw on text that is not a number.
+bool parse_option(const std::string& key, const std::string& v, CvArgs& args) {
+    if (key == "--files") args.files = split(v, ',');
+    else if (key == "--folds") {
+        args.folds = std::stoi(v);
+        args.folds_given = true;
+    } else if (key == "--presets") {
+        args.presets = split(v, ',');
+        args.presets_given = true;
+    } else if (key == "--seed") args.seed = std::stoull(v);
+    else if (key == "--threads") args.threads = std::stoi(v);
+    else if (key == "--quick") args.quick = true;
+    else if (key == "--json") args.json_path = v;
+    else {
+        print_usage();
+        return false;
+    }
+    return true;
+}
+
+// The arguments with --quick and the defaults applied; false (with a message) on a bad value.
+bool parse_args(int argc, char** argv, CvArgs& args) {
+    try {
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i];
+            const size_t eq = a.find('=');
+            if (!parse_option(a.substr(0, eq), eq == std::string::npos ? "" : a.substr(eq + 1), args)) return false;
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "fit_cv_bench: bad option value (%s)\n", e.what());
+        return false;
+    }
+    if (args.quick && !args.folds_given) args.folds = kQuickFolds;
+    if (args.quick && !args.presets_given) args.presets = {"fast"};
+    if (args.files.empty())
+        for (const std::string& f : kDefaultFiles)
+            args.files.push_back((std::filesystem::path(BRDFKIT_SHARED_DATA_DIR) / "brdf" / f).string());
+    if (args.folds < 2 || args.threads < 1) {
+        std::fprintf(stderr, "fit_cv_bench: --folds must be >= 2 and --threads >= 1\n");
+        return false;
+    }
+    for (const std::string& p : args.presets)
+        if (!fit_options_for_preset(p)) {
+            std::fprintf(stderr, "fit_cv_bench: %s\n", fit_options_for_preset(p).error().message.c_str());
+            return false;
+        }
+    return true;
+}
+
+bool write_json(const nlohmann::json& out, const std::string& path) {
+    if (path.empty()) return true;
+    std::ofstream f(path);
+    f << out.dump(1) << '\n';
+    if (!f) std::fprintf(stderr, "fit_cv_bench: could not write %s\n", path.c_str());
+    return bool(f);
+}
+
+int cv_main(int argc, char** argv) {
+    CvArgs args;
+    if (!parse_args(argc, argv, args)) return 2;
+    set_log_level(LogLevel::Error);  // the fit's coverage warnings go into the JSON instead
+    nlohmann::json out = {{"mode", "fit-cv"},     {"folds", args.folds},   {"seed", args.seed},
+                          {"threads", args.threads}, {"quick", args.quick}, {"neighbours", bench::NaiveInterpolation::kNeighbours},
+                          {"files", nlohmann::json::array()}};
+    const Stopwatch since_start;
+    bool all_ok = true;
+    for (const std::string& file : args.files) {
+        auto in = load_input(file, args.folds, args.seed);
+        if (!in) {
+            std::fprintf(stderr, "fit_cv_bench: %s\n", in.error().to_string().c_str());
+            return 1;
+        }
+        nlohmann::json file_json = input_json(*in, args.folds);
+        print_header(*in, args.folds);
+        std::vector<ModelOutcome> models = {run_naive(*in, args.folds, since_start)};
+        print_row(models.back());
+        for (const std::string& preset : args.presets) {
+            models.push_back(run_preset(*in, preset, args.folds, args.threads, since_start));
+            print_row(models.back());
+            all_ok = all_ok && models.back().ok;
+        }
+        for (const ModelOutcome& m : models) file_json["models"].push_back(model_json(m));
+        out["files"].push_back(std::move(file_json));
+        if (!write_json(out, args.json_path)) return 1;  // after every file: a long run leaves what it has
+    }
+    std::fprintf(stderr, "[fit_cv_bench] done in %.0f s\n", since_start.wall_s());
+    return all_ok ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace brdfkit
+
+int main(int argc, char** argv) { return brdfkit::cv_main(argc, argv); }
