@@ -2,11 +2,14 @@
 // (docs/accuracy.md, "Real paints: k-fold cross-validation against naive interpolation"),
 // header-only (bench/ is not a library) so tests/fitting/cross_validation_test.cpp checks them.
 //
-// Folds: the usable rows shuffled by a seeded Fisher–Yates (std::mt19937_64, whose output the
-// standard fixes, with our own index draw — std::shuffle's and uniform_int_distribution's
-// algorithms are the library's choice, so the same seed would give other folds with another
-// standard library), then row k of the shuffled order goes to fold k mod K: every row is held out
-// exactly once, and fold sizes differ by at most one.
+// Folds: the groups of rows (rows that measure the same geometry of the isotropic space, e.g. the
+// ±Δφ mirror pairs of the ALTA retro file, form one group and are held out together — otherwise
+// a held-out row's twin would be in training and predicting it would test repeatability, not
+// interpolation) shuffled by a seeded Fisher–Yates (std::mt19937_64, whose output the standard
+// fixes, with our own index draw — std::shuffle's and uniform_int_distribution's algorithms are
+// the library's choice, so the same seed would give other folds with another standard library),
+// then group k of the shuffled order goes to fold k mod K: every row is held out exactly once,
+// and fold sizes differ by at most the largest group.
 //
 // Metric: the fit report's convention (RelativeError in fitting/fit.h): the relative error
 // |f_model − f| / f over the held-out values with f > 3 ε_b, ε_b the band's absolute noise floor
@@ -21,6 +24,7 @@
 #include <brdfkit/core/statistics.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -34,16 +38,27 @@ namespace brdfkit::bench {
 // Above this ϑ (the angle from the mirror direction) a paint is its smooth diffuse base.
 inline constexpr double kSmoothVarthetaDeg = 20;
 
-// The fold (0 … folds − 1) of each of `rows` rows, seeded as the header says.
-inline std::vector<int> assign_folds(size_t rows, int folds, uint64_t seed) {
+// The fold (0 … folds − 1) of each row, from the group of each row (ids 0 … G − 1, every id
+// used), seeded as the header says.
+inline std::vector<int> assign_folds(const std::vector<int>& group_of_row, int folds, uint64_t seed) {
     BRDFKIT_CHECK(folds >= 2);
-    std::vector<size_t> order(rows);
-    for (size_t i = 0; i < rows; ++i) order[i] = i;
+    const int groups = group_of_row.empty() ? 0 : *std::max_element(group_of_row.begin(), group_of_row.end()) + 1;
+    std::vector<int> order(static_cast<size_t>(groups));
+    for (int g = 0; g < groups; ++g) order[size_t(g)] = g;
     std::mt19937_64 rng(seed);
-    for (size_t i = rows; i > 1; --i) std::swap(order[i - 1], order[size_t(rng() % i)]);
-    std::vector<int> fold(rows);
-    for (size_t k = 0; k < rows; ++k) fold[order[k]] = int(k % size_t(folds));
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[size_t(rng() % i)]);
+    std::vector<int> fold_of_group(static_cast<size_t>(groups));
+    for (size_t k = 0; k < order.size(); ++k) fold_of_group[size_t(order[k])] = int(k % size_t(folds));
+    std::vector<int> fold(group_of_row.size());
+    for (size_t r = 0; r < fold.size(); ++r) fold[r] = fold_of_group[size_t(group_of_row[r])];
     return fold;
+}
+
+// Every row its own group: the folds when no geometry repeats.
+inline std::vector<int> singleton_groups(size_t rows) {
+    std::vector<int> g(rows);
+    for (size_t r = 0; r < rows; ++r) g[r] = int(r);
+    return g;
 }
 
 // The positions (into the list the folds were assigned to) held out in fold `k` and the rest.

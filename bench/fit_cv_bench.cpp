@@ -3,15 +3,17 @@
 // interpolation"): the yardstick every change of the fitter is judged by.
 //
 //   fit_cv_bench [--files=A,B,...] [--folds=10] [--presets=fast,balanced,accurate] [--seed=1]
-//                [--threads=2] [--quick] [--json=FILE]
+//                [--bands=rgb|xyz|input] [--threads=2] [--quick] [--run-folds=N] [--json=FILE]
 //
 // Per input file (default: the Cornell garnet red and Mystique paints and the ALTA 3M
 // retro-reflective tape in BRDFKIT_SHARED_DATA_DIR/brdf; the ALTA pink-felt slice is not a
-// default, see the doc): the usable rows (the ones fit_brdf itself would use) are split into K
-// folds (bench/cross_validation.h, seeded); for each fold the naive baseline
-// (bench/naive_interpolation.h) and every preset's fit (fit_options_for_preset + fit_brdf, the
-// input's own bands, holdout_fraction 0: the fold's training rows are the whole sample set) are
-// evaluated at the fold's held-out rows. The metric is the fit report's: relative error
+// default, see the doc), reduced once to --bands (rgb by default, as `brdfkit fit`; a file whose
+// bands are neither spectral nor r,g,b / x,y,z — the retro tape's single channel — keeps its
+// own): the usable rows (the ones fit_brdf itself would use) are split into K folds, rows that
+// measure the same geometry held out together (bench/cross_validation.h, seeded); for each fold
+// the naive baseline (bench/naive_interpolation.h) and every preset's fit (fit_options_for_preset
+// + fit_brdf with FitBands::Input on the reduced set, holdout_fraction 0: the fold's training
+// rows are the whole sample set) are evaluated at the fold's held-out rows. The metric is the fit report's: relative error
 // |f_model − f| / f over the values with f > 3 ε_b, ε_b the band's absolute noise floor
 // computed once on the whole file; pooled over bands and folds: median, p90, the median signed
 // error (bias), the same at ϑ > 20°, the same on the training rows (overfitting shows as a gap),
@@ -19,7 +21,8 @@
 // of every fit (this process's CPU clock around fit_brdf: the fit is all the process does then).
 //
 // --quick: 3 folds, the fast preset (and the baseline). Folds run one after another; each fit
-// uses --threads threads (2 by default, the machine's cores). Progress goes to stderr, a table
+// uses --threads threads (2 by default, the machine's cores); --run-folds=N runs only the first N
+// of the K folds, to estimate the time of a full run (its errors cover those folds only). Progress goes to stderr, a table
 // per file to stdout, everything to --json=FILE for bench/run (job fit-cv).
 #include "cross_validation.h"
 #include "naive_interpolation.h"
@@ -31,6 +34,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -65,6 +69,8 @@ struct CvArgs {
     int folds = kDefaultFolds;
     uint64_t seed = 1;
     int threads = 2;
+    int run_folds = 0;  // 0: all
+    std::string bands = "rgb";
     bool quick = false, folds_given = false, presets_given = false;
     std::string json_path;
 };
@@ -72,7 +78,9 @@ struct CvArgs {
 // One input file prepared for the folds.
 struct CvInput {
     std::string name;               // the file name, without its folder
-    SampleSet set;                  // as read_measured returns it
+    SampleSet set;                  // as read_measured returns it, reduced to the bench's bands
+    std::string bands_note;         // why the bands are what they are
+    int repeated_geometries = 0;    // groups of rows that measure one geometry (held out together)
     std::vector<size_t> usable;     // positions in set.samples of the rows fit_brdf would use
     std::vector<double> floor;      // ε_b per band, on every usable row
     std::vector<SpecularCoordsd> coords;  // per usable row, φ folded (as the fit's validation)
@@ -90,15 +98,54 @@ bool usable_row(const Sample& s) {
     return ok;
 }
 
-Result<CvInput> load_input(const std::string& file, int folds, uint64_t seed) {
-    auto set = read_measured(file);
-    if (!set) return set.error();
+// Spectral bands reduce to colour, and r,g,b ⇄ x,y,z convert (reduce_bands); anything else
+// (a single unnamed channel) stays as it is.
+bool reducible(const std::vector<Band>& bands) {
+    auto names = [&](const char* n) {
+        return bands.size() == 3 && bands[0].name == std::string(1, n[0]) && bands[1].name == std::string(1, n[1]) &&
+               bands[2].name == std::string(1, n[2]);
+    };
+    bool spectral = !bands.empty();
+    for (const Band& b : bands) spectral = spectral && b.spectral();
+    return spectral || names("rgb") || names("xyz");
+}
+
+// The set in `bands` ("input", "rgb", "xyz") when it can be reduced, else as it is; the note says which.
+Result<SampleSet> in_bench_bands(SampleSet set, const std::string& bands, std::string& note) {
+    auto wanted = parse_fit_bands(bands);
+    if (!wanted) return wanted.error();
+    if (*wanted == FitBands::Input || !reducible(set.bands)) {
+        note = *wanted == FitBands::Input ? "the file's own" : "the file's own, not reducible to " + bands;
+        return set;
+    }
+    note = "reduced to " + bands;
+    return reduce_bands(set, *wanted == FitBands::Rgb ? BandReduction::Rgb : BandReduction::Xyz);
+}
+
+// Folds over groups of rows that measure the same geometry.
+std::vector<int> folds_of(const CvInput& in, int folds, uint64_t seed, int& repeated) {
+    std::vector<bench::IsotropicGeometry> points;
+    for (size_t i : in.usable) points.push_back(bench::isotropic_geometry(in.set.samples[i]));
+    const std::vector<int> group = bench::same_geometry_groups(points);
+    std::vector<int> rows_in_group(group.empty() ? 0 : size_t(*std::max_element(group.begin(), group.end()) + 1), 0);
+    for (int g : group) ++rows_in_group[size_t(g)];
+    repeated = int(std::count_if(rows_in_group.begin(), rows_in_group.end(), [](int n) { return n > 1; }));
+    return bench::assign_folds(group, folds, seed);
+}
+
+Result<CvInput> load_input(const std::string& file, const std::string& bands, int folds, uint64_t seed) {
+    auto read = read_measured(file);
+    if (!read) return read.error();
     CvInput in;
     in.name = std::filesystem::path(file).filename().string();
+    auto set = in_bench_bands(std::move(*read), bands, in.bands_note);
+    if (!set) return set.error();
     in.set = std::move(*set);
     for (size_t i = 0; i < in.set.samples.size(); ++i)
         if (usable_row(in.set.samples[i])) in.usable.push_back(i);
-    if (in.usable.size() < size_t(folds) * 20)
+    // Every fold needs a held-out row and the fit at least 20 training rows (fit.h).
+    const size_t largest_fold = (in.usable.size() + size_t(folds) - 1) / size_t(folds);
+    if (in.usable.size() < size_t(folds) || in.usable.size() - largest_fold < 20)
         return unexpected(ErrorCode::InvalidArgument, in.name + ": " + std::to_string(in.usable.size()) +
                                                           " usable rows, too few for " + std::to_string(folds) + " folds");
     in.floor = absolute_noise_floor(in.set, in.usable);
@@ -106,7 +153,7 @@ Result<CvInput> load_input(const std::string& file, int folds, uint64_t seed) {
     in.coords = std::move(geometry.coords);
     in.wi = std::move(geometry.wi);
     in.wo = std::move(geometry.wo);
-    in.fold_of = bench::assign_folds(in.usable.size(), folds, seed);
+    in.fold_of = folds_of(in, folds, seed, in.repeated_geometries);
     return in;
 }
 
@@ -172,9 +219,9 @@ void add_fold(const CvInput& in, const bench::FoldRows& rows, const RowPredictor
     m.fold_heldout_median.push_back(fold.all().median);
 }
 
-ModelOutcome run_naive(const CvInput& in, int folds, const Stopwatch& since_start) {
+ModelOutcome run_naive(const CvInput& in, int folds, int run_folds, const Stopwatch& since_start) {
     ModelOutcome m(in, "naive");
-    for (int k = 0; k < folds; ++k) {
+    for (int k = 0; k < run_folds; ++k) {
         const Stopwatch t;
         const bench::FoldRows rows = bench::fold_rows(in.fold_of, k);
         std::vector<size_t> positions;
@@ -215,11 +262,11 @@ Result<FitResult> fit_fold(const CvInput& in, const std::string& preset, const s
     return fit;
 }
 
-ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds, int threads,
+ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds, int run_folds, int threads,
                         const Stopwatch& since_start) {
     ModelOutcome m(in, preset);
     std::vector<float> table_values(in.set.bands.size());
-    for (int k = 0; k < folds; ++k) {
+    for (int k = 0; k < run_folds; ++k) {
         const bench::FoldRows rows = bench::fold_rows(in.fold_of, k);
         auto fit = fit_fold(in, preset, rows.training, threads, m, since_start, k, folds);
         if (!fit) {
@@ -294,14 +341,17 @@ nlohmann::json input_json(const CvInput& in, int folds) {
             {"rows", in.set.samples.size()},
             {"usable", in.usable.size()},
             {"bands", bands},
+            {"bands_note", in.bands_note},
+            {"repeated_geometries", in.repeated_geometries},
             {"noise_floor_per_sr", in.floor},
             {"fold_sizes", sizes},
             {"models", nlohmann::json::array()}};
 }
 
 void print_header(const CvInput& in, int folds) {
-    std::printf("%s: %zu usable of %zu rows, %zu bands, %d folds\n", in.name.c_str(), in.usable.size(),
-                in.set.samples.size(), in.set.bands.size(), folds);
+    std::printf("%s: %zu usable of %zu rows, %zu bands (%s), %d geometries measured more than once, %d folds\n",
+                in.name.c_str(), in.usable.size(), in.set.samples.size(), in.set.bands.size(), in.bands_note.c_str(),
+                in.repeated_geometries, folds);
     std::printf("  %-9s %9s %8s %8s %8s %9s %9s %9s %9s %9s %9s %9s\n", "model", "values", "median", "p90", "bias",
                 "smooth_md", "smooth_90", "smooth_bs", "train_md", "train_90", "wall_s", "cpu_s");
 }
@@ -331,7 +381,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 void print_usage() {
     std::fprintf(stderr,
                  "usage: fit_cv_bench [--files=A,B,...] [--folds=K] [--presets=fast,balanced,accurate] [--seed=N]\n"
-                 "                    [--threads=N] [--quick] [--json=FILE]\n");
+                 "                    [--bands=rgb|xyz|input] [--threads=N] [--quick] [--run-folds=N] [--json=FILE]\n");
 }
 
 // One option into `args`; false (with a message) when it is unknown or its value is bad. Numbers
@@ -347,6 +397,8 @@ bool parse_option(const std::string& key, const std::string& v, CvArgs& args) {
     } else if (key == "--seed") args.seed = std::stoull(v);
     else if (key == "--threads") args.threads = std::stoi(v);
     else if (key == "--quick") args.quick = true;
+    else if (key == "--run-folds") args.run_folds = std::stoi(v);
+    else if (key == "--bands") args.bands = v;
     else if (key == "--json") args.json_path = v;
     else {
         print_usage();
@@ -372,8 +424,13 @@ bool parse_args(int argc, char** argv, CvArgs& args) {
     if (args.files.empty())
         for (const std::string& f : kDefaultFiles)
             args.files.push_back((std::filesystem::path(BRDFKIT_SHARED_DATA_DIR) / "brdf" / f).string());
-    if (args.folds < 2 || args.threads < 1) {
-        std::fprintf(stderr, "fit_cv_bench: --folds must be >= 2 and --threads >= 1\n");
+    if (args.folds < 2 || args.threads < 1 || args.run_folds < 0) {
+        std::fprintf(stderr, "fit_cv_bench: --folds must be >= 2, --threads >= 1, --run-folds >= 0\n");
+        return false;
+    }
+    if (args.run_folds == 0 || args.run_folds > args.folds) args.run_folds = args.folds;
+    if (!parse_fit_bands(args.bands)) {
+        std::fprintf(stderr, "fit_cv_bench: %s\n", parse_fit_bands(args.bands).error().message.c_str());
         return false;
     }
     for (const std::string& p : args.presets)
@@ -396,23 +453,23 @@ int cv_main(int argc, char** argv) {
     CvArgs args;
     if (!parse_args(argc, argv, args)) return 2;
     set_log_level(LogLevel::Error);  // the fit's coverage warnings go into the JSON instead
-    nlohmann::json out = {{"mode", "fit-cv"},     {"folds", args.folds},   {"seed", args.seed},
+    nlohmann::json out = {{"mode", "fit-cv"},     {"folds", args.folds},   {"folds_run", args.run_folds}, {"seed", args.seed}, {"bands", args.bands},
                           {"threads", args.threads}, {"quick", args.quick}, {"neighbours", bench::NaiveInterpolation::kNeighbours},
                           {"files", nlohmann::json::array()}};
     const Stopwatch since_start;
     bool all_ok = true;
     for (const std::string& file : args.files) {
-        auto in = load_input(file, args.folds, args.seed);
+        auto in = load_input(file, args.bands, args.folds, args.seed);
         if (!in) {
             std::fprintf(stderr, "fit_cv_bench: %s\n", in.error().to_string().c_str());
             return 1;
         }
         nlohmann::json file_json = input_json(*in, args.folds);
         print_header(*in, args.folds);
-        std::vector<ModelOutcome> models = {run_naive(*in, args.folds, since_start)};
+        std::vector<ModelOutcome> models = {run_naive(*in, args.folds, args.run_folds, since_start)};
         print_row(models.back());
         for (const std::string& preset : args.presets) {
-            models.push_back(run_preset(*in, preset, args.folds, args.threads, since_start));
+            models.push_back(run_preset(*in, preset, args.folds, args.run_folds, args.threads, since_start));
             print_row(models.back());
             all_ok = all_ok && models.back().ok;
         }

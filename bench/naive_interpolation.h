@@ -15,9 +15,10 @@
 //
 // Interpolation, per band with the same weights: the 4 nearest training samples by brute force
 // (the files hold 90–7400 rows, so a query is a few thousand 6-D distances — ~1 µs each row, no
-// k-d tree needed), weights 1/d. A query within kExactHitDistance of a training sample returns
-// that sample's values (the mean of the samples there, if several share the geometry), so the
-// baseline's training error is 0 by construction. Values are interpolated as measured, negative
+// k-d tree needed), weights 1/d. A query within kSameGeometryDistance of a training sample returns
+// that sample's values (the mean of those there, up to 4, if several share the geometry), so the
+// baseline's training error is 0 by construction where no geometry repeats and, where one does,
+// the scatter of the repeats — the file's repeatability. Values are interpolated as measured, negative
 // ones included (dark-subtracted data): no log, no clamp — the baseline is deliberately naive.
 #pragma once
 #include <brdfkit/core/angles.h>
@@ -60,12 +61,28 @@ inline double squared_distance(const IsotropicGeometry& a, const IsotropicGeomet
     return length_squared(a.wi - b.wi) + length_squared(a.wo - b.wo);
 }
 
+// Closer than this (in the 6-D space, ≈ radians) is the same geometry: well above the rounding
+// of sin/cos of the same angles (the ALTA retro file's ±Δφ pairs agree to ~1e-15), far below the
+// files' angular steps (≥ 0.1°).
+inline constexpr double kSameGeometryDistance = 1e-9;
+
+// A group id per geometry (0, 1, …, in order of first appearance): geometries within
+// kSameGeometryDistance of an earlier one share its group. Brute force, O(n²): ~30 M distances
+// for the largest file here, a fraction of a second.
+inline std::vector<int> same_geometry_groups(const std::vector<IsotropicGeometry>& points) {
+    std::vector<int> group(points.size(), -1);
+    int groups = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+        for (size_t j = 0; j < i && group[i] < 0; ++j)
+            if (squared_distance(points[i], points[j]) <= kSameGeometryDistance * kSameGeometryDistance) group[i] = group[j];
+        if (group[i] < 0) group[i] = groups++;
+    }
+    return group;
+}
+
 class NaiveInterpolation {
   public:
     static constexpr int kNeighbours = 4;
-    // Closer than this (in the 6-D space, ≈ radians) is the same geometry: well above the
-    // rounding of sin/cos of the same angles, far below the files' angular steps (≥ 0.1°).
-    static constexpr double kExactHitDistance = 1e-9;
 
     // The samples of `set` at `training` (positions in set.samples) are the data; at least one.
     NaiveInterpolation(const SampleSet& set, std::span<const size_t> training) : bands_(int(set.bands.size())) {
@@ -90,9 +107,9 @@ class NaiveInterpolation {
         std::fill(out.begin(), out.end(), 0.0);
         std::array<double, kNeighbours> w{};
         double w_sum = 0;
-        const bool exact = n.distance_sq[0] <= kExactHitDistance * kExactHitDistance;
+        const bool exact = n.distance_sq[0] <= kSameGeometryDistance * kSameGeometryDistance;
         for (int k = 0; k < n.count; ++k) {
-            if (exact) w[size_t(k)] = n.distance_sq[size_t(k)] <= kExactHitDistance * kExactHitDistance ? 1.0 : 0.0;
+            if (exact) w[size_t(k)] = n.distance_sq[size_t(k)] <= kSameGeometryDistance * kSameGeometryDistance ? 1.0 : 0.0;
             else w[size_t(k)] = 1 / std::sqrt(n.distance_sq[size_t(k)]);
             w_sum += w[size_t(k)];
         }

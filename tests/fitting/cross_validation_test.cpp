@@ -14,7 +14,7 @@ namespace {
 TEST(CrossValidation, EveryRowIsHeldOutExactlyOnceInFoldsOfEqualSize) {
     for (size_t rows : {size_t(20), size_t(1439), size_t(7397)}) {
         const int folds = 10;
-        const std::vector<int> fold_of = bench::assign_folds(rows, folds, 1);
+        const std::vector<int> fold_of = bench::assign_folds(bench::singleton_groups(rows), folds, 1);
         ASSERT_EQ(fold_of.size(), rows);
         std::vector<size_t> held_out_times(rows, 0);
         size_t smallest = rows, largest = 0;
@@ -32,9 +32,9 @@ TEST(CrossValidation, EveryRowIsHeldOutExactlyOnceInFoldsOfEqualSize) {
 }
 
 TEST(CrossValidation, FoldsDependOnTheSeedOnly) {
-    const std::vector<int> a = bench::assign_folds(1439, 10, 1);
-    EXPECT_EQ(a, bench::assign_folds(1439, 10, 1));
-    const std::vector<int> b = bench::assign_folds(1439, 10, 2);
+    const std::vector<int> a = bench::assign_folds(bench::singleton_groups(1439), 10, 1);
+    EXPECT_EQ(a, bench::assign_folds(bench::singleton_groups(1439), 10, 1));
+    const std::vector<int> b = bench::assign_folds(bench::singleton_groups(1439), 10, 2);
     EXPECT_NE(a, b);
     // Shuffled, not striped: of 1439 rows, consecutive ones share a fold about 1 time in 10.
     size_t same_as_next = 0;
@@ -42,6 +42,23 @@ TEST(CrossValidation, FoldsDependOnTheSeedOnly) {
     // Binomial(1438, 0.1): mean 144, sd 11.4; 5 sd either side.
     EXPECT_GT(same_as_next, 87u);
     EXPECT_LT(same_as_next, 201u);
+}
+
+TEST(CrossValidation, RowsOfOneGroupShareTheirFold) {
+    // 3000 rows in pairs (row r in group r / 2, as the ALTA retro file's ±Δφ twins) and 100
+    // single rows after them.
+    std::vector<int> group;
+    for (int r = 0; r < 3000; ++r) group.push_back(r / 2);
+    for (int r = 0; r < 100; ++r) group.push_back(1500 + r);
+    const std::vector<int> fold_of = bench::assign_folds(group, 10, 1);
+    for (int r = 0; r < 3000; r += 2) EXPECT_EQ(fold_of[size_t(r)], fold_of[size_t(r + 1)]) << r;
+    std::vector<size_t> size(10, 0);
+    for (int f : fold_of) ++size[size_t(f)];
+    // 1600 groups over 10 folds: 160 each, of 1 or 2 rows (310 rows per fold on average).
+    for (size_t s : size) {
+        EXPECT_GE(s, 160u);
+        EXPECT_LE(s, 320u);
+    }
 }
 
 TEST(CrossValidation, RelativeErrorCountsOnlyValuesAboveThreeTimesTheFloor) {

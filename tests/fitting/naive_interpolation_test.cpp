@@ -65,6 +65,17 @@ TEST(NaiveInterpolation, RotatedAndMirroredGeometriesAreTheSamePoint) {
     EXPECT_NEAR(std::sqrt(d2), 2 * std::sin(50 * kRadPerDeg) * std::sin(5 * kRadPerDeg), 1e-14);
 }
 
+TEST(NaiveInterpolation, GroupsTheRowsThatMeasureOneGeometry) {
+    const std::vector<Sample> rows = {sample_at(15, 0, 20, 30, {1}), sample_at(15, 0, 20, -30, {1}),
+                                      sample_at(15, 0, 20, 31, {1}), sample_at(15, 90, 20, 120, {1}),
+                                      sample_at(16, 0, 20, 30, {1})};
+    std::vector<bench::IsotropicGeometry> points;
+    for (const Sample& r : rows) points.push_back(bench::isotropic_geometry(r));
+    // The mirror (−30°) and the rotated copy (φi = 90°) are the first row's geometry; 1° off in
+    // Δφ or θi is not.
+    EXPECT_EQ(bench::same_geometry_groups(points), (std::vector<int>{0, 0, 1, 0, 2}));
+}
+
 TEST(NaiveInterpolation, AnExactHitReturnsThatSample) {
     const SampleSet set = set_of({sample_at(30, 0, 30, 180, {0.5, 0.25, -0.01}), sample_at(30, 0, 40, 180, {9, 9, 9}),
                                   sample_at(40, 0, 30, 180, {7, 7, 7})},
