@@ -219,5 +219,60 @@ TEST(BenchRun, FullRunsReplaceTheDocsPlotQuickRunsAndFailuresDoNot) {
         EXPECT_EQ(entry.path().filename(), "fit_hue_mystique.png") << "left behind: " << entry.path();
 }
 
+// A fit_cv_bench that answers with one file, the baseline and one preset; `fast_ok` false marks
+// the preset's fit as failed (as fit_cv_bench does when fit_brdf returns an error in a fold).
+std::string fake_cv_bench(bool fast_ok) {
+    const std::string summary = R"J({"values":900,"median":0.05,"p90":0.3,"signed_median":-0.01})J";
+    auto model = [&](const std::string& name, bool baseline, bool ok) {
+        return R"J({"model":")J" + name + R"J(","baseline":)J" + (baseline ? "true" : "false") +
+               R"J(,"grid":"16x48x8 (vartheta warp square)","ok":)J" + (ok ? "true" : "false") +
+               R"J(,"failure":")J" + (ok ? "" : "fold 2: InvalidArgument: simulated") + R"J(","heldout":)J" + summary +
+               R"J(,"heldout_smooth":)J" + summary + R"J(,"training":)J" + summary +
+               R"J(,"prior_heldout":)J" + (baseline ? "null" : summary) +
+               R"J(,"fold_heldout_median":[0.04,0.06],"fold_wall_s":[1.5,2.5],"fold_cpu_s":[3,5],"wall_s":4,)J"
+               R"J("cpu_s":8,"wall_s_per_fit":2,"cpu_s_per_fit":4})J";
+    };
+    const std::string json = R"J({"folds":2,"seed":1,"files":[{"input":"cornell_garnet_red.brdf","usable":1439,)J"
+                             R"J("bands":["r","g","b"],"bands_note":"reduced to rgb","repeated_geometries":0,)J"
+                             R"J("noise_floor_per_sr":[3.9e-05,5.4e-04,2.4e-04],"models":[)J" +
+                             model("naive", true, true) + "," + model("fast", false, fast_ok) + "]}]}";
+    return "for a in \"$@\"; do case $a in --json=*) j=${a#--json=};; esac; done\n"
+           "printf '%s' '" + json + "' > \"$j\"\nexit 0";
+}
+
+std::string block_of(const std::string& doc, const std::string& job) {
+    const size_t b = doc.find("<!-- bench/run:" + job + " -->"), e = doc.find("<!-- /bench/run:" + job + " -->");
+    return b == std::string::npos || e == std::string::npos ? "" : doc.substr(b, e - b);
+}
+
+// The cross-validation job writes one row per model with the numbers of the bench's JSON; a fold
+// whose fit failed makes the job fail and leaves the block as it was, even though the bench's
+// JSON is otherwise complete.
+TEST(BenchRun, CrossValidationJobWritesEveryModelAndRefusesAFailedFit) {
+    test::TempDir dir;
+    const fs::path docs = copy_docs(dir);
+    fs::path b = fake_build(dir, fake_cv_bench(true), "fit_cv_bench");
+    const std::string args = "--quick --only fit-cv --build-dir " + quoted(b) + " --docs-dir " + quoted(docs);
+    RunResult r = run_bench_run(dir, args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string written = test::read_bytes(docs / "accuracy.md");
+    const std::string block = block_of(written, "fit-cv");
+    SCOPED_TRACE(block);
+    EXPECT_NE(block.find("bench/fit_cv_bench --files=../shared/data/brdf/cornell_garnet_red.brdf"), std::string::npos);
+    EXPECT_NE(block.find("--quick"), std::string::npos);
+    EXPECT_NE(block.find("| garnet red | naive (4 nearest, 1/d) | **5.00 % / 30.0 %** | -1.0 % |"), std::string::npos);
+    EXPECT_NE(block.find("| garnet red | fast 16×48×8 | **5.00 % / 30.0 %** |"), std::string::npos);
+    EXPECT_NE(block.find("| 4.0 %–6.0 % | 5.00 % / 30.0 % | 4.00 s (2.00 s) | 8.00 s (4.00 s) |"), std::string::npos);
+    EXPECT_NE(block.find("900 held-out values above 3 ε"), std::string::npos);
+
+    fs::remove(b / "bench" / "fit_cv_bench");
+    b = fake_build(dir, fake_cv_bench(false), "fit_cv_bench");
+    r = run_bench_run(dir, args);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find("FAILED job fit-cv"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("cornell_garnet_red.brdf fast: fold 2: InvalidArgument: simulated"), std::string::npos) << r.err;
+    EXPECT_EQ(test::read_bytes(docs / "accuracy.md"), written);
+}
+
 }  // namespace
 }  // namespace brdfkit
