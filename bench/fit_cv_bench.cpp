@@ -13,17 +13,19 @@
 // measure the same geometry held out together (bench/cross_validation.h, seeded); for each fold
 // the naive baseline (bench/naive_interpolation.h) and every preset's fit (fit_options_for_preset
 // + fit_brdf with FitBands::Input on the reduced set, holdout_fraction 0: the fold's training
-// rows are the whole sample set) are evaluated at the fold's held-out rows. The metric is the fit report's: relative error
-// |f_model − f| / f over the values with f > 3 ε_b, ε_b the band's absolute noise floor
-// computed once on the whole file; pooled over bands and folds: median, p90, the median signed
-// error (bias), the same at ϑ > 20°, the same on the training rows (overfitting shows as a gap),
-// by ϑ range, and the preset's stage-1 prior alone on the same held-out rows. Wall and CPU time
-// of every fit (this process's CPU clock around fit_brdf: the fit is all the process does then).
+// rows are the whole sample set) are evaluated at the fold's held-out rows. The metric is the
+// fit report's: relative error |f_model − f| / f over the values with f > 3 ε_b, ε_b the band's
+// absolute noise floor computed once on the whole file; pooled over bands and folds: median,
+// p90, the median signed error (bias), the same at ϑ > 20°, the same on the training rows
+// (overfitting shows as a gap), by ϑ range, and the preset's stage-1 prior alone on the same
+// held-out rows. Wall and CPU time of every fit (this process's CPU clock around fit_brdf: the
+// fit is all the process does then).
 //
 // --quick: 3 folds, the fast preset (and the baseline). Folds run one after another; each fit
-// uses --threads threads (2 by default, the machine's cores); --run-folds=N runs only the first N
-// of the K folds, to estimate the time of a full run (its errors cover those folds only). Progress goes to stderr, a table
-// per file to stdout, everything to --json=FILE for bench/run (job fit-cv).
+// uses --threads threads (2 by default, the machine's cores). --run-folds=N runs only the first
+// N of the K folds, to estimate the time of a full run (its errors cover those folds only).
+// Progress goes to stderr, a table per file to stdout, everything to --json=FILE for bench/run
+// (job fit-cv).
 #include "cross_validation.h"
 #include "naive_interpolation.h"
 
@@ -281,7 +283,9 @@ ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds,
             fit->table.eval(in.coords[r], std::span<float>(table_values));
             for (size_t b = 0; b < out.size(); ++b) out[b] = table_values[b];
         };
-        const RowPredictor prior_at = [&](size_t r, std::span<double> out) { fit->prior.eval(in.wi[r], in.wo[r], out); };
+        const RowPredictor prior_at = [&](size_t r, std::span<double> out) {
+            fit->prior.eval(in.wi[r], in.wo[r], out);
+        };
         add_fold(in, rows, table_at, m);
         add_rows(in, rows.training, table_at, m.training);
         add_rows(in, rows.held_out, prior_at, m.prior);
@@ -453,8 +457,14 @@ int cv_main(int argc, char** argv) {
     CvArgs args;
     if (!parse_args(argc, argv, args)) return 2;
     set_log_level(LogLevel::Error);  // the fit's coverage warnings go into the JSON instead
-    nlohmann::json out = {{"mode", "fit-cv"},     {"folds", args.folds},   {"folds_run", args.run_folds}, {"seed", args.seed}, {"bands", args.bands},
-                          {"threads", args.threads}, {"quick", args.quick}, {"neighbours", bench::NaiveInterpolation::kNeighbours},
+    nlohmann::json out = {{"mode", "fit-cv"},
+                          {"folds", args.folds},
+                          {"folds_run", args.run_folds},
+                          {"seed", args.seed},
+                          {"bands", args.bands},
+                          {"threads", args.threads},
+                          {"quick", args.quick},
+                          {"neighbours", bench::NaiveInterpolation::kNeighbours},
                           {"files", nlohmann::json::array()}};
     const Stopwatch since_start;
     bool all_ok = true;

@@ -14,12 +14,13 @@
 // bench reads measures at normal incidence.)
 //
 // Interpolation, per band with the same weights: the 4 nearest training samples by brute force
-// (the files hold 90–7400 rows, so a query is a few thousand 6-D distances — ~1 µs each row, no
-// k-d tree needed), weights 1/d. A query within kSameGeometryDistance of a training sample returns
-// that sample's values (the mean of those there, up to 4, if several share the geometry), so the
-// baseline's training error is 0 by construction where no geometry repeats and, where one does,
-// the scatter of the repeats — the file's repeatability. Values are interpolated as measured, negative
-// ones included (dark-subtracted data): no log, no clamp — the baseline is deliberately naive.
+// (the files hold 90–7400 rows: on the largest a query is ~6600 6-D distances, ~15 µs, and a
+// whole fold, held-out and training rows, 0.12 s — no k-d tree needed), weights 1/d. A query
+// within kSameGeometryDistance of a training sample returns that sample's values (the mean of
+// those there, up to 4, if several share the geometry), so the baseline's training error is 0 by
+// construction where no geometry repeats and, where one does, the scatter of the repeats — the
+// file's repeatability. Values are interpolated as measured, negative ones included
+// (dark-subtracted data): no log, no clamp — the baseline is deliberately naive.
 #pragma once
 #include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
@@ -66,6 +67,9 @@ inline double squared_distance(const IsotropicGeometry& a, const IsotropicGeomet
 // files' angular steps (≥ 0.1°).
 inline constexpr double kSameGeometryDistance = 1e-9;
 
+// Whether two geometries `distance_sq` apart (squared, as squared_distance) are one.
+inline bool same_geometry(double distance_sq) { return distance_sq <= kSameGeometryDistance * kSameGeometryDistance; }
+
 // A group id per geometry (0, 1, …, in order of first appearance): geometries within
 // kSameGeometryDistance of an earlier one share its group. Brute force, O(n²): ~30 M distances
 // for the largest file here, a fraction of a second.
@@ -74,7 +78,7 @@ inline std::vector<int> same_geometry_groups(const std::vector<IsotropicGeometry
     int groups = 0;
     for (size_t i = 0; i < points.size(); ++i) {
         for (size_t j = 0; j < i && group[i] < 0; ++j)
-            if (squared_distance(points[i], points[j]) <= kSameGeometryDistance * kSameGeometryDistance) group[i] = group[j];
+            if (same_geometry(squared_distance(points[i], points[j]))) group[i] = group[j];
         if (group[i] < 0) group[i] = groups++;
     }
     return group;
@@ -107,9 +111,9 @@ class NaiveInterpolation {
         std::fill(out.begin(), out.end(), 0.0);
         std::array<double, kNeighbours> w{};
         double w_sum = 0;
-        const bool exact = n.distance_sq[0] <= kSameGeometryDistance * kSameGeometryDistance;
+        const bool exact = same_geometry(n.distance_sq[0]);
         for (int k = 0; k < n.count; ++k) {
-            if (exact) w[size_t(k)] = n.distance_sq[size_t(k)] <= kSameGeometryDistance * kSameGeometryDistance ? 1.0 : 0.0;
+            if (exact) w[size_t(k)] = same_geometry(n.distance_sq[size_t(k)]) ? 1.0 : 0.0;
             else w[size_t(k)] = 1 / std::sqrt(n.distance_sq[size_t(k)]);
             w_sum += w[size_t(k)];
         }
