@@ -137,13 +137,12 @@ Result<FitOptions> fit_options_for_preset(std::string_view preset) {
     o.analytic.max_samples = 1000;
     o.analytic.max_iterations = 40;
     // The smoothness is chosen by cross-validation in every preset (table_fit.h,
-    // SmoothnessSearch); fast uses 3 folds, the others 5.
-    o.table.smoothness_search.folds = 5;
+    // SmoothnessSearch): 3 folds, 5 for accurate (its folds are fitted on the balanced grid).
+    o.table.smoothness_search.folds = 3;
     if (preset == "fast") {
         o.table.grid = grid(16, 48, 8);
         o.analytic.max_lobes = 2;
         o.table.max_iterations = 10;
-        o.table.smoothness_search.folds = 3;
     } else if (preset == "balanced") {
         o.table.grid = grid(23, 64, 16);
         o.table.max_iterations = 20;
@@ -151,6 +150,7 @@ Result<FitOptions> fit_options_for_preset(std::string_view preset) {
         o.table.grid = grid(45, 96, 24);
         o.analytic.max_samples = 2000;
         o.table.max_iterations = 25;
+        o.table.smoothness_search.folds = 5;
     }
     return o;
 }

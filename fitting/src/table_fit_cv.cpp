@@ -19,6 +19,7 @@ namespace {
 constexpr Logger kLog("fitting");
 // Fewer held-out samples per fold than this and a fold's score is mostly noise.
 constexpr size_t kMinSamplesPerFold = 20;
+constexpr int kSearchGridCap[3] = {23, 64, 16};  // σ, ϑ, φ nodes: the balanced preset's grid
 
 // A seeded shuffle of [0, n), at most `max_samples` of it, dealt into `folds` folds.
 std::vector<std::vector<size_t>> deal_folds(size_t n, size_t max_samples, int folds, uint64_t seed) {
@@ -75,6 +76,18 @@ double refined_minimum(const std::vector<double>& factors, const std::vector<dou
     const double b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denom;
     if (!(a > 0)) return factors[best];
     return std::exp(std::clamp(-b / (2 * a), x0, x2));
+}
+
+// The grid the folds are fitted on: the table's, with each axis capped at the balanced preset's
+// node count. λ is the same continuous regulariser on every grid (table_fit.h), so a λ chosen
+// there carries over to a finer one; on the accurate grid itself the 25 fold fits took 8× the
+// real fit.
+TableGrid search_grid(const TableGrid& g) {
+    TableGrid s = g;
+    s.sigma.count = std::min(s.sigma.count, kSearchGridCap[0]);
+    s.vartheta.count = std::min(s.vartheta.count, kSearchGridCap[1]);
+    s.phi.count = std::min(s.phi.count, kSearchGridCap[2]);
+    return s;
 }
 
 }  // namespace
@@ -146,6 +159,7 @@ SmoothnessChoice choose_smoothness(const FitSamples& s, const AnalyticPrior& pri
         for (size_t j = next++; j < jobs; j = next++) {
             const size_t factor_index = j / size_t(folds), fold = j % size_t(folds);
             TableFitOptions fo = o;
+            fo.grid = search_grid(o.grid);
             fo.smoothness = o.smoothness * search.factors[factor_index];
             fo.max_iterations = std::min(o.max_iterations, search.max_iterations);
             fo.max_linear_iterations = std::min(o.max_linear_iterations, search.max_linear_iterations);
