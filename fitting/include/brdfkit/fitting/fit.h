@@ -61,7 +61,8 @@ struct FitOptions {
 
 // The options of a named preset (fast: 16×48×8, ≤ 2 lobes, 10 iterations; balanced: 23×64×16,
 // ≤ 3 lobes, 20 iterations; accurate: 45×96×24, 3 lobes, 25 iterations; all with the square ϑ
-// warp — fit.cpp and docs/fitting.md give the measurements behind the sizes).
+// warp — fit.cpp and docs/fitting.md give the measurements behind the sizes; in every preset the
+// smoothness is chosen by cross-validation, 3 folds, 5 for accurate: table_fit.h SmoothnessSearch).
 // Errors: InvalidArgument naming the valid presets.
 [[nodiscard]] Result<FitOptions> fit_options_for_preset(std::string_view preset);
 
