@@ -1,6 +1,7 @@
 // fit_job.cpp — see fit_job.h.
 #include "fit_job.h"
 
+#include <brdfkit/core/log.h>
 #include <brdfkit/data_formats/brdf_table.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/fitting/fit_samples.h>
@@ -12,6 +13,9 @@
 #include <vector>
 
 namespace brdfkit::cli {
+namespace {
+constexpr Logger kLog("fitting");
+}  // namespace
 
 Result<std::filesystem::path> resolve_fit_input(const std::filesystem::path& input) {
     std::error_code ec;
@@ -44,6 +48,13 @@ Result<PreparedFit> prepare_fit(const std::filesystem::path& input, const FitJob
     // rgb/xyz of a set that already has those bands is the identity; skip the reduction.
     const bool already_rgb = set->bands.size() == 3 && set->bands[0].name == "r";
     options->bands = (*bands == FitBands::Rgb && already_rgb) ? FitBands::Input : *bands;
+    // A one-channel file (a luminance, one filter) has no colour to turn into r, g, b: the table
+    // keeps its channel rather than the fit failing on the default --bands.
+    if (*bands == FitBands::Rgb && set->bands.size() == 1) {
+        options->bands = FitBands::Input;
+        kLog.info(file->filename().string() + ": one band (" + set->bands[0].name +
+                  "), not reducible to rgb: the table keeps it");
+    }
     options->holdout_fraction = s.holdout;
     options->seed = s.seed;
     options->threads = s.threads;

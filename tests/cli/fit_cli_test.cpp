@@ -65,6 +65,21 @@ TEST(FitCli, SessionFolderInput) {
     EXPECT_NE(e.err.find("no *.samples.csv"), std::string::npos) << e.err;
 }
 
+TEST(FitCli, OneChannelFileFitsItsOwnBandWithTheDefaultBands) {
+    // The 3M retro tape (ALTA, one channel `y`): `--bands rgb` (the default) cannot make colour
+    // of it; the fit keeps its band instead of failing.
+    const std::filesystem::path file = std::filesystem::path(BRDFKIT_SHARED_DATA_DIR) / "brdf" / "alta_retro-3M-jaune.dat";
+    if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not found";
+    test::TempDir dir;
+    test::RunResult r = run_cli(dir, "fit " + q(file) + " --preset fast --out " + q(dir / "t.bkt"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.err.find("not reducible to rgb"), std::string::npos) << r.err;
+    auto table = read_brdf_table(dir / "t.bkt");
+    ASSERT_TRUE(table) << table.error().message;
+    ASSERT_EQ(table->band_count(), 1);
+    EXPECT_EQ(table->bands()[0].name, "y");
+}
+
 TEST(FitCli, BadInputAndUsage) {
     test::TempDir dir;
     test::RunResult missing = run_cli(dir, "fit " + q(dir / "nope.samples.csv") + " --out " + q(dir / "t.bkt"));
