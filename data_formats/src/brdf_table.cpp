@@ -184,12 +184,16 @@ TableGrid grid_of(int ns, int nv, int np) {
 }
 }  // namespace
 
-TableGrid table_grid_preset_balanced() { return grid_of(45, 32, 16); }
+// The named grids are the fit presets' (fitting/fit.cpp, docs/fitting.md "Choosing the grids"):
+// one table of sizes for `convert` and `fit`. ϑ, the axis of the specular peak, gets the nodes:
+// MERL import of a layered paint gave 0.61 % / 6.5 % (median / p95) on 45×32×16 against 0.28 % /
+// 3.09 % on 23×64×16 (the same node count), and 45×96×24 beat 90×64×32 with half its nodes.
+TableGrid table_grid_preset_balanced() { return grid_of(23, 64, 16); }
 
 Result<TableGrid> parse_table_grid(std::string_view spec) {
-    if (spec == "fast") return grid_of(23, 16, 8);
-    if (spec == "balanced") return grid_of(45, 32, 16);
-    if (spec == "accurate") return grid_of(90, 64, 32);
+    if (spec == "fast") return grid_of(16, 48, 8);
+    if (spec == "balanced") return grid_of(23, 64, 16);
+    if (spec == "accurate") return grid_of(45, 96, 24);
     int n[3] = {0, 0, 0};
     const char* p = spec.data();
     const char* end = spec.data() + spec.size();

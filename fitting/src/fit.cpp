@@ -121,15 +121,8 @@ Result<FitOptions> fit_options_for_preset(std::string_view preset) {
     // clearcoat peak, far more than by σ or φ (docs/fitting.md, "Choosing the grids"):
     //   45×32×16 0.0641 · 90×32×16 0.0639 · 45×32×32 0.0628 · 45×64×16 0.0335 · 23×64×16 0.0341
     //   16×48×8 0.0557 · 45×96×24 0.0298 · 45×128×32 0.0291
-    // so the fitted presets trade σ and φ nodes for ϑ nodes at about the same node counts as
-    // data_formats' named grids (square ϑ warp as there; the format stores any size and warp).
-    auto grid = [](int ns, int nv, int np) {
-        TableGrid g = table_grid_preset_balanced();
-        g.sigma.count = ns;
-        g.vartheta.count = nv;
-        g.phi.count = np;
-        return g;
-    };
+    // so the presets trade σ and φ nodes for ϑ nodes; they are data_formats' named grids
+    // (parse_table_grid), the same for `convert` and `fit`.
     // Stage 1 is only the prior (pulled toward where no data are), so 1000 samples and 40
     // iterations per start fix its dozen parameters; with 4000 it was 6 of the 10 s of a
     // balanced fit, with 1000 1.6 s, and the table's held-out error did not change (0.0398 vs
@@ -140,14 +133,14 @@ Result<FitOptions> fit_options_for_preset(std::string_view preset) {
     // SmoothnessSearch): 3 folds, 5 for accurate (its folds are fitted on the balanced grid).
     o.table.smoothness_search.folds = 3;
     if (preset == "fast") {
-        o.table.grid = grid(16, 48, 8);
+        o.table.grid = *parse_table_grid("fast");
         o.analytic.max_lobes = 2;
         o.table.max_iterations = 10;
     } else if (preset == "balanced") {
-        o.table.grid = grid(23, 64, 16);
+        o.table.grid = *parse_table_grid("balanced");
         o.table.max_iterations = 20;
     } else {
-        o.table.grid = grid(45, 96, 24);
+        o.table.grid = *parse_table_grid("accurate");
         o.analytic.max_samples = 2000;
         o.table.max_iterations = 25;
         o.table.smoothness_search.folds = 5;

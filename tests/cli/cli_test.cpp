@@ -75,7 +75,7 @@ TEST(Cli, ConvertsAnalyticPaintToMerlToTableAndEvaluates) {
     ASSERT_EQ(to_table.exit_code, 0) << to_table.err;
     auto table = read_brdf_table(dir / "paint.bkt");
     ASSERT_TRUE(table) << table.error().message;
-    EXPECT_EQ(table->grid().node_count(), 23 * 16 * 8);
+    EXPECT_EQ(table->grid().node_count(), 16 * 48 * 8);
     EXPECT_EQ(table->metadata()["merl_positions"], "center");
 
     test::write_bytes(dir / "g.csv", "name,theta_i,phi_i,theta_o,phi_o\nspec,45,0,45,180\ndiffuse,30,0,60,90\n");

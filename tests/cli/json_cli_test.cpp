@@ -36,8 +36,8 @@ TEST(JsonCli, Convert) {
     const nlohmann::json table = run_json(dir, "convert analytic:metallic-blue " + quoted(dir / "p.bkt") + " --grid fast --json");
     EXPECT_EQ(table["conversion"], "table");
     EXPECT_EQ(table["out"], (dir / "p.bkt").string());
-    EXPECT_EQ(table["grid"]["sigma"], 23);
-    EXPECT_EQ(table["nodes"], 23 * 16 * 8);
+    EXPECT_EQ(table["grid"]["sigma"], 16);
+    EXPECT_EQ(table["nodes"], 16 * 48 * 8);
     EXPECT_EQ(table["bands"], nlohmann::json::array({"r", "g", "b"}));
     auto written = read_brdf_table(dir / "p.bkt");
     ASSERT_TRUE(written) << written.error().message;

@@ -44,12 +44,12 @@ TEST(TableAxis, SquareWarpNodesAndInverse) {
 }
 
 TEST(TableGrid, ParsesPresetsAndCustomSizes) {
-    EXPECT_EQ(parse_table_grid("fast")->node_count(), 23 * 16 * 8);
-    EXPECT_EQ(parse_table_grid("balanced")->node_count(), 45 * 32 * 16);
+    EXPECT_EQ(parse_table_grid("fast")->node_count(), 16 * 48 * 8);
+    EXPECT_EQ(parse_table_grid("balanced")->node_count(), 23 * 64 * 16);
     const TableGrid acc = parse_table_grid("accurate").value();
-    EXPECT_EQ(acc.sigma.count, 90);
-    EXPECT_EQ(acc.vartheta.count, 64);
-    EXPECT_EQ(acc.phi.count, 32);
+    EXPECT_EQ(acc.sigma.count, 45);
+    EXPECT_EQ(acc.vartheta.count, 96);
+    EXPECT_EQ(acc.phi.count, 24);
     EXPECT_EQ(acc.vartheta.warp, AxisWarp::Square);
     EXPECT_EQ(parse_table_grid("60x48x24")->vartheta.count, 48);
     for (const char* bad : {"", "fastest", "10x10", "10x10x", "1x10x10", "10x10x10x", "5000x2x2", "axbxc"})

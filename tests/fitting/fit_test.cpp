@@ -292,7 +292,7 @@ TEST(FitGrids, PresetGridsRepresentTheLayeredPaintUnderTheTargets) {
         return std::sqrt(s / double(3 * fs.size()));
     };
     double noise = 0;
-    const double old_balanced = floor_of(*parse_table_grid("balanced"), &noise);
+    const double old_balanced = floor_of(*parse_table_grid("45x32x16"), &noise);
     std::printf("tabulated truth vs %zu noisy samples (noise alone %.4f): 45x32x16 %.4f", fs.size(), noise, old_balanced);
     double ratio[3] = {0, 0, 0};
     int k = 0;
