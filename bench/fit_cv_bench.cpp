@@ -30,6 +30,7 @@
 #include "naive_interpolation.h"
 
 #include <brdfkit/core/log.h>
+#include <brdfkit/core/text.h>
 #include <brdfkit/data_formats/measured_import.h>
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/fitting/fit_samples.h>
@@ -45,7 +46,6 @@
 #include <fstream>
 #include <functional>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -374,11 +374,11 @@ void print_row(const ModelOutcome& m) {
 
 // ---- the command line --------------------------------------------------------------------------
 
-std::vector<std::string> split(const std::string& s, char sep) {
+// The non-empty fields of a comma list (core's split keeps empty ones).
+std::vector<std::string> split_list(const std::string& s, char sep) {
     std::vector<std::string> out;
-    std::stringstream in(s);
-    for (std::string item; std::getline(in, item, sep);)
-        if (!item.empty()) out.push_back(item);
+    for (const std::string_view item : split(s, sep))
+        if (!item.empty()) out.emplace_back(item);
     return out;
 }
 
@@ -391,12 +391,12 @@ void print_usage() {
 // One option into `args`; false (with a message) when it is unknown or its value is bad. Numbers
 // go through std::sto*, which throw on text that is not a number.
 bool parse_option(const std::string& key, const std::string& v, CvArgs& args) {
-    if (key == "--files") args.files = split(v, ',');
+    if (key == "--files") args.files = split_list(v, ',');
     else if (key == "--folds") {
         args.folds = std::stoi(v);
         args.folds_given = true;
     } else if (key == "--presets") {
-        args.presets = split(v, ',');
+        args.presets = split_list(v, ',');
         args.presets_given = true;
     } else if (key == "--seed") args.seed = std::stoull(v);
     else if (key == "--threads") args.threads = std::stoi(v);
