@@ -83,6 +83,7 @@ struct CvInput {
     SampleSet set;                  // as read_measured returns it, reduced to the bench's bands
     std::string bands_note;         // why the bands are what they are
     int repeated_geometries = 0;    // groups of rows that measure one geometry (held out together)
+    std::vector<int> group;         // per usable row: its same-geometry group
     std::vector<size_t> usable;     // positions in set.samples of the rows fit_brdf would use
     std::vector<double> floor;      // ε_b per band, on every usable row
     std::vector<SpecularCoordsd> coords;  // per usable row, φ folded (as the fit's validation)
@@ -125,10 +126,11 @@ Result<SampleSet> in_bench_bands(SampleSet set, const std::string& bands, std::s
 }
 
 // Folds over groups of rows that measure the same geometry.
-std::vector<int> folds_of(const CvInput& in, int folds, uint64_t seed, int& repeated) {
+std::vector<int> folds_of(CvInput& in, int folds, uint64_t seed, int& repeated) {
     std::vector<bench::IsotropicGeometry> points;
     for (size_t i : in.usable) points.push_back(bench::isotropic_geometry(in.set.samples[i]));
-    const std::vector<int> group = bench::same_geometry_groups(points);
+    in.group = bench::same_geometry_groups(points);
+    const std::vector<int>& group = in.group;
     std::vector<int> rows_in_group(group.empty() ? 0 : size_t(*std::max_element(group.begin(), group.end()) + 1), 0);
     for (int g : group) ++rows_in_group[size_t(g)];
     repeated = int(std::count_if(rows_in_group.begin(), rows_in_group.end(), [](int n) { return n > 1; }));
@@ -293,6 +295,32 @@ ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds,
     return m;
 }
 
+// The rows of a repeated geometry against their group's mean, per band: what even the true
+// isotropic BRDF would miss them by, since a table, a fit or an interpolator in the isotropic
+// space gives every row of a group one value. The ALTA retro tape's ±Δφ twins differ
+// systematically (the sample is not isotropic), and this is the floor that sets for it.
+ErrorSummary repeatability(const CvInput& in) {
+    std::vector<std::vector<double>> mean(in.usable.size());
+    std::vector<int> count(in.usable.size(), 0);
+    const size_t nb = in.set.bands.size();
+    for (size_t r = 0; r < in.usable.size(); ++r) {
+        const size_t g = size_t(in.group[r]);
+        if (mean[g].empty()) mean[g].assign(nb, 0.0);
+        for (size_t b = 0; b < nb; ++b) mean[g][b] += in.set.samples[in.usable[r]].f[b];
+        ++count[g];
+    }
+    RelativeErrors errors(in.floor);
+    for (size_t r = 0; r < in.usable.size(); ++r) {
+        const size_t g = size_t(in.group[r]);
+        if (count[g] < 2) continue;
+        std::vector<double> m = mean[g];
+        for (double& v : m) v /= count[g];
+        const Sample& row = in.set.samples[in.usable[r]];
+        errors.add(m, row.f, row.vartheta_deg);
+    }
+    return errors.all();
+}
+
 // ---- output -----------------------------------------------------------------------------------
 
 nlohmann::json summary_json(const ErrorSummary& s) {
@@ -347,6 +375,7 @@ nlohmann::json input_json(const CvInput& in, int folds) {
             {"bands", bands},
             {"bands_note", in.bands_note},
             {"repeated_geometries", in.repeated_geometries},
+            {"repeatability", summary_json(repeatability(in))},
             {"noise_floor_per_sr", in.floor},
             {"fold_sizes", sizes},
             {"models", nlohmann::json::array()}};
@@ -356,6 +385,12 @@ void print_header(const CvInput& in, int folds) {
     std::printf("%s: %zu usable of %zu rows, %zu bands (%s), %d geometries measured more than once, %d folds\n",
                 in.name.c_str(), in.usable.size(), in.set.samples.size(), in.set.bands.size(), in.bands_note.c_str(),
                 in.repeated_geometries, folds);
+    if (in.repeated_geometries > 0) {
+        const ErrorSummary r = repeatability(in);
+        std::printf("  repeated rows against their geometry's mean (the floor of any isotropic model on them): %lld values, "
+                    "median %.2f%%, p90 %.2f%%\n",
+                    (long long)r.values, 100 * r.median, 100 * r.p90);
+    }
     std::printf("  %-9s %9s %8s %8s %8s %9s %9s %9s %9s %9s %9s %9s\n", "model", "values", "median", "p90", "bias",
                 "smooth_md", "smooth_90", "smooth_bs", "train_md", "train_90", "wall_s", "cpu_s");
 }
