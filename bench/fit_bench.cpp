@@ -31,6 +31,8 @@
 // Samples: random directions, σ ≤ 70°, θo ≤ 80°, σ and √(ϑ/π) uniform (synthetic_samples.h);
 // noise u = sqrt((a f)² + b²) with (a, b) = (0.5 %, 1e-4 1/sr) low, (2 %, 1e-3 1/sr) realistic,
 // (5 %, 3e-3 1/sr) high; 10 % held out; seed 1.
+#include "plot.h"
+
 #include <brdfkit/core/analytic_brdf.h>
 #include <brdfkit/fitting/fit.h>
 #include <brdfkit/core/log.h>
@@ -40,9 +42,6 @@
 #include <brdfkit/fitting/table_metrics.h>
 
 #include <nlohmann/json.hpp>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -65,10 +64,13 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 namespace brdfkit {
 namespace {
+
+namespace plot = bench::plot;
 
 struct NoiseLevel {
     std::string name;
@@ -303,15 +305,11 @@ std::vector<const Outcome*> pareto_front(const std::vector<const Outcome*>& poin
     return front;
 }
 
-// The Pareto plot's frame: log axes over the points' range in wall time and error ratio.
+// The Pareto plot's layout: log axes over the points' range in wall time and error ratio, the
+// legend in the margin on the right.
 struct ParetoFrame {
     static constexpr int width = 1000, height = 700, left = 110, right = 220, top = 50, bottom = 90;
-    double lx0 = 0, lx1 = 1, ly0 = 0, ly1 = 1;  // decades of the axes
-
-    int px(double t) const { return left + int((std::log10(t) - lx0) / std::max(lx1 - lx0, 1.0) * (width - left - right)); }
-    int py(double r) const {
-        return height - bottom - int((std::log10(r) - ly0) / std::max(ly1 - ly0, 1.0) * (height - top - bottom));
-    }
+    plot::LogAxes axes{cv::Rect(left, top, width - left - right, height - top - bottom)};
 };
 
 ParetoFrame pareto_frame(const std::vector<const Outcome*>& ok) {
@@ -321,43 +319,21 @@ ParetoFrame pareto_frame(const std::vector<const Outcome*>& ok) {
         rmin = std::min(rmin, o->ratio()), rmax = std::max(rmax, o->ratio());
     }
     ParetoFrame f;
-    f.lx0 = std::floor(std::log10(std::max(tmin, 1e-2))), f.lx1 = std::ceil(std::log10(tmax * 1.01));
-    f.ly0 = std::floor(std::log10(std::min(rmin, 1.0))), f.ly1 = std::ceil(std::log10(rmax * 1.01));
+    std::tie(f.axes.lx0, f.axes.lx1) = plot::decades(std::max(tmin, 1e-2), tmax);
+    std::tie(f.axes.ly0, f.axes.ly1) = plot::decades(std::min(rmin, 1.0), rmax);
     return f;
 }
 
-// Grid lines per 1..9 × decade, labels, the frame, the target lines and the titles.
+// Grid, labels, the frame, the target lines and the titles.
 void draw_pareto_axes(cv::Mat& img, const ParetoFrame& f) {
-    const int width = f.width, height = f.height, left = f.left, right = f.right, top = f.top, bottom = f.bottom;
-    const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    for (double e = f.lx0; e <= f.lx1; ++e)
-        for (int m = 1; m < 10; ++m) {
-            const double t = m * std::pow(10.0, e);
-            if (std::log10(t) > f.lx1) break;
-            cv::line(img, {f.px(t), top}, {f.px(t), height - bottom}, m == 1 ? grey : cv::Scalar(235, 235, 235));
-            if (m == 1) cv::putText(img, cv::format("%g", t), {f.px(t) - 15, height - bottom + 25}, font, 0.5, black);
-        }
-    for (double e = f.ly0; e <= f.ly1; ++e)
-        for (int m = 1; m < 10; ++m) {
-            const double r = m * std::pow(10.0, e);
-            if (std::log10(r) > f.ly1) break;
-            cv::line(img, {left, f.py(r)}, {width - right, f.py(r)}, m == 1 ? grey : cv::Scalar(235, 235, 235));
-            if (m == 1 || m == 2 || m == 5)
-                cv::putText(img, cv::format("%g", r), {left - 50, f.py(r) + 5}, font, 0.5, black);
-        }
-    cv::rectangle(img, {left, top}, {width - right, height - bottom}, black);
+    plot::draw_log_grid(img, f.axes, {1}, {1, 2, 5});
+    plot::draw_frame(img, f.axes.area);
     // Target lines of docs/fitting.md (ratio 1.5 balanced, 1.25 accurate).
-    for (double target : {1.25, 1.5})
-        if (std::log10(target) > f.ly0 && std::log10(target) < f.ly1)
-            cv::line(img, {left, f.py(target)}, {width - right, f.py(target)}, cv::Scalar(120, 120, 255), 1, cv::LINE_AA);
-    cv::putText(img, "wall time of the fit (s), 2 cores", {left + 180, height - 30}, font, 0.6, black, 1, cv::LINE_AA);
-    cv::Mat label(30, 420, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(label, "held-out log-RMSE / noise floor (1)", {5, 20}, font, 0.6, black, 1, cv::LINE_AA);
-    cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-    label.copyTo(img(cv::Rect(10, top + 40, label.cols, label.rows)));
-    cv::putText(img, "brdfkit fit: pearl-colorshift, random plan, 10 % held out (red lines: targets 1.25, 1.5)",
-                {left, 30}, font, 0.5, black, 1, cv::LINE_AA);
+    for (double target : {1.25, 1.5}) plot::draw_hline(img, f.axes, target, cv::Scalar(120, 120, 255));
+    plot::text(img, "wall time of the fit (s), 2 cores", {f.left + 180, f.height - 30}, 0.6);
+    plot::vertical_text(img, "held-out log-RMSE / noise floor (1)", {10, f.top + 40}, 420, 30, 20, 0.6);
+    plot::text(img, "brdfkit fit: pearl-colorshift, random plan, 10 % held out (red lines: targets 1.25, 1.5)",
+               {f.left, 30}, 0.5);
 }
 
 const std::map<std::string, cv::Scalar>& preset_colours() {
@@ -366,17 +342,9 @@ const std::map<std::string, cv::Scalar>& preset_colours() {
     return colour;
 }
 
-// One marker per noise level: circle, square, triangle.
-void draw_noise_marker(cv::Mat& img, cv::Point c, size_t noise_index, cv::Scalar col) {
-    if (noise_index == 0) cv::circle(img, c, 6, col, 2, cv::LINE_AA);
-    else if (noise_index == 1) cv::rectangle(img, c - cv::Point(5, 5), c + cv::Point(5, 5), col, 2);
-    else cv::drawMarker(img, c, col, cv::MARKER_TRIANGLE_UP, 14, 2);
-}
-
-// Per noise level its Pareto front as a grey line, then every fit as a marker in its preset's
-// colour labelled with its sample count (or plan).
+// Per noise level its Pareto front as a grey line, then every fit as a marker (one shape per
+// noise level) in its preset's colour labelled with its sample count (or plan).
 void draw_pareto_points(cv::Mat& img, const ParetoFrame& f, const std::vector<const Outcome*>& ok) {
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
     auto colour_of = [&](const std::string& p) {
         auto it = preset_colours().find(p);
         return it == preset_colours().end() ? cv::Scalar(100, 100, 100) : it->second;
@@ -387,60 +355,48 @@ void draw_pareto_points(cv::Mat& img, const ParetoFrame& f, const std::vector<co
         for (auto* o : ok)
             if (o->config.noise.name == levels[n].name) same.push_back(o);
         const auto front = pareto_front(same);
-        for (size_t i = 1; i < front.size(); ++i)
-            cv::line(img, {f.px(front[i - 1]->seconds), f.py(front[i - 1]->ratio())},
-                     {f.px(front[i]->seconds), f.py(front[i]->ratio())}, cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
+        std::vector<cv::Point> line;
+        for (const Outcome* o : front) line.push_back(f.axes.at(o->seconds, o->ratio()));
+        plot::draw_polyline(img, line, cv::Scalar(150, 150, 150));
         for (auto* o : same) {
-            const cv::Point c(f.px(o->seconds), f.py(o->ratio()));
-            draw_noise_marker(img, c, n, colour_of(o->config.preset));
-            cv::putText(img, o->config.uniform() ? o->config.plan()
-                             : o->config.count >= 1000 ? cv::format("%dk", o->config.count / 1000) : cv::format("%d", o->config.count),
-                        c + cv::Point(8, -6), font, 0.4, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
+            const cv::Point c = f.axes.at(o->seconds, o->ratio());
+            plot::draw_marker(img, c, plot::marker(n), colour_of(o->config.preset));
+            plot::text(img, o->config.uniform() ? o->config.plan()
+                            : o->config.count >= 1000 ? cv::format("%dk", o->config.count / 1000) : cv::format("%d", o->config.count),
+                       c + cv::Point(8, -6), 0.4, cv::Scalar(80, 80, 80));
         }
     }
 }
 
 void draw_pareto_legend(cv::Mat& img, const ParetoFrame& f) {
-    const int width = f.width, right = f.right;
-    const cv::Scalar black(0, 0, 0);
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
+    const int x = f.width - f.right + 20;
     int y = f.top + 10;
     for (const auto& [name, col] : preset_colours()) {
-        cv::line(img, {width - right + 20, y}, {width - right + 45, y}, col, 3);
-        cv::putText(img, name, {width - right + 55, y + 5}, font, 0.5, black, 1, cv::LINE_AA);
+        plot::legend_line(img, {x, y}, col, name);
         y += 25;
     }
     y += 10;
     const auto& levels = noise_levels();
     for (size_t n = 0; n < levels.size(); ++n) {
-        draw_noise_marker(img, {width - right + 32, y}, n, black);
-        cv::putText(img, levels[n].name + " noise", {width - right + 55, y + 5}, font, 0.5, black, 1, cv::LINE_AA);
+        plot::legend_marker(img, {x, y}, plot::marker(n), plot::kBlack, levels[n].name + " noise");
         y += 25;
     }
-    cv::putText(img, "grey: Pareto front", {width - right + 20, y + 10}, font, 0.45, black, 1, cv::LINE_AA);
-    cv::putText(img, "labels: sample count", {width - right + 20, y + 35}, font, 0.45, black, 1, cv::LINE_AA);
+    plot::text(img, "grey: Pareto front", {x, y + 10}, 0.45);
+    plot::text(img, "labels: sample count", {x, y + 35}, 0.45);
 }
 
-void write_png(const cv::Mat& img, const std::string& path) {
-    std::filesystem::create_directories(std::filesystem::path(path).parent_path().empty()
-                                            ? std::filesystem::path(".")
-                                            : std::filesystem::path(path).parent_path());
-    if (!cv::imwrite(path, img)) std::fprintf(stderr, "fit_bench: could not write the plot %s\n", path.c_str());
-}
-
-// Log-log scatter: x wall time (s), y held-out log-RMSE / noise floor. Drawn with OpenCV (the
-// render module's image library already), so the bench needs nothing else.
+// Log-log scatter: x wall time (s), y held-out log-RMSE / noise floor.
 void write_plot(const std::vector<Outcome>& outcomes, const std::string& path) {
     std::vector<const Outcome*> ok;
     for (const auto& o : outcomes)
         if (o.ok && o.noise_floor > 0) ok.push_back(&o);
     if (ok.empty()) return;
     const ParetoFrame frame = pareto_frame(ok);
-    cv::Mat img(frame.height, frame.width, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::Mat img(frame.height, frame.width, CV_8UC3, plot::kWhite);
     draw_pareto_axes(img, frame);
     draw_pareto_points(img, frame, ok);
     draw_pareto_legend(img, frame);
-    write_png(img, path);
+    plot::write_png(img, path, "fit_bench");
 }
 
 // --json=FILE: one object per fit — its configuration, wall time and peak RSS measured from
@@ -594,37 +550,31 @@ struct HuePanelFrame {
 
 void draw_hue_panel_axes(cv::Mat& img, const HuePanelFrame& f, double sigma_deg) {
     const int pw = f.pw, ph = f.ph, x0 = f.x0, y0 = f.y0;
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    const cv::Scalar black(0, 0, 0), grey(215, 215, 215);
+    const cv::Scalar grey(215, 215, 215), axis(150, 150, 150);
     const double lo = f.lo, hi = f.hi;
     const double step = hi - lo > 60 ? 10 : 5;
     for (double v = lo; v <= hi + 1e-9; v += step) {
         const cv::Point a = f.at({0, v, lo}), b = f.at({0, v, hi}), c = f.at({0, lo, v}), d = f.at({0, hi, v});
         const bool zero = std::abs(v) < 1e-9;
-        cv::line(img, a, b, zero ? cv::Scalar(150, 150, 150) : grey, 1);
-        cv::line(img, c, d, zero ? cv::Scalar(150, 150, 150) : grey, 1);
-        cv::putText(img, cv::format("%g", v), {a.x - 12, y0 + ph + 20}, font, 0.45, black, 1, cv::LINE_AA);
-        cv::putText(img, cv::format("%g", v), {x0 - 40, c.y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+        cv::line(img, a, b, zero ? axis : grey, 1);
+        cv::line(img, c, d, zero ? axis : grey, 1);
+        plot::text(img, cv::format("%g", v), {a.x - 12, y0 + ph + 20}, 0.45);
+        plot::text(img, cv::format("%g", v), {x0 - 40, c.y + 5}, 0.45);
     }
-    cv::rectangle(img, {x0, y0}, {x0 + pw, y0 + ph}, black);
-    cv::putText(img, "a* (CIELAB, D65)", {x0 + pw / 2 - 70, y0 + ph + 48}, font, 0.55, black, 1, cv::LINE_AA);
-    cv::Mat label(26, 200, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(label, "b* (CIELAB, D65)", {5, 18}, font, 0.55, black, 1, cv::LINE_AA);
-    cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-    label.copyTo(img(cv::Rect(x0 - 72, y0 + ph / 2 - 100, label.cols, label.rows)));
-    cv::putText(img, cv::format("incidence sigma = %g deg, in-plane aspecular path", sigma_deg), {x0, y0 - 12}, font,
-                0.55, black, 1, cv::LINE_AA);
+    plot::draw_frame(img, cv::Rect(x0, y0, pw, ph));
+    plot::text(img, "a* (CIELAB, D65)", {x0 + pw / 2 - 70, y0 + ph + 48}, 0.55);
+    plot::vertical_text(img, "b* (CIELAB, D65)", {x0 - 72, y0 + ph / 2 - 100}, 200, 26, 18, 0.55);
+    plot::text(img, cv::format("incidence sigma = %g deg, in-plane aspecular path", sigma_deg), {x0, y0 - 12}, 0.55);
 }
 
 // The models' dense paths, then the measured points (labelled with γ) joined to the table's
 // values at the same angles.
 void draw_hue_panel_paths(cv::Mat& img, const HuePanelFrame& f, const HuePanel& p) {
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255);
+    const cv::Scalar blue(200, 90, 20), orange(0, 140, 255);
     auto polyline = [&](const std::vector<HuePathPoint>& v, cv::Scalar col, int thick) {
         for (size_t i = 1; i < v.size(); ++i)
             if (drawn_in_hue_plot(v[i - 1]) && drawn_in_hue_plot(v[i]))
-                cv::line(img, f.at(v[i - 1].lab), f.at(v[i].lab), col, thick, cv::LINE_AA);
+                plot::draw_line(img, f.at(v[i - 1].lab), f.at(v[i].lab), col, thick);
     };
     polyline(p.single_dense, orange, 2);
     polyline(p.table_dense, blue, 2);
@@ -632,35 +582,31 @@ void draw_hue_panel_paths(cv::Mat& img, const HuePanelFrame& f, const HuePanel& 
     for (size_t i = 0; i < p.measured.size(); ++i) {
         if (!drawn_in_hue_plot(p.measured[i])) continue;
         const cv::Point m = f.at(p.measured[i].lab);
-        if (prev) cv::line(img, f.at(prev->lab), m, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+        if (prev) plot::draw_line(img, f.at(prev->lab), m, cv::Scalar(120, 120, 120));
         prev = &p.measured[i];
         if (i < p.table_at_measured.size() && drawn_in_hue_plot(p.table_at_measured[i])) {
-            cv::line(img, m, f.at(p.table_at_measured[i].lab), cv::Scalar(230, 160, 120), 1, cv::LINE_AA);
+            plot::draw_line(img, m, f.at(p.table_at_measured[i].lab), cv::Scalar(230, 160, 120));
             cv::circle(img, f.at(p.table_at_measured[i].lab), 3, blue, cv::FILLED, cv::LINE_AA);
         }
-        cv::circle(img, m, 5, black, cv::FILLED, cv::LINE_AA);
-        cv::putText(img, cv::format("%.0f", p.measured[i].aspecular_deg), m + cv::Point(7, -5), font, 0.4,
-                    cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+        cv::circle(img, m, 5, plot::kBlack, cv::FILLED, cv::LINE_AA);
+        plot::text(img, cv::format("%.0f", p.measured[i].aspecular_deg), m + cv::Point(7, -5), 0.4, cv::Scalar(60, 60, 60));
     }
 }
 
 void draw_hue_panel_legend(cv::Mat& img, const HuePanelFrame& f) {
     const int x0 = f.x0;
-    const auto font = cv::FONT_HERSHEY_SIMPLEX;
-    const cv::Scalar black(0, 0, 0), blue(200, 90, 20), orange(0, 140, 255);
+    const cv::Scalar blue(200, 90, 20), orange(0, 140, 255);
     int y = f.y0 + 20;
-    cv::circle(img, {x0 + 20, y}, 5, black, cv::FILLED, cv::LINE_AA);
-    cv::putText(img, "measured (held out), label: aspecular angle (deg)", {x0 + 35, y + 5}, font, 0.45, black, 1,
-                cv::LINE_AA);
+    cv::circle(img, {x0 + 20, y}, 5, plot::kBlack, cv::FILLED, cv::LINE_AA);
+    plot::text(img, "measured (held out), label: aspecular angle (deg)", {x0 + 35, y + 5}, 0.45);
     y += 22;
-    cv::line(img, {x0 + 10, y}, {x0 + 30, y}, blue, 2, cv::LINE_AA);
-    cv::putText(img, "fitted table (dots: at the measured angles)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+    plot::draw_line(img, {x0 + 10, y}, {x0 + 30, y}, blue, 2);
+    plot::text(img, "fitted table (dots: at the measured angles)", {x0 + 35, y + 5}, 0.45);
     y += 22;
-    cv::line(img, {x0 + 10, y}, {x0 + 30, y}, orange, 2, cv::LINE_AA);
-    cv::putText(img, "best single analytic lobe (libbsdf-like)", {x0 + 35, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+    plot::draw_line(img, {x0 + 10, y}, {x0 + 30, y}, orange, 2);
+    plot::text(img, "best single analytic lobe (libbsdf-like)", {x0 + 35, y + 5}, 0.45);
     y += 22;
-    cv::putText(img, "not drawn: L* > 100 (the specular highlight)", {x0 + 10, y + 5}, font, 0.45,
-                cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    plot::text(img, "not drawn: L* > 100 (the specular highlight)", {x0 + 10, y + 5}, 0.45, cv::Scalar(90, 90, 90));
 }
 
 // a*b* plot, one panel per incidence: measured points (black, labelled with γ), the table's
@@ -669,8 +615,8 @@ void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& titl
     if (panels.empty()) return;
     using F = HuePanelFrame;
     const int width = int(panels.size()) * (F::pw + F::left + F::right), height = F::ph + F::top + F::bottom + 40;
-    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(img, title, {F::left, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::Mat img(height, width, CV_8UC3, plot::kWhite);
+    plot::text(img, title, {F::left, 30}, 0.6);
     const auto [lo, hi] = hue_plot_range(panels);
     for (size_t k = 0; k < panels.size(); ++k) {
         HuePanelFrame frame;
@@ -681,7 +627,7 @@ void write_hue_plot(const std::vector<HuePanel>& panels, const std::string& titl
         draw_hue_panel_paths(img, frame, panels[k]);
         draw_hue_panel_legend(img, frame);
     }
-    write_png(img, path);
+    plot::write_png(img, path, "fit_bench");
 }
 
 // The measured file read and reduced to `bands_name` (the fit would do the same), so the
