@@ -12,10 +12,13 @@ if(benchmark_FOUND)
     brdfkit_warnings(${name})
   endforeach()
 endif()
-# fit_bench draws its Pareto plot with OpenCV (already a dependency of render).
-if(TARGET fit_bench)
-  target_link_libraries(fit_bench PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
-endif()
+# fit_bench and fit_cv_bench draw their plots with OpenCV (bench/plot.h; already a dependency of
+# render).
+foreach(plotting IN ITEMS fit_bench fit_cv_bench)
+  if(TARGET ${plotting})
+    target_link_libraries(${plotting} PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+  endif()
+endforeach()
 if(TARGET daylight_bench)
   target_link_libraries(daylight_bench PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 endif()

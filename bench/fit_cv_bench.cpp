@@ -4,6 +4,7 @@
 //
 //   fit_cv_bench [--files=A,B,...] [--folds=10] [--presets=fast,balanced,accurate] [--seed=1]
 //                [--bands=rgb|xyz|input] [--threads=2] [--quick] [--run-folds=N] [--json=FILE]
+//                [--plot=PNG]
 //
 // Per input file (default: the Cornell garnet red and Mystique paints and the ALTA 3M
 // retro-reflective tape in BRDFKIT_SHARED_DATA_DIR/brdf; the ALTA pink-felt slice is not a
@@ -25,9 +26,12 @@
 // uses --threads threads (2 by default, the machine's cores). --run-folds=N runs only the first
 // N of the K folds, to estimate the time of a full run (its errors cover those folds only).
 // Progress goes to stderr, a table per file to stdout, everything to --json=FILE for bench/run
-// (job fit-cv).
+// (job fit-cv). --plot=PNG draws the trade the table holds (docs/accuracy.md shows it): held-out
+// error against wall time per fit, per file and preset, beside the file's baseline; only when
+// every fit succeeded, since a plot with a preset missing would read as a complete run.
 #include "cross_validation.h"
 #include "naive_interpolation.h"
+#include "plot.h"
 
 #include <brdfkit/core/log.h>
 #include <brdfkit/core/text.h>
@@ -41,16 +45,21 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <set>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace brdfkit {
 namespace {
+
+namespace plot = bench::plot;
 
 using bench::ErrorSummary;
 using bench::RelativeErrors;
@@ -74,7 +83,7 @@ struct CvArgs {
     int run_folds = 0;  // 0: all
     std::string bands = "rgb";
     bool quick = false, folds_given = false, presets_given = false;
-    std::string json_path;
+    std::string json_path, plot_path;
 };
 
 // One input file prepared for the folds.
@@ -407,6 +416,163 @@ void print_row(const ModelOutcome& m) {
     std::fflush(stdout);
 }
 
+// ---- the plot (--plot) ---------------------------------------------------------------------------
+
+// What the plot shows of one file: its baseline and, per preset, the held-out error and time.
+struct PlotPreset {
+    std::string preset, grid;
+    double wall_s_per_fit = 0;
+    ErrorSummary heldout;
+};
+
+struct PlotFile {
+    std::string name;
+    ErrorSummary naive;
+    std::vector<PlotPreset> presets;  // in the order of kPlotPresets
+};
+
+// The presets from the coarsest grid to the finest: the order their markers are joined in.
+const std::vector<std::string> kPlotPresets = {"fast", "balanced", "accurate"};
+
+size_t preset_rank(const std::string& preset) {
+    return size_t(std::find(kPlotPresets.begin(), kPlotPresets.end(), preset) - kPlotPresets.begin());
+}
+
+// "cornell_garnet_red.brdf" → "garnet red", as bench/run names the files in its table.
+std::string short_name(std::string name) {
+    for (const char* prefix : {"cornell_", "alta_"})
+        if (name.rfind(prefix, 0) == 0) name = name.substr(std::strlen(prefix));
+    name = name.substr(0, name.rfind('.'));
+    std::replace(name.begin(), name.end(), '_', ' ');
+    return name;
+}
+
+PlotFile plot_file(const CvInput& in, const std::vector<ModelOutcome>& models) {
+    PlotFile f{short_name(in.name), models.front().heldout.all(), {}};
+    for (size_t i = 1; i < models.size(); ++i) {
+        const ModelOutcome& m = models[i];
+        const double fits = double(std::max<size_t>(m.fold_wall_s.size(), 1));
+        f.presets.push_back({m.model, m.grid.substr(0, m.grid.find(' ')), sum(m.fold_wall_s) / fits, m.heldout.all()});
+    }
+    std::stable_sort(f.presets.begin(), f.presets.end(),
+                     [](const PlotPreset& a, const PlotPreset& b) { return preset_rank(a.preset) < preset_rank(b.preset); });
+    return f;
+}
+
+// A log axis holds positive values only; a file with no held-out value above 3 ε has none.
+bool drawable(double v) { return std::isfinite(v) && v > 0; }
+
+// The plot's layout: two panels one above the other (median, p90) sharing the time axis, the
+// legend in the right margin; 1200 px wide so the docs show it at its own size.
+struct CvPlotFrame {
+    static constexpr int width = 1200, left = 100, right = 300, top = 80, panel = 400, gap = 80, bottom = 90;
+    static constexpr int height = top + 2 * panel + gap + bottom;
+    plot::LogAxes median{cv::Rect(left, top, width - left - right, panel)};
+    plot::LogAxes p90{cv::Rect(left, top + panel + gap, width - left - right, panel)};
+};
+
+// The value of the panel's statistic in percent.
+using Statistic = double (*)(const ErrorSummary&);
+double median_pct(const ErrorSummary& e) { return 100 * e.median; }
+double p90_pct(const ErrorSummary& e) { return 100 * e.p90; }
+
+// The decades of a panel over its points, baselines and targets; the margin below keeps a line
+// that falls on a decade inside the frame, where it is drawn.
+void fit_y_axis(plot::LogAxes& axes, Statistic stat, const std::vector<PlotFile>& files) {
+    double lo = 1e300, hi = 0;
+    auto extend = [&](double v) {
+        if (drawable(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+    };
+    for (const PlotFile& file : files) {
+        extend(stat(file.naive));
+        extend(stat(file.naive) / 1.5);
+        for (const PlotPreset& p : file.presets) extend(stat(p.heldout));
+    }
+    if (hi > 0) std::tie(axes.ly0, axes.ly1) = plot::decades(lo / 1.01, hi);
+}
+
+// Both panels' time axis over every fit of the run.
+CvPlotFrame cv_plot_frame(const std::vector<PlotFile>& files) {
+    CvPlotFrame f;
+    fit_y_axis(f.median, median_pct, files);
+    fit_y_axis(f.p90, p90_pct, files);
+    double tmin = 1e300, tmax = 0;
+    for (const PlotFile& file : files)
+        for (const PlotPreset& p : file.presets)
+            if (drawable(p.wall_s_per_fit)) tmin = std::min(tmin, p.wall_s_per_fit), tmax = std::max(tmax, p.wall_s_per_fit);
+    if (tmax > 0) std::tie(f.median.lx0, f.median.lx1) = plot::decades(tmin / 1.01, tmax);
+    f.p90.lx0 = f.median.lx0, f.p90.lx1 = f.median.lx1;
+    return f;
+}
+
+// One panel: grid and frame, per file its baseline (dashed), the target 1.5× below it (dotted)
+// and its presets' markers joined in preset order.
+void draw_cv_panel(cv::Mat& img, const plot::LogAxes& a, Statistic stat, const std::vector<PlotFile>& files,
+                   const std::string& y_label) {
+    plot::draw_log_grid(img, a, {1, 2, 5}, {1, 2, 5});
+    for (size_t k = 0; k < files.size(); ++k) {
+        const cv::Scalar colour = plot::series_colour(k);
+        if (drawable(stat(files[k].naive))) {
+            plot::draw_hline(img, a, stat(files[k].naive), colour, 2, plot::Stroke::Dashed);
+            plot::draw_hline(img, a, stat(files[k].naive) / 1.5, colour, 2, plot::Stroke::Dotted);
+        }
+        std::vector<cv::Point> line;
+        std::vector<plot::Marker> shapes;
+        for (const PlotPreset& p : files[k].presets)
+            if (drawable(stat(p.heldout)) && drawable(p.wall_s_per_fit)) {
+                line.push_back(a.at(p.wall_s_per_fit, stat(p.heldout)));
+                shapes.push_back(plot::marker(preset_rank(p.preset)));
+            }
+        plot::draw_polyline(img, line, colour, 2);
+        for (size_t i = 0; i < line.size(); ++i) plot::draw_marker(img, line[i], shapes[i], colour);
+    }
+    plot::draw_frame(img, a.area);
+    plot::vertical_text(img, y_label, {12, a.area.y}, a.area.height, 30, 20, 0.6);
+}
+
+void draw_cv_legend(cv::Mat& img, const CvPlotFrame& f, const std::vector<PlotFile>& files) {
+    const int x = f.width - f.right + 25;
+    int y = f.top + 10;
+    for (size_t k = 0; k < files.size(); ++k, y += 25) plot::legend_line(img, {x, y}, plot::series_colour(k), files[k].name);
+    y += 10;
+    for (const std::string& preset : kPlotPresets) {
+        std::string grid;
+        for (const PlotFile& file : files)
+            for (const PlotPreset& p : file.presets)
+                if (p.preset == preset) grid = p.grid;
+        if (grid.empty()) continue;  // not in this run
+        plot::legend_marker(img, {x, y}, plot::marker(preset_rank(preset)), plot::kBlack, preset + " " + grid);
+        y += 25;
+    }
+    y += 10;
+    plot::legend_line(img, {x, y}, plot::kBlack, "naive baseline", 2, plot::Stroke::Dashed);
+    plot::legend_line(img, {x, y + 25}, plot::kBlack, "naive / 1.5 (target)", 2, plot::Stroke::Dotted);
+    plot::text(img, "upper panel: median", {x, y + 65}, 0.5);
+    plot::text(img, "lower panel: p90", {x, y + 90}, 0.5);
+    plot::text(img, "naive: 4 nearest rows, 1/d", {x, y + 125}, 0.45, cv::Scalar(80, 80, 80));
+    plot::text(img, "colour: file, shape: preset", {x, y + 150}, 0.45, cv::Scalar(80, 80, 80));
+}
+
+// Held-out median (upper panel) and p90 (lower) of the relative error against the wall time per
+// fit, log-log; false when the file cannot be written.
+bool write_cv_plot(const std::vector<PlotFile>& files, const CvArgs& args, const std::string& path) {
+    const CvPlotFrame f = cv_plot_frame(files);
+    cv::Mat img(f.height, f.width, CV_8UC3, plot::kWhite);
+    const std::string folds = args.run_folds < args.folds
+                                  ? cv::format("first %d of %d folds", args.run_folds, args.folds)
+                                  : cv::format("%d folds", args.folds);
+    plot::text(img, "brdfkit fit_cv_bench: k-fold cross-validation on real measured files, " + folds + ", seed " +
+                        std::to_string(args.seed) + ", " + args.bands + " bands",
+               {f.left, 30}, 0.6);
+    plot::text(img, "relative error |f_model - f| / f over the held-out values f > 3 eps, pooled over bands and folds",
+               {f.left, 56}, 0.5, cv::Scalar(60, 60, 60));
+    draw_cv_panel(img, f.median, median_pct, files, "held-out median relative error (%)");
+    draw_cv_panel(img, f.p90, p90_pct, files, "held-out p90 relative error (%)");
+    draw_cv_legend(img, f, files);
+    plot::text(img, cv::format("wall time per fit (s), %d threads", args.threads), {f.left + 280, f.height - 25}, 0.6);
+    return plot::write_png(img, path, "fit_cv_bench");
+}
+
 // ---- the command line --------------------------------------------------------------------------
 
 // The non-empty fields of a comma list (core's split keeps empty ones).
@@ -420,7 +586,8 @@ std::vector<std::string> split_list(const std::string& s, char sep) {
 void print_usage() {
     std::fprintf(stderr,
                  "usage: fit_cv_bench [--files=A,B,...] [--folds=K] [--presets=fast,balanced,accurate] [--seed=N]\n"
-                 "                    [--bands=rgb|xyz|input] [--threads=N] [--quick] [--run-folds=N] [--json=FILE]\n");
+                 "                    [--bands=rgb|xyz|input] [--threads=N] [--quick] [--run-folds=N] [--json=FILE]\n"
+                 "                    [--plot=PNG]\n");
 }
 
 // One option into `args`; false (with a message) when it is unknown or its value is bad. Numbers
@@ -439,6 +606,7 @@ bool parse_option(const std::string& key, const std::string& v, CvArgs& args) {
     else if (key == "--run-folds") args.run_folds = std::stoi(v);
     else if (key == "--bands") args.bands = v;
     else if (key == "--json") args.json_path = v;
+    else if (key == "--plot") args.plot_path = v;
     else {
         print_usage();
         return false;
@@ -503,6 +671,7 @@ int cv_main(int argc, char** argv) {
                           {"files", nlohmann::json::array()}};
     const Stopwatch since_start;
     bool all_ok = true;
+    std::vector<PlotFile> plotted;
     for (const std::string& file : args.files) {
         auto in = load_input(file, args.bands, args.folds, args.seed);
         if (!in) {
@@ -519,10 +688,13 @@ int cv_main(int argc, char** argv) {
             all_ok = all_ok && models.back().ok;
         }
         for (const ModelOutcome& m : models) file_json["models"].push_back(model_json(m));
+        plotted.push_back(plot_file(*in, models));
         out["files"].push_back(std::move(file_json));
         if (!write_json(out, args.json_path)) return 1;  // after every file: a long run leaves what it has
     }
     std::fprintf(stderr, "[fit_cv_bench] done in %.0f s\n", since_start.wall_s());
+    if (!args.plot_path.empty() && !all_ok) std::fprintf(stderr, "fit_cv_bench: a fit failed, no plot written\n");
+    if (!args.plot_path.empty() && all_ok && !write_cv_plot(plotted, args, args.plot_path)) return 1;
     return all_ok ? 0 : 1;
 }
 

@@ -219,8 +219,9 @@ TEST(BenchRun, FullRunsReplaceTheDocsPlotQuickRunsAndFailuresDoNot) {
         EXPECT_EQ(entry.path().filename(), "fit_hue_mystique.png") << "left behind: " << entry.path();
 }
 
-// A fit_cv_bench that answers with one file, the baseline and one preset; `fast_ok` false marks
-// the preset's fit as failed (as fit_cv_bench does when fit_brdf returns an error in a fold).
+// A fit_cv_bench that answers with one file, the baseline and one preset, and the plot when asked;
+// `fast_ok` false marks the preset's fit as failed (as fit_cv_bench does when fit_brdf returns an
+// error in a fold), and then, as fit_cv_bench, it draws no plot.
 std::string fake_cv_bench(bool fast_ok) {
     const std::string summary = R"J({"values":900,"median":0.05,"p90":0.3,"signed_median":-0.01})J";
     auto model = [&](const std::string& name, bool baseline, bool ok) {
@@ -236,8 +237,9 @@ std::string fake_cv_bench(bool fast_ok) {
                              R"J("bands":["r","g","b"],"bands_note":"reduced to rgb","repeated_geometries":0,)J"
                              R"J("noise_floor_per_sr":[3.9e-05,5.4e-04,2.4e-04],"models":[)J" +
                              model("naive", true, true) + "," + model("fast", false, fast_ok) + "]}]}";
-    return "for a in \"$@\"; do case $a in --json=*) j=${a#--json=};; esac; done\n"
-           "printf '%s' '" + json + "' > \"$j\"\nexit 0";
+    return "for a in \"$@\"; do case $a in --json=*) j=${a#--json=};; --plot=*) p=${a#--plot=};; esac; done\n"
+           "printf '%s' '" + json + "' > \"$j\"\n" +
+           (fast_ok ? "[ -n \"$p\" ] && printf 'fake cv png' > \"$p\"\n" : "") + "exit 0";
 }
 
 std::string block_of(const std::string& doc, const std::string& job) {
@@ -245,25 +247,36 @@ std::string block_of(const std::string& doc, const std::string& job) {
     return b == std::string::npos || e == std::string::npos ? "" : doc.substr(b, e - b);
 }
 
-// The cross-validation job writes one row per model with the numbers of the bench's JSON; a fold
-// whose fit failed makes the job fail and leaves the block as it was, even though the bench's
-// JSON is otherwise complete.
+// The cross-validation job writes one row per model with the numbers of the bench's JSON; only a
+// full run asks for the plot and installs it in docs/images; a fold whose fit failed makes the
+// job fail and leaves the block and the plot as they were, even though the bench's JSON is
+// otherwise complete.
 TEST(BenchRun, CrossValidationJobWritesEveryModelAndRefusesAFailedFit) {
     test::TempDir dir;
     const fs::path docs = copy_docs(dir);
+    const fs::path image = docs / "images" / "fit_cv_pareto.png";
     fs::path b = fake_build(dir, fake_cv_bench(true), "fit_cv_bench");
-    const std::string args = "--quick --only fit-cv --build-dir " + quoted(b) + " --docs-dir " + quoted(docs);
-    RunResult r = run_bench_run(dir, args);
+    const std::string args = "--only fit-cv --build-dir " + quoted(b) + " --docs-dir " + quoted(docs);
+    RunResult r = run_bench_run(dir, "--quick " + args);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const std::string written = test::read_bytes(docs / "accuracy.md");
-    const std::string block = block_of(written, "fit-cv");
+    const std::string block = block_of(test::read_bytes(docs / "accuracy.md"), "fit-cv");
     SCOPED_TRACE(block);
     EXPECT_NE(block.find("bench/fit_cv_bench --files=../shared/data/brdf/cornell_garnet_red.brdf"), std::string::npos);
     EXPECT_NE(block.find("--quick"), std::string::npos);
+    EXPECT_EQ(block.find("--plot="), std::string::npos) << "a quick run asked for the plot";
+    EXPECT_FALSE(fs::exists(image)) << "a quick run wrote the published plot";
     EXPECT_NE(block.find("| garnet red | naive (4 nearest, 1/d) | **5.00 % / 30.0 %** | -1.0 % |"), std::string::npos);
     EXPECT_NE(block.find("| garnet red | fast 16×48×8 | **5.00 % / 30.0 %** |"), std::string::npos);
     EXPECT_NE(block.find("| 4.0 %–6.0 % | 5.00 % / 30.0 % | 4.00 s (2.00 s) | 8.00 s (4.00 s) |"), std::string::npos);
     EXPECT_NE(block.find("900 held-out values above 3 ε"), std::string::npos);
+
+    r = run_bench_run(dir, args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string written = test::read_bytes(docs / "accuracy.md");
+    EXPECT_NE(block_of(written, "fit-cv").find("--plot=OUT/fit_cv_pareto.png"), std::string::npos)
+        << block_of(written, "fit-cv");
+    ASSERT_TRUE(fs::exists(image));
+    EXPECT_EQ(test::read_bytes(image), "fake cv png");
 
     fs::remove(b / "bench" / "fit_cv_bench");
     b = fake_build(dir, fake_cv_bench(false), "fit_cv_bench");
@@ -272,6 +285,7 @@ TEST(BenchRun, CrossValidationJobWritesEveryModelAndRefusesAFailedFit) {
     EXPECT_NE(r.err.find("FAILED job fit-cv"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("cornell_garnet_red.brdf fast: fold 2: InvalidArgument: simulated"), std::string::npos) << r.err;
     EXPECT_EQ(test::read_bytes(docs / "accuracy.md"), written);
+    EXPECT_EQ(test::read_bytes(image), "fake cv png");
 }
 
 }  // namespace
