@@ -12,8 +12,12 @@
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <memory>
 #include <numbers>
 #include <random>
+#include <span>
+#include <string>
+#include <vector>
 
 namespace brdfkit {
 namespace {
@@ -35,6 +39,13 @@ ErrorStats summarise(std::vector<double> e) {
     return {e[e.size() / 2], e[size_t(double(e.size()) * 0.95)]};
 }
 
+// The relative error of each channel, |a − t| / max(t, 1e-6): the floor of 1e-6 1/sr keeps a
+// truth of (near) zero from dividing by nothing.
+void append_relative_errors(const Rgb& t, const Rgb& a, std::vector<double>& errors) {
+    for (auto [tv, av] : {std::pair{t.r, a.r}, {t.g, a.g}, {t.b, a.b}})
+        errors.push_back(std::abs(av - tv) / std::max(tv, 1e-6));
+}
+
 // Relative error of `approx` against the analytic BRDF at `n` random geometries with both
 // directions within `max_theta` of the normal, pooled over the three channels.
 template <typename Approx>
@@ -45,11 +56,68 @@ ErrorStats relative_errors(const AnalyticBrdf& truth, const Approx& approx, int 
     errors.reserve(size_t(n) * 3);
     for (int k = 0; k < n; ++k) {
         const Vec3d wi = random_hemisphere(rng, max_theta), wo = random_hemisphere(rng, max_theta);
-        const Rgb t = truth.eval(wi, wo), a = approx(wi, wo);
-        for (auto [tv, av] : {std::pair{t.r, a.r}, {t.g, a.g}, {t.b, a.b}})
-            errors.push_back(std::abs(av - tv) / std::max(tv, 1e-6));
+        append_relative_errors(truth.eval(wi, wo), approx(wi, wo), errors);
     }
     return summarise(errors);
+}
+
+// A table's value at a geometry as Rgb, the form the error helpers compare.
+Rgb table_rgb(const BrdfTable& table, const Vec3d& wi, const Vec3d& wo) {
+    float v[3];
+    table.eval(to_specular(wi, wo), std::span<float>(v, 3));
+    return Rgb{v[0], v[1], v[2]};
+}
+
+struct Geometry {
+    Vec3d wi, wo;
+    bool near_mirror = false;
+};
+
+// `n` geometries, the first round(near_share·n) near the mirror direction, the rest as in
+// relative_errors: ωi and ωo independent and uniform in solid angle within `max_theta` of the
+// normal. A near-mirror one has ωi drawn the same way and ωo at aspecular angle ϑ (from the
+// mirror direction r of ωi, coords.h) uniform in [0, cone] — uniform in ϑ, not in solid angle, so
+// the peak itself is not thinned out by the sin ϑ Jacobian — and rotation φ about r uniform in
+// [0, 2π). A view beyond `max_theta` is drawn again (new ϑ, φ, same ωi), so ωi stays uniform and
+// the views of a grazing ωi lean toward the normal side of its mirror direction.
+std::vector<Geometry> geometries_near_the_mirror(int n, double near_share, double cone, double max_theta,
+                                                 uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const int n_near = int(std::lround(near_share * n));
+    std::vector<Geometry> out;
+    out.reserve(size_t(n));
+    for (int k = 0; k < n; ++k) {
+        const Vec3d wi = random_hemisphere(rng, max_theta);
+        if (k >= n_near) {
+            out.push_back({wi, random_hemisphere(rng, max_theta), false});
+            continue;
+        }
+        const double sigma = std::atan2(std::hypot(wi.x, wi.y), wi.z), phi_i = std::atan2(wi.y, wi.x);
+        DirectionPair<double> d;
+        do {
+            d = from_specular(SpecularCoordsd{sigma, cone * u(rng), 2 * kPi * u(rng)}, phi_i);
+        } while (d.wo.z < std::cos(max_theta));
+        out.push_back({d.wi, d.wo, true});
+    }
+    return out;
+}
+
+// Median and p95 of the relative errors of `approx` at the geometries: over all of them, over the
+// near-mirror ones alone and over the others alone. Both kinds must be present.
+struct SplitErrorStats {
+    ErrorStats all, near_mirror, away;
+};
+template <typename Approx>
+SplitErrorStats relative_errors_at(const AnalyticBrdf& truth, const Approx& approx,
+                                   const std::vector<Geometry>& geometries) {
+    std::vector<double> all, near, away;
+    for (const Geometry& g : geometries) {
+        const Rgb t = truth.eval(g.wi, g.wo), a = approx(g.wi, g.wo);
+        append_relative_errors(t, a, all);
+        append_relative_errors(t, a, g.near_mirror ? near : away);
+    }
+    return {summarise(all), summarise(near), summarise(away)};
 }
 
 const AnalyticBrdf& glossy_paint() {
@@ -180,12 +248,7 @@ TEST(MerlImport, AccuracyPerGridPreset) {
         ASSERT_TRUE(table) << table.error().message;
         const ErrorStats e = relative_errors(
             truth,
-            [&](const Vec3d& wi, const Vec3d& wo) {
-                float v[3];
-                table->eval(to_specular(wi, wo), std::span<float>(v, 3));
-                return Rgb{v[0], v[1], v[2]};
-            },
-            100'000, max_theta, 2);
+            [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*table, wi, wo); }, 100'000, max_theta, 2);
         std::cout << "MERL -> table " << preset << " (" << grid.to_string() << "): median "
                   << e.median * 100 << " %, p95 " << e.p95 * 100 << " %\n";
         RecordProperty(std::string(preset) + "_grid", grid.to_string());
@@ -196,6 +259,67 @@ TEST(MerlImport, AccuracyPerGridPreset) {
             EXPECT_LT(e.median, 0.01);
             EXPECT_LT(e.p95, 0.05);
         }
+    }
+}
+
+// The requirement of docs/accuracy.md ("Layered paints near the mirror"): every layered preset,
+// sampled into a MERL file at the bin centres and imported onto the default grid (balanced,
+// 23x64x16), within median 0.5 % / p95 3 % of the analytic BRDF at 20 000 geometries per paint,
+// 30 % of them near the mirror direction — where the clearcoat peak is and a uniform draw rarely
+// looks (it puts ~0.5 % of its views within 5° of the mirror). Near the mirror: ϑ uniform in
+// [0, 5°]. The coats have α = 0.01 … 0.03, whose peak falls to half at ϑ ≈ 1.3 α (0.7° … 2.2° at
+// normal incidence); at 5° clearcoat-sharp's coat has fallen ~400×, to a few times the pigment's
+// level, so the cone holds each peak and its whole flank. Both directions within 80° of the
+// normal, as in AccuracyPerGridPreset. Every truth value here is above 5e-4 1/sr, so the 1e-6
+// floor of append_relative_errors never engages. The MERL lookup itself and the analytic paint
+// tabulated directly onto the same grid are printed beside the import, to tell the MERL bins'
+// share of an error from the table's. The synthesis of the 1.46 M MERL bins (~0.25 s a paint in
+// Release) is most of the run time.
+//
+// At the time of writing the default grid does NOT meet this requirement (docs/accuracy.md gives
+// the numbers): the direct tabulation is almost as far off as the import, so the error is the
+// grid's linear interpolation across the coat peak (ϑ nodes 0.4°–0.9° apart at ϑ = 1°–5°; σ nodes
+// 4.1° apart where the mirror value grows 36× from σ = 60° to 80°, Fresnel times 1/cos²σ), not the
+// import. The bounds stay the requirement's.
+TEST(MerlImport, LayeredPaintsOnTheDefaultGridNearTheMirror) {
+    const TableGrid grid = parse_table_grid("balanced").value();
+    const double max_theta = 80 * kPi / 180, cone = 5 * kPi / 180;
+    const std::vector<Geometry> geometries = geometries_near_the_mirror(20'000, 0.3, cone, max_theta, 19);
+    for (const char* preset :
+         {"solid-red", "metallic-silver", "metallic-blue", "pearl-colorshift", "glossy-black", "clearcoat-sharp"}) {
+        const std::unique_ptr<AnalyticBrdf> truth = make_analytic_brdf(preset).value();
+        const BrdfFunction f = [&](const Vec3d& wi, const Vec3d& wo) { return truth->eval(wi, wo); };
+        const MerlBrdf merl = merl_from_function(f, MerlPositions::Center);
+        auto table = merl_to_table(merl, grid, MerlPositions::Center);
+        ASSERT_TRUE(table) << table.error().message;
+        auto direct_table = tabulate_function(f, grid);
+        ASSERT_TRUE(direct_table) << direct_table.error().message;
+
+        const SplitErrorStats e = relative_errors_at(
+            *truth, [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*table, wi, wo); }, geometries);
+        const SplitErrorStats lookup = relative_errors_at(
+            *truth, [&](const Vec3d& wi, const Vec3d& wo) { return merl.eval(wi, wo, MerlPositions::Center); },
+            geometries);
+        const SplitErrorStats tabulated = relative_errors_at(
+            *truth, [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*direct_table, wi, wo); },
+            geometries);
+        auto line = [](const char* what, const SplitErrorStats& s) {
+            std::cout << "  " << what << ": median " << s.all.median * 100 << " %, p95 " << s.all.p95 * 100
+                      << " %; near the mirror median " << s.near_mirror.median * 100 << " %, p95 "
+                      << s.near_mirror.p95 * 100 << " %; the others median " << s.away.median * 100
+                      << " %, p95 " << s.away.p95 * 100 << " %\n";
+        };
+        std::cout << preset << " (" << grid.to_string() << ")\n";
+        line("MERL -> table", e);
+        line("MERL lookup itself", lookup);
+        line("analytic -> table directly", tabulated);
+        const std::string key = std::string(preset) + "_balanced";
+        test::record_measurement(key + "_median_rel_error", e.all.median);
+        test::record_measurement(key + "_p95_rel_error", e.all.p95);
+        test::record_measurement(key + "_near_mirror_median_rel_error", e.near_mirror.median);
+        test::record_measurement(key + "_near_mirror_p95_rel_error", e.near_mirror.p95);
+        EXPECT_LE(e.all.median, 0.005) << preset;
+        EXPECT_LE(e.all.p95, 0.03) << preset;
     }
 }
 
