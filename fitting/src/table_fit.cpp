@@ -1,6 +1,7 @@
 // table_fit.cpp — stage 2: log f per node and band with Ceres (table_fit.h).
 #include <brdfkit/fitting/table_fit.h>
 
+#include <brdfkit/core/angles.h>
 #include <brdfkit/core/check.h>
 #include <brdfkit/core/log.h>
 #include <brdfkit/fitting/table_metrics.h>
@@ -22,6 +23,8 @@ namespace {
 
 constexpr Logger kLog("fitting");
 constexpr double kMinF = 1e-9, kMaxF = 1e7;
+// The λ at which prior_sigma_empty is the pull (TableFitOptions' default smoothness).
+constexpr double kPullReferenceSmoothness = 3.0;
 constexpr int64_t kMaxFitNodes = int64_t(1) << 21;  // unknowns per band (keys of the dedupe set)
 
 using internal::Merged;
@@ -38,6 +41,37 @@ std::vector<double> prior_log_at_unknowns(const AnalyticPrior& prior, const Stru
         prior_log[k] = std::clamp(std::log(std::max(values[size_t(band)], kMinF)), lo, hi);
     }
     return prior_log;
+}
+
+// The reference the smoothness of the departure is taken from (smooth_relative_to_prior): the
+// log prior with each direction held within kSmoothingMaxZenithDeg of the normal. Beyond it the
+// prior's GGX visibility 1/(4 cos θi cos θo) spikes toward the horizon and flips past it
+// (at the nodes with ωo below the horizon), and a departure smooth against that spike followed
+// it: unheld, the table's albedo at σ = 85° reached 55 on the 479-position capture of
+// docs/fitting.md and the energy bound scaled six σ slices by down to 0.02. Held at 80°, 85°, 87°:
+// held-out log-RMSE 0.104, 0.077, 0.061 (fast), the energy bound idle, scaling 9 slices by
+// ≥ 0.68, 6 by ≥ 0.77.
+constexpr double kSmoothingMaxZenithDeg = 87;
+
+Vec3d held_above(Vec3d w, double min_z) {
+    if (w.z >= min_z) return w;
+    const double r = std::hypot(w.x, w.y);
+    if (!(r > 0)) return {std::sqrt(1 - min_z * min_z), 0, min_z};
+    const double s = std::sqrt(1 - min_z * min_z) / r;
+    return {w.x * s, w.y * s, min_z};
+}
+
+std::vector<double> smoothing_reference(const AnalyticPrior& prior, const Structure& st, int band) {
+    const double lo = std::log(kMinF), hi = std::log(kMaxF);
+    const double min_z = std::cos(kSmoothingMaxZenithDeg * kPi / 180);
+    std::vector<double> ref(st.unknowns.rep_node.size());
+    std::vector<double> values(size_t(prior.bands()));
+    for (size_t k = 0; k < ref.size(); ++k) {
+        const DirectionPair<double> d = from_specular(st.unknown_coords[k]);
+        prior.eval(held_above(d.wi, min_z), held_above(d.wo, min_z), std::span<double>(values));
+        ref[k] = std::clamp(std::log(std::max(values[size_t(band)], kMinF)), lo, hi);
+    }
+    return ref;
 }
 
 // The residual blocks of one band over the unknowns `x`. Cost objects are built once and
@@ -79,14 +113,15 @@ void add_data_costs(const FitSamples& s, const TableFitOptions& o, const Structu
 }
 
 void add_regularisation_costs(const TableFitOptions& o, const Structure& st, const std::vector<double>& prior_log,
-                              std::vector<double>& x, BandCosts& costs) {
-    // Smoothness of the departure from the prior (x − log prior) when asked: the prior's lobes
-    // have curvatures in u of 10²–10³ near the mirror direction that a penalty on x itself would
-    // flatten, while the departure (colour travel, layer effects the prior cannot express) is
-    // smooth. Off by default: where the prior is poor (grazing incidence, σ beyond the data) the
-    // departure extrapolates linearly and the table's albedo grows past 1 (measured, docs/fitting.md).
-    const double rel = o.smooth_relative_to_prior ? 1.0 : 0.0;
-    auto pl = [&](int k) { return rel * prior_log[size_t(k)]; };
+                              const std::vector<double>& smoothing_ref, double pull_scale, std::vector<double>& x,
+                              BandCosts& costs) {
+    // Smoothness of the departure from the prior, x − log prior (smooth_relative_to_prior, the
+    // default): the prior's lobes have curvatures in u of 10²–10³ near the mirror direction that a
+    // penalty on x itself flattens — and flattens harder the finer the grid resolves them, so on
+    // real paints the finer presets fitted worse — while the departure (colour travel, layer
+    // effects the prior cannot express) is smooth. The reference is held above the horizon
+    // (smoothing_reference) so that the departure does not follow the prior's grazing spike.
+    auto pl = [&](int k) { return smoothing_ref[size_t(k)]; };
     for (const Structure::Triple& t : st.second_differences)
         costs.add_other(std::make_unique<internal::SecondDifferenceCost>(t.weight, pl(t.a) - 2 * pl(t.b) + pl(t.c)),
                         {&x[size_t(t.a)], &x[size_t(t.b)], &x[size_t(t.c)]});
@@ -94,16 +129,16 @@ void add_regularisation_costs(const TableFitOptions& o, const Structure& st, con
         costs.add_other(std::make_unique<internal::DifferenceCost>(p.weight, pl(p.b) - pl(p.a)),
                         {&x[size_t(p.a)], &x[size_t(p.b)]});
     const double inv_data = 1 / (o.prior_sigma_data * o.prior_sigma_data);
-    const double inv_empty = 1 / (o.prior_sigma_empty * o.prior_sigma_empty);
+    const double inv_empty = pull_scale / (o.prior_sigma_empty * o.prior_sigma_empty);
     for (size_t k = 0; k < prior_log.size(); ++k) {
         const double inv_s2 = inv_data + (inv_empty - inv_data) / (1 + 4 * st.density[k]);
-        costs.add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2 * st.prior_cell_weight), prior_log[k]),
+        costs.add_other(std::make_unique<internal::PriorCost>(std::sqrt(inv_s2 * st.cell_weight), prior_log[k]),
                         {&x[k]});
     }
     if (o.reciprocity_sigma > 0)
         for (const Merged& m : st.reciprocity)
             costs.add_other(
-                std::make_unique<internal::LogInterpCost>(m.n, m.a, m.b, 0.0, 0.0, 0.0, 1 / o.reciprocity_sigma),
+                std::make_unique<internal::LogInterpCost>(m.n, m.a, m.b, 0.0, 0.0, 0.0, std::sqrt(st.cell_weight) / o.reciprocity_sigma),
                 blocks_of(m, x));
 }
 
@@ -233,7 +268,14 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
     x = prior_log;
     BandCosts costs;
     add_data_costs(s, o, st, band, x, costs);
-    add_regularisation_costs(o, st, prior_log, x, costs);
+    const std::vector<double> smoothing_ref =
+        o.smooth_relative_to_prior ? smoothing_reference(prior, st, band) : std::vector<double>(prior_log.size(), 0.0);
+    // The pull where there are no data scales with λ, so that the length over which the
+    // departure from the prior decays beyond the data (≈ (λ/w)^¼ in cells, for a 4th-order
+    // smoothness against a pull w) is the same whatever λ the search chose: with the pull fixed, a
+    // λ chosen 27× larger let the departure run on 2.3× further into the silence (docs/fitting.md).
+    const double pull_scale = internal::effective_smoothness(o, s.size()) / kPullReferenceSmoothness;
+    add_regularisation_costs(o, st, prior_log, smoothing_ref, pull_scale, x, costs);
     run_passes(o, costs, ceres_threads, x, progress, rep);
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     kLog.info(str("stage 2 band ", rep.band, ": ", rep.iterations, " iterations, cost ", rep.initial_cost, " -> ",

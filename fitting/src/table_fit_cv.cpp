@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -151,37 +152,65 @@ SmoothnessChoice choose_smoothness(const FitSamples& s, const AnalyticPrior& pri
         held_out[size_t(k)] = subset_fit_samples(s, dealt[size_t(k)]);
     }
 
-    // One job per (factor, fold), a thread per core, one Ceres thread each.
-    const size_t jobs = search.factors.size() * size_t(folds);
-    std::vector<double> fold_cost(jobs, 0.0);
-    std::atomic<size_t> next{0}, finished{0};
-    auto worker = [&] {
-        for (size_t j = next++; j < jobs; j = next++) {
-            const size_t factor_index = j / size_t(folds), fold = j % size_t(folds);
-            TableFitOptions fo = o;
-            fo.grid = search_grid(o.grid);
-            fo.smoothness = o.smoothness * search.factors[factor_index];
-            fo.max_iterations = std::min(o.max_iterations, search.max_iterations);
-            fo.max_linear_iterations = std::min(o.max_linear_iterations, search.max_linear_iterations);
-            fo.irls_rounds = std::min(o.irls_rounds, 1);
-            fo.progress = nullptr;
-            const Structure st = build_structure(train[fold], fo);
-            std::vector<double> x;
-            solve_band(train[fold], prior, fo, st, choice.band, 1, x, nullptr);
-            fold_cost[j] = held_out_score(held_out[fold], fo.grid, st, x, choice.band);
-            const size_t done = ++finished;
-            if (o.progress) o.progress(Progress{"choosing the smoothness", int64_t(done), int64_t(jobs)});
+    // Each factor's mean held-out score over the folds: one job per (factor, fold), a thread per
+    // core, one Ceres thread each.
+    size_t finished = 0, expected = search.factors.size() * size_t(folds);
+    auto scores = [&](const std::vector<double>& factors) {
+        const size_t jobs = factors.size() * size_t(folds);
+        std::vector<double> fold_cost(jobs, 0.0);
+        std::atomic<size_t> next{0};
+        std::mutex progress_mutex;
+        auto worker = [&] {
+            for (size_t j = next++; j < jobs; j = next++) {
+                const size_t factor_index = j / size_t(folds), fold = j % size_t(folds);
+                TableFitOptions fo = o;
+                fo.grid = search_grid(o.grid);
+                fo.smoothness = o.smoothness * factors[factor_index];
+                fo.max_iterations = std::min(o.max_iterations, search.max_iterations);
+                fo.max_linear_iterations = std::min(o.max_linear_iterations, search.max_linear_iterations);
+                fo.irls_rounds = std::min(o.irls_rounds, 1);
+                fo.progress = nullptr;
+                const Structure st = build_structure(train[fold], fo);
+                std::vector<double> x;
+                solve_band(train[fold], prior, fo, st, choice.band, 1, x, nullptr);
+                fold_cost[j] = held_out_score(held_out[fold], fo.grid, st, x, choice.band);
+                std::lock_guard<std::mutex> lock(progress_mutex);
+                ++finished;
+                if (o.progress) o.progress(Progress{"choosing the smoothness", int64_t(finished), int64_t(expected)});
+            }
+        };
+        std::vector<std::thread> pool;
+        for (int t = 1; t < std::max(1, o.threads); ++t) pool.emplace_back(worker);
+        worker();
+        for (std::thread& t : pool) t.join();
+        std::vector<double> mean(factors.size(), 0.0);
+        for (size_t f = 0; f < factors.size(); ++f) {
+            for (int k = 0; k < folds; ++k) mean[f] += fold_cost[f * size_t(folds) + size_t(k)];
+            mean[f] /= folds;
         }
+        return mean;
     };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < std::max(1, o.threads); ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
-
-    for (size_t f = 0; f < search.factors.size(); ++f) {
-        double sum = 0;
-        for (int k = 0; k < folds; ++k) sum += fold_cost[f * size_t(folds) + size_t(k)];
-        choice.costs.push_back(sum / folds);
+    choice.costs = scores(search.factors);
+    // A minimum at an end of the candidates is no minimum: the bracket moves outward by the
+    // candidates' own outermost ratio until the score rises again, up to `max_extensions` steps
+    // (sparse, precise data — a 479-position capture, the Cornell Mystique — want a λ below the
+    // range; broad noisy data above it).
+    for (int step = 0; step < search.max_extensions && choice.factors.size() >= 2; ++step) {
+        const size_t best = size_t(std::min_element(choice.costs.begin(), choice.costs.end()) - choice.costs.begin());
+        const size_t last = choice.factors.size() - 1;
+        if (best != 0 && best != last) break;
+        const bool low = best == 0;
+        const double ratio = low ? choice.factors[0] / choice.factors[1] : choice.factors[last] / choice.factors[last - 1];
+        const double factor = choice.factors[best] * ratio;
+        expected += size_t(folds);
+        const double cost = scores({factor})[0];
+        if (low) {
+            choice.factors.insert(choice.factors.begin(), factor);
+            choice.costs.insert(choice.costs.begin(), cost);
+        } else {
+            choice.factors.push_back(factor);
+            choice.costs.push_back(cost);
+        }
     }
     choice.factor = refined_minimum(choice.factors, choice.costs);
     choice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

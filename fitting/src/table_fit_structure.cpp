@@ -108,11 +108,12 @@ std::vector<double> neighbourhood_density(const FitSamples& s, const TableGrid& 
     return density;
 }
 
-// Each unknown's share of the prior term, so that Σ_n w_n (x_n − log p_n)² approximates the same
-// integral over the unit cube of warped coordinates on every grid: the cell volume of the grid
-// relative to the reference grid's (1 on the fast grid). Without it the total pull grew with the
-// node count (6k nodes fast, 104k accurate) while the data stayed the same.
-double prior_cell_weight(const TableGrid& g) {
+// Each unknown's share of the per-node terms (the prior's pull, reciprocity), so that
+// Σ_n w_n r_n² approximates the same integral over the unit cube of warped coordinates on every
+// grid: the cell volume of the grid relative to the reference grid's (1 on the fast grid).
+// Without it the total pull grew with the node count (6k nodes fast, 104k accurate) while the
+// data stayed the same, and the finer presets were held harder to the prior and to reciprocity.
+double cell_weight(const TableGrid& g) {
     const TableGrid ref = density_reference_grid(g);
     auto cell = [](const TableGrid& t) {
         return 1.0 / (double(t.sigma.count - 1) * double(t.vartheta.count - 1) * double(t.phi.count - 1));
@@ -197,7 +198,7 @@ Structure build_structure(const FitSamples& s, const TableFitOptions& o) {
     for (size_t k = 0; k < nu; ++k) st.unknown_coords[k] = node_coords(g, st.unknowns.rep_node[k]);
     st.sample_corners = sample_corners(s, g, st.unknowns);
     st.density = neighbourhood_density(s, g, st);
-    st.prior_cell_weight = prior_cell_weight(g);
+    st.cell_weight = cell_weight(g);
     add_smoothness_stencils(g, o, s.size(), st);
     if (o.reciprocity_sigma > 0) st.reciprocity = reciprocity_pairs(g, st);
     return st;

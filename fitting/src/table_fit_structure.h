@@ -49,7 +49,7 @@ struct Structure {
     // Per unknown: the samples' interpolation weight within about one reference cell
     // (kDensityReferenceNodes), the same angular scale on every grid.
     std::vector<double> density;
-    double prior_cell_weight = 1;        // the grid's cell volume over the reference grid's
+    double cell_weight = 1;              // the grid's cell volume over the reference grid's
     struct Triple { int a, b, c; double weight; };
     std::vector<Triple> second_differences;
     struct Pair { int a, b; double weight; };

@@ -50,6 +50,34 @@ TEST(FitCli, FitsASampleSetAndWritesTableAndReport) {
     EXPECT_TRUE(rep["energy_bound"]["slices_scaled"].is_number());
 }
 
+// The sparse capture of docs/fitting.md ("Smoothing the departure from the prior"): metallic-blue
+// on the 479-position uniform plan, fitted with the fast preset. Smoothing x itself, the table
+// met the 432 training rows to a log-RMSE of 0.0006 and missed the 47 held-out ones by 0.142, the
+// lobe flattened between the positions; smoothing the departure from the prior, 0.0067 and 0.054.
+// The held-out error is what is asserted (with margin), not its ratio to the training error:
+// these rows carry ~0.1 % noise, so a table that follows them is not fitting noise, and what the
+// held-out rows measure is the interpolation between positions 6–10° apart.
+TEST(FitCli, ASparseCaptureKeepsTheLobeBetweenItsPositions) {
+    test::TempDir dir;
+    ASSERT_EQ(run_cli(dir, "plan --kind uniform --out " + q(dir / "plan.csv")).exit_code, 0);
+    test::RunResult c = run_cli(dir, "capture --device sim --sim-material analytic:metallic-blue --plan " +
+                                         q(dir / "plan.csv") + " --out " + q(dir / "session"));
+    ASSERT_EQ(c.exit_code, 0) << c.err;
+    test::RunResult r = run_cli(dir, "fit " + q(dir / "session") + " --preset fast --out " + q(dir / "t.bkt") +
+                                         " --report " + q(dir / "report.json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json rep = nlohmann::json::parse(test::read_bytes(dir / "report.json"));
+    const double training = rep["training_log_rmse"].get<double>();
+    const double held_out = rep["heldout_log_rmse"]["all"].get<double>();
+    const double prior = rep["prior_heldout_log_rmse"].get<double>();
+    std::printf("479-position capture, fast: training log-RMSE %.4f, held out %.4f, prior alone %.4f\n", training,
+                held_out, prior);
+    test::record_measurement("training_log_rmse", training);
+    test::record_measurement("heldout_log_rmse", held_out);
+    EXPECT_LT(held_out, 0.08);
+    EXPECT_LT(held_out, 0.2 * prior);
+}
+
 TEST(FitCli, SessionFolderInput) {
     test::TempDir dir;
     std::filesystem::create_directory(dir / "session");

@@ -140,7 +140,10 @@ SparseBand sparse_band(int count, double relative_noise, uint64_t seed) {
 }
 
 // log-RMSE of band 1 of `values` against the truth at 3000 fresh geometries drawn like the
-// samples (the distribution a held-out row comes from), offset `eps`.
+// samples (the distribution a held-out row comes from), offset `eps`, over the values above
+// 3 eps: the values the fit report and the cross-validation judge a table by (below, the
+// samples are mostly noise and the table is whatever the prior and the smoothness make it —
+// smoothing the departure from the prior, the smallest λ did best there and the largest above).
 double truth_log_rmse(const AnalyticBrdf& truth, const TableGrid& g, const std::vector<float>& values, double eps) {
     auto table = BrdfTable::create(g, rgb_bands(), values);
     EXPECT_TRUE(table);
@@ -153,12 +156,15 @@ double truth_log_rmse(const AnalyticBrdf& truth, const TableGrid& g, const std::
     EXPECT_TRUE(fresh);
     const FitSamples s = samples_of(*fresh);
     double sum = 0;
+    int counted = 0;
     for (size_t i = 0; i < s.size(); ++i) {
         const double f_true = truth.eval(s.wi[i], s.wo[i]).g;
+        if (!(f_true > 3 * eps)) continue;
         const double r = std::log(double(table->eval(s.coords[i], 1)) + eps) - std::log(f_true + eps);
         sum += r * r;
+        ++counted;
     }
-    return std::sqrt(sum / double(s.size()));
+    return std::sqrt(sum / std::max(1, counted));
 }
 
 TEST(TableFitSmoothness, CrossValidationPicksAFactorNearTheBestAgainstTheTruth) {

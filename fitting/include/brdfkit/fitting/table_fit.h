@@ -59,6 +59,9 @@ struct SmoothnessSearch {
     // Levenberg–Marquardt iterations per pass and CG iterations per step, one re-weighting round.
     int max_iterations = 6;
     int max_linear_iterations = 80;
+    // A best score at an end of `factors` extends them outward (×1/3 or ×3 per step, the
+    // outermost ratio) up to this many times.
+    int max_extensions = 3;
     uint64_t seed = 1;           // the folds' shuffle
     int band = -1;               // the band searched; -1: the middle one (g of RGB, Y of XYZ)
 };
@@ -94,6 +97,9 @@ struct TableFitOptions {
     // prior_sigma_data (≈ no pull) where it does. A pull of 3 log units at data nodes (the old
     // default) still dragged low-signal grazing regions toward a prior that is off there by
     // e-folds: 92 of 147 units of held-out squared error came from ϑ > 88° (docs/fitting.md).
+    // s is the pull at λ = 3; its weight 1/s² scales with the λ in use (after the sparse-data
+    // scaling and the search's factor), so the departure decays beyond the data over the same
+    // angle whatever λ is chosen.
     double prior_sigma_empty = 1.0;
     double prior_sigma_data = 30.0;
     double reciprocity_sigma = 0.5;               // log units; 0 disables the reciprocity term
@@ -107,7 +113,11 @@ struct TableFitOptions {
     double loss_scale = 5;
     int irls_rounds = 2;                          // Cauchy: re-weighted solves after the plain one
                                                   // (one left 1.8 % of the outliers' pull)
-    bool smooth_relative_to_prior = false;        // smoothness on x − log prior instead of x
+    // Smoothness on x − log prior instead of x: the table departs smoothly from the prior's
+    // shape between the samples instead of flattening its lobes (docs/fitting.md, "Smoothing the
+    // departure from the prior"). Measured, 2 of 10 folds: garnet red balanced held-out median
+    // 2.12 → 1.70 %; a 479-position simulated capture, fast: held-out log-RMSE 0.142 → 0.061.
+    bool smooth_relative_to_prior = true;
     double model_sigma = 0;                       // log units, added in quadrature to every σ_y
     int max_iterations = 20;                      // Levenberg–Marquardt iterations per band
     TableLinearSolver solver = TableLinearSolver::Cgnr;
