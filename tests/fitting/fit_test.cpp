@@ -442,6 +442,47 @@ TEST(FitSlow, ClearcoatRoughness0005KeepsItsEnergy) {
     }
 }
 
+// Tabulation must not add energy where the data are (docs/fitting.md, "Energy toward grazing"):
+// simulated captures of metallic-blue on plans of about 600 and 2400 samples (uniform lattices
+// like `brdfkit plan --kind uniform`'s and `--n-sigma 20 --n-vartheta 24`, up to σ = 80°), each
+// preset's directional albedo at θi = 0…75° against the truth's. The target, at most 1 % above
+// the truth up to 75°, holds on the sparse plan and up to 50° on the dense one; beyond, the
+// dense plan's fast table is up to 6.7 % high at 75° (balanced 2.8 %): the truth's albedo
+// climbs convexly toward grazing (0.26, 0.33, 0.44 at 70°, 75°, 80°) and the table interpolates
+// it linearly between σ nodes 6° (fast) and 4.1° (balanced) apart. Asserted: the target where it
+// holds, and today's level beyond with a 25 % margin.
+TEST(FitSlow, SparsePlansKeepTheAlbedoNearTheTruth) {
+    if (!std::getenv("BRDFKIT_HEAVY_TESTS"))
+        GTEST_SKIP() << "a heavy fit (minutes on 2 cores): run with BRDFKIT_HEAVY_TESTS=1 (docs/fitting.md)";
+    auto truth = make_analytic_brdf("metallic-blue");
+    ASSERT_TRUE(truth);
+    struct Case {
+        int n_sigma, n_vartheta;
+        const char* preset;
+        double bound_to_75;
+    };
+    for (const Case& c : {Case{10, 12, "fast", 0.01}, Case{10, 12, "balanced", 0.01}, Case{20, 24, "fast", 0.084},
+                          Case{20, 24, "balanced", 0.035}}) {
+        SyntheticSampleOptions so = uniform_plan(c.n_sigma, c.n_vartheta, 8 * kScale);
+        so.max_sigma_deg = 80;
+        so.noise.relative = 0.002;
+        FitRun run = run_fit(**truth, so, c.preset);
+        double worst_to_50 = -1, worst_to_75 = -1, worst_deg = 0;
+        for (int deg = 0; deg <= 75; deg += 5) {
+            const double exact = directional_albedo(**truth, deg * kRadPerDeg, 1e-5).g;
+            const double excess = table_directional_albedo(run.fit.table, deg * kRadPerDeg, 1, 16) / exact - 1;
+            if (deg <= 50) worst_to_50 = std::max(worst_to_50, excess);
+            if (excess > worst_to_75) worst_to_75 = excess, worst_deg = deg;
+        }
+        std::printf("metallic-blue %dx%dx8 lattice (%lld samples), %s: albedo at most %+.2f %% of the truth's up to "
+                    "50 deg, %+.2f %% up to 75 deg (at %.0f deg)\n",
+                    c.n_sigma, c.n_vartheta, (long long)run.fit.report.samples, c.preset, 100 * worst_to_50,
+                    100 * worst_to_75, worst_deg);
+        EXPECT_LE(worst_to_50, 0.01) << c.preset << " " << c.n_sigma << "x" << c.n_vartheta;
+        EXPECT_LE(worst_to_75, c.bound_to_75) << c.preset << " " << c.n_sigma << "x" << c.n_vartheta;
+    }
+}
+
 // The Cornell files carry no uncertainties: ε is the band's noise floor estimated from its
 // negative values (fit_samples.h), and the bound is on the held-out log-RMSE over the values
 // above 3 ε (below it log(max(f, 0) + ε) is noise whatever the table does). `above_floor_bound`
