@@ -49,8 +49,8 @@ std::vector<double> prior_log_at_unknowns(const AnalyticPrior& prior, const Stru
 // (at the nodes with ωo below the horizon), and a departure smooth against that spike followed
 // it: unheld, the table's albedo at σ = 85° reached 55 on the 479-position capture of
 // docs/fitting.md and the energy bound scaled six σ slices by down to 0.02. Held at 80°, 85°, 87°:
-// held-out log-RMSE 0.104, 0.077, 0.061 (fast), the energy bound idle, scaling 9 slices by
-// ≥ 0.68, 6 by ≥ 0.77.
+// held-out log-RMSE 0.104, 0.077, 0.061 (fast, before the pull scaled with λ), the energy bound
+// idle, scaling 9 slices by ≥ 0.68, 6 by ≥ 0.77.
 constexpr double kSmoothingMaxZenithDeg = 87;
 
 Vec3d held_above(Vec3d w, double min_z) {
@@ -274,7 +274,9 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
     // departure from the prior decays beyond the data (≈ (λ/w)^¼ in cells, for a 4th-order
     // smoothness against a pull w) is the same whatever λ the search chose: with the pull fixed, a
     // λ chosen 27× larger let the departure run on 2.3× further into the silence (docs/fitting.md).
-    const double pull_scale = internal::effective_smoothness(o, s.size()) / kPullReferenceSmoothness;
+    // Without smoothness nothing spreads the data and the pull is left as set.
+    const double lambda = internal::effective_smoothness(o, s.size());
+    const double pull_scale = lambda > 0 ? lambda / kPullReferenceSmoothness : 1.0;
     add_regularisation_costs(o, st, prior_log, smoothing_ref, pull_scale, x, costs);
     run_passes(o, costs, ceres_threads, x, progress, rep);
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
