@@ -93,6 +93,7 @@ struct CvInput {
     std::string bands_note;         // why the bands are what they are
     int repeated_geometries = 0;    // groups of rows that measure one geometry (held out together)
     std::vector<int> group;         // per usable row: its same-geometry group
+    ErrorSummary repeatability;     // the repeated rows against their geometry's mean (repeatability())
     std::vector<size_t> usable;     // positions in set.samples of the rows fit_brdf would use
     std::vector<double> floor;      // ε_b per band, on every usable row
     std::vector<SpecularCoordsd> coords;  // per usable row, φ folded (as the fit's validation)
@@ -146,6 +147,32 @@ std::vector<int> folds_of(CvInput& in, int folds, uint64_t seed, int& repeated) 
     return bench::assign_folds(group, folds, seed);
 }
 
+// The rows of a repeated geometry against their group's mean, per band: what even the true
+// isotropic BRDF would miss them by, since a table, a fit or an interpolator in the isotropic
+// space gives every row of a group one value. The ALTA retro tape's ±Δφ twins differ
+// systematically (the sample is not isotropic), and this is the floor that sets for it.
+ErrorSummary repeatability(const CvInput& in) {
+    std::vector<std::vector<double>> mean(in.usable.size());
+    std::vector<int> count(in.usable.size(), 0);
+    const size_t nb = in.set.bands.size();
+    for (size_t r = 0; r < in.usable.size(); ++r) {
+        const size_t g = size_t(in.group[r]);
+        if (mean[g].empty()) mean[g].assign(nb, 0.0);
+        for (size_t b = 0; b < nb; ++b) mean[g][b] += in.set.samples[in.usable[r]].f[b];
+        ++count[g];
+    }
+    RelativeErrors errors(in.floor);
+    for (size_t r = 0; r < in.usable.size(); ++r) {
+        const size_t g = size_t(in.group[r]);
+        if (count[g] < 2) continue;
+        std::vector<double> m = mean[g];
+        for (double& v : m) v /= count[g];
+        const Sample& row = in.set.samples[in.usable[r]];
+        errors.add(m, row.f, row.vartheta_deg);
+    }
+    return errors.all();
+}
+
 Result<CvInput> load_input(const std::string& file, const std::string& bands, int folds, uint64_t seed) {
     auto read = read_measured(file);
     if (!read) return read.error();
@@ -167,6 +194,7 @@ Result<CvInput> load_input(const std::string& file, const std::string& bands, in
     in.wi = std::move(geometry.wi);
     in.wo = std::move(geometry.wo);
     in.fold_of = folds_of(in, folds, seed, in.repeated_geometries);
+    in.repeatability = repeatability(in);
     return in;
 }
 
@@ -304,32 +332,6 @@ ModelOutcome run_preset(const CvInput& in, const std::string& preset, int folds,
     return m;
 }
 
-// The rows of a repeated geometry against their group's mean, per band: what even the true
-// isotropic BRDF would miss them by, since a table, a fit or an interpolator in the isotropic
-// space gives every row of a group one value. The ALTA retro tape's ±Δφ twins differ
-// systematically (the sample is not isotropic), and this is the floor that sets for it.
-ErrorSummary repeatability(const CvInput& in) {
-    std::vector<std::vector<double>> mean(in.usable.size());
-    std::vector<int> count(in.usable.size(), 0);
-    const size_t nb = in.set.bands.size();
-    for (size_t r = 0; r < in.usable.size(); ++r) {
-        const size_t g = size_t(in.group[r]);
-        if (mean[g].empty()) mean[g].assign(nb, 0.0);
-        for (size_t b = 0; b < nb; ++b) mean[g][b] += in.set.samples[in.usable[r]].f[b];
-        ++count[g];
-    }
-    RelativeErrors errors(in.floor);
-    for (size_t r = 0; r < in.usable.size(); ++r) {
-        const size_t g = size_t(in.group[r]);
-        if (count[g] < 2) continue;
-        std::vector<double> m = mean[g];
-        for (double& v : m) v /= count[g];
-        const Sample& row = in.set.samples[in.usable[r]];
-        errors.add(m, row.f, row.vartheta_deg);
-    }
-    return errors.all();
-}
-
 // ---- output -----------------------------------------------------------------------------------
 
 nlohmann::json summary_json(const ErrorSummary& s) {
@@ -384,7 +386,7 @@ nlohmann::json input_json(const CvInput& in, int folds) {
             {"bands", bands},
             {"bands_note", in.bands_note},
             {"repeated_geometries", in.repeated_geometries},
-            {"repeatability", summary_json(repeatability(in))},
+            {"repeatability", summary_json(in.repeatability)},
             {"noise_floor_per_sr", in.floor},
             {"fold_sizes", sizes},
             {"models", nlohmann::json::array()}};
@@ -395,7 +397,7 @@ void print_header(const CvInput& in, int folds) {
                 in.name.c_str(), in.usable.size(), in.set.samples.size(), in.set.bands.size(), in.bands_note.c_str(),
                 in.repeated_geometries, folds);
     if (in.repeated_geometries > 0) {
-        const ErrorSummary r = repeatability(in);
+        const ErrorSummary& r = in.repeatability;
         std::printf("  repeated rows against their geometry's mean (the floor of any isotropic model on them): %lld values, "
                     "median %.2f%%, p90 %.2f%%\n",
                     (long long)r.values, 100 * r.median, 100 * r.p90);

@@ -23,34 +23,19 @@ namespace {
 
 constexpr Logger kLog("fitting");
 constexpr double kMinF = 1e-9, kMaxF = 1e7;
-// The λ at which prior_sigma_empty is the pull (TableFitOptions' default smoothness).
-constexpr double kPullReferenceSmoothness = 3.0;
 constexpr int64_t kMaxFitNodes = int64_t(1) << 21;  // unknowns per band (keys of the dedupe set)
 
 using internal::Merged;
 using internal::Structure;
 
-// log prior, clamped to the value bounds, at every unknown of `band`: the pull's target and
-// the starting point.
-std::vector<double> prior_log_at_unknowns(const AnalyticPrior& prior, const Structure& st, int band) {
-    const double lo = std::log(kMinF), hi = std::log(kMaxF);
-    std::vector<double> prior_log(st.unknowns.rep_node.size());
-    std::vector<double> values(size_t(prior.bands()));
-    for (size_t k = 0; k < prior_log.size(); ++k) {
-        prior.eval(st.unknown_coords[k], std::span<double>(values));
-        prior_log[k] = std::clamp(std::log(std::max(values[size_t(band)], kMinF)), lo, hi);
-    }
-    return prior_log;
-}
-
-// The reference the smoothness of the departure is taken from (smooth_relative_to_prior): the
-// log prior with each direction held within kSmoothingMaxZenithDeg of the normal. Beyond it the
-// prior's GGX visibility 1/(4 cos θi cos θo) spikes toward the horizon and flips past it
-// (at the nodes with ωo below the horizon), and a departure smooth against that spike followed
-// it: unheld, the table's albedo at σ = 85° reached 55 on the 479-position capture of
-// docs/fitting.md and the energy bound scaled six σ slices by down to 0.02. Held at 80°, 85°, 87°:
-// held-out log-RMSE 0.104, 0.077, 0.061 (fast, before the pull scaled with λ), the energy bound
-// idle, scaling 9 slices by ≥ 0.68, 6 by ≥ 0.77.
+// The smoothness of the departure (smooth_relative_to_prior) is taken against the log prior with
+// each direction held within kSmoothingMaxZenithDeg of the normal. Beyond it the prior's GGX
+// visibility 1/(4 cos θi cos θo) spikes toward the horizon and flips past it (at the nodes with
+// ωo below the horizon), and a departure smooth against that spike followed it: unheld, the
+// table's albedo at σ = 85° reached 55 on the 479-position capture of docs/fitting.md and the
+// energy bound scaled six σ slices by down to 0.02. Held at 80°, 85°, 87° (this constant changed,
+// that capture refitted with the fast preset, before the pull scaled with λ): held-out log-RMSE
+// 0.104, 0.077, 0.061, the energy bound idle, scaling 9 slices by ≥ 0.68, 6 by ≥ 0.77.
 constexpr double kSmoothingMaxZenithDeg = 87;
 
 Vec3d held_above(Vec3d w, double min_z) {
@@ -61,17 +46,23 @@ Vec3d held_above(Vec3d w, double min_z) {
     return {w.x * s, w.y * s, min_z};
 }
 
-std::vector<double> smoothing_reference(const AnalyticPrior& prior, const Structure& st, int band) {
+// log prior, clamped to the value bounds, at every unknown of `band`: the pull's target and the
+// starting point, or, `held` within kSmoothingMaxZenithDeg, the smoothness's reference.
+std::vector<double> prior_log_at_unknowns(const AnalyticPrior& prior, const Structure& st, int band, bool held) {
     const double lo = std::log(kMinF), hi = std::log(kMaxF);
     const double min_z = std::cos(kSmoothingMaxZenithDeg * kPi / 180);
-    std::vector<double> ref(st.unknowns.rep_node.size());
+    std::vector<double> prior_log(st.unknowns.rep_node.size());
     std::vector<double> values(size_t(prior.bands()));
-    for (size_t k = 0; k < ref.size(); ++k) {
-        const DirectionPair<double> d = from_specular(st.unknown_coords[k]);
-        prior.eval(held_above(d.wi, min_z), held_above(d.wo, min_z), std::span<double>(values));
-        ref[k] = std::clamp(std::log(std::max(values[size_t(band)], kMinF)), lo, hi);
+    for (size_t k = 0; k < prior_log.size(); ++k) {
+        if (held) {
+            const DirectionPair<double> d = from_specular(st.unknown_coords[k]);
+            prior.eval(held_above(d.wi, min_z), held_above(d.wo, min_z), std::span<double>(values));
+        } else {
+            prior.eval(st.unknown_coords[k], std::span<double>(values));
+        }
+        prior_log[k] = std::clamp(std::log(std::max(values[size_t(band)], kMinF)), lo, hi);
     }
-    return ref;
+    return prior_log;
 }
 
 // The residual blocks of one band over the unknowns `x`. Cost objects are built once and
@@ -120,7 +111,7 @@ void add_regularisation_costs(const TableFitOptions& o, const Structure& st, con
     // penalty on x itself flattens — and flattens harder the finer the grid resolves them, so on
     // real paints the finer presets fitted worse — while the departure (colour travel, layer
     // effects the prior cannot express) is smooth. The reference is held above the horizon
-    // (smoothing_reference) so that the departure does not follow the prior's grazing spike.
+    // (prior_log_at_unknowns, held) so that the departure does not follow the prior's grazing spike.
     auto pl = [&](int k) { return smoothing_ref[size_t(k)]; };
     for (const Structure::Triple& t : st.second_differences)
         costs.add_other(std::make_unique<internal::SecondDifferenceCost>(t.weight, pl(t.a) - 2 * pl(t.b) + pl(t.c)),
@@ -264,19 +255,19 @@ TableBandReport solve_band(const FitSamples& s, const AnalyticPrior& prior, cons
     const auto t0 = std::chrono::steady_clock::now();
     TableBandReport rep;
     rep.band = size_t(band) < o.band_names.size() ? o.band_names[size_t(band)] : "b" + std::to_string(band);
-    const std::vector<double> prior_log = prior_log_at_unknowns(prior, st, band);
+    const std::vector<double> prior_log = prior_log_at_unknowns(prior, st, band, false);
     x = prior_log;
     BandCosts costs;
     add_data_costs(s, o, st, band, x, costs);
     const std::vector<double> smoothing_ref =
-        o.smooth_relative_to_prior ? smoothing_reference(prior, st, band) : std::vector<double>(prior_log.size(), 0.0);
+        o.smooth_relative_to_prior ? prior_log_at_unknowns(prior, st, band, true) : std::vector<double>(prior_log.size(), 0.0);
     // The pull where there are no data scales with λ, so that the length over which the
     // departure from the prior decays beyond the data (≈ (λ/w)^¼ in cells, for a 4th-order
     // smoothness against a pull w) is the same whatever λ the search chose: with the pull fixed, a
-    // λ chosen 27× larger let the departure run on 2.3× further into the silence (docs/fitting.md).
+    // λ chosen 27× larger would let the departure run on 27^¼ ≈ 2.3× further (docs/fitting.md).
     // Without smoothness nothing spreads the data and the pull is left as set.
     const double lambda = internal::effective_smoothness(o, s.size());
-    const double pull_scale = lambda > 0 ? lambda / kPullReferenceSmoothness : 1.0;
+    const double pull_scale = lambda > 0 ? lambda / TableFitOptions{}.smoothness : 1.0;
     add_regularisation_costs(o, st, prior_log, smoothing_ref, pull_scale, x, costs);
     run_passes(o, costs, ceres_threads, x, progress, rep);
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <mutex>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 #include <random>
 #include <thread>
@@ -20,7 +20,6 @@ namespace {
 constexpr Logger kLog("fitting");
 // Fewer held-out samples per fold than this and a fold's score is mostly noise.
 constexpr size_t kMinSamplesPerFold = 20;
-constexpr int kSearchGridCap[3] = {23, 64, 16};  // σ, ϑ, φ nodes: the balanced preset's grid
 
 // A seeded shuffle of [0, n), at most `max_samples` of it, dealt into `folds` folds.
 std::vector<std::vector<size_t>> deal_folds(size_t n, size_t max_samples, int folds, uint64_t seed) {
@@ -84,10 +83,11 @@ double refined_minimum(const std::vector<double>& factors, const std::vector<dou
 // there carries over to a finer one; on the accurate grid itself the 25 fold fits took 8× the
 // real fit.
 TableGrid search_grid(const TableGrid& g) {
+    const TableGrid cap = table_grid_preset_balanced();
     TableGrid s = g;
-    s.sigma.count = std::min(s.sigma.count, kSearchGridCap[0]);
-    s.vartheta.count = std::min(s.vartheta.count, kSearchGridCap[1]);
-    s.phi.count = std::min(s.phi.count, kSearchGridCap[2]);
+    s.sigma.count = std::min(s.sigma.count, cap.sigma.count);
+    s.vartheta.count = std::min(s.vartheta.count, cap.vartheta.count);
+    s.phi.count = std::min(s.phi.count, cap.phi.count);
     return s;
 }
 
@@ -193,8 +193,7 @@ SmoothnessChoice choose_smoothness(const FitSamples& s, const AnalyticPrior& pri
     choice.costs = scores(search.factors);
     // A minimum at an end of the candidates is no minimum: the bracket moves outward by the
     // candidates' own outermost ratio until the score rises again, up to `max_extensions` steps
-    // (sparse, precise data — a 479-position capture, the Cornell Mystique — want a λ below the
-    // range; broad noisy data above it).
+    // (the Cornell Mystique chose the smallest candidate, 1/9, on every preset).
     for (int step = 0; step < search.max_extensions && choice.factors.size() >= 2; ++step) {
         const size_t best = size_t(std::min_element(choice.costs.begin(), choice.costs.end()) - choice.costs.begin());
         const size_t last = choice.factors.size() - 1;
