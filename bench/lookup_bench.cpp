@@ -61,11 +61,13 @@ void BM_AnalyticPaintEval(benchmark::State& state) {
 }
 BENCHMARK(BM_AnalyticPaintEval);
 
+// Arguments: the grid preset, and the interpolation (0 linear in f, 1 in log f: one exp a band more).
 void BM_TableEval(benchmark::State& state) {
     const char* presets[] = {"fast", "balanced", "accurate"};
+    const TableInterpolation interpolation = state.range(1) ? TableInterpolation::Log : TableInterpolation::Linear;
     const BrdfTable table =
         tabulate_function([](const Vec3d& wi, const Vec3d& wo) { return paint().eval(wi, wo); },
-                          parse_table_grid(presets[state.range(0)]).value())
+                          parse_table_grid(presets[state.range(0)]).value(), {}, {}, interpolation)
             .value();
     std::vector<SpecularCoordsd> coords;
     for (const auto& p : pairs()) coords.push_back(to_specular(p.wi, p.wo));
@@ -75,9 +77,9 @@ void BM_TableEval(benchmark::State& state) {
         table.eval(coords[k++ & 4095], std::span<float>(out, 3));
         benchmark::DoNotOptimize(out);
     }
-    state.SetLabel(presets[state.range(0)]);
+    state.SetLabel(std::string(presets[state.range(0)]) + (state.range(1) ? " log" : " linear"));
 }
-BENCHMARK(BM_TableEval)->DenseRange(0, 2);
+BENCHMARK(BM_TableEval)->ArgsProduct({{0, 1, 2}, {0, 1}});
 
 void BM_MerlEval(benchmark::State& state) {
     static const MerlBrdf merl = merl_from_function(

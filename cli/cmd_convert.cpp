@@ -42,6 +42,7 @@ struct ConvertOptions {
     std::string in, out;
     std::string grid = "balanced";
     std::string merl_positions = "center";
+    std::string interpolation = "log";
     std::string bands = "input";
     std::string exr_pixel = "half";
     std::string exr_compression = "zip";
@@ -66,24 +67,27 @@ nlohmann::json converted_json(const ConvertOptions& o, const char* conversion, n
 Result<Converted> convert_to_table(const ConvertOptions& o, MerlPositions positions) {
     auto grid = parse_table_grid(o.grid);
     if (!grid) return grid.error();
+    const TableInterpolation interpolation =
+        o.interpolation == "linear" ? TableInterpolation::Linear : TableInterpolation::Log;
     Result<BrdfTable> table = Error{};
     if (o.in.rfind("analytic:", 0) == 0) {
         auto brdf = make_analytic_brdf(std::string_view(o.in).substr(9));
         if (!brdf) return brdf.error();
         const AnalyticBrdf& b = **brdf;
         table = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return b.eval(wi, wo); }, *grid,
-                                  {{"source", o.in}, {"model", b.to_string()}}, progress_bar());
+                                  {{"source", o.in}, {"model", b.to_string()}}, progress_bar(), interpolation);
     } else {
         auto merl = read_merl(o.in);
         if (!merl) return merl.error();
-        table = merl_to_table(*merl, *grid, positions, progress_bar());
+        table = merl_to_table(*merl, *grid, positions, progress_bar(), interpolation);
     }
     if (!table) return table.error();
     nlohmann::json meta = table->metadata();
     meta["source_file"] = std::filesystem::path(o.in).filename().string();
     meta["tool"] = std::string("brdfkit convert ") + BRDFKIT_VERSION;
     auto with_meta = BrdfTable::create(table->grid(), table->bands(),
-                                       std::vector<float>(table->values().begin(), table->values().end()), meta);
+                                       std::vector<float>(table->values().begin(), table->values().end()), meta,
+                                       table->interpolation());
     if (!with_meta) return with_meta.error();
     BRDFKIT_TRY(write_brdf_table(*with_meta, o.out));
     const TableGrid& g = with_meta->grid();
@@ -93,6 +97,7 @@ Result<Converted> convert_to_table(const ConvertOptions& o, MerlPositions positi
                      converted_json(o, "table", {{"grid", {{"sigma", g.sigma.count}, {"vartheta", g.vartheta.count},
                                                            {"phi", g.phi.count}}},
                                                  {"nodes", g.node_count()},
+                                                 {"interpolation", to_string(with_meta->interpolation())},
                                                  {"bands", bands},
                                                  {"table", with_meta->to_string()}})};
 }
@@ -193,6 +198,10 @@ void add_convert_command(CLI::App& root, CommandList& commands) {
         ->check(checked_by([](const std::string& g) { return parse_table_grid(g); }));
     app->add_option("--merl-positions", o->merl_positions, "MERL bin positions: center (default) or edge")
         ->check(CLI::IsMember({"center", "edge"}));
+    app->add_option("--interpolation", o->interpolation,
+                    "Table interpolation: log (default; format version 2) or linear (version 1, for readers that "
+                    "know only it)")
+        ->check(CLI::IsMember({"log", "linear"}));
     app->add_option("--bands", o->bands, "Sample bands: input (default), rgb or xyz")
         ->check(CLI::IsMember({"input", "rgb", "xyz"}));
     app->add_option("--exr-pixel", o->exr_pixel, "EXR pixel type: half (default) or float")

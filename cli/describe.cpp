@@ -33,7 +33,9 @@ namespace {
 nlohmann::json describe_table(const BrdfTable& t, const std::filesystem::path& file) {
     nlohmann::json j;
     j["file"] = file.string();
-    j["kind"] = "brdfkit BRDF table (.bkt v1)";
+    const bool log = t.interpolation() == TableInterpolation::Log;
+    j["kind"] = log ? "brdfkit BRDF table (.bkt v2)" : "brdfkit BRDF table (.bkt v1)";
+    j["interpolation"] = to_string(t.interpolation());
     const TableGrid& g = t.grid();
     auto axis = [](const TableAxis& a) {
         return nlohmann::json{{"nodes", a.count},

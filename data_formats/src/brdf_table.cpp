@@ -12,13 +12,18 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace brdfkit {
 namespace {
 
 constexpr Logger kLog("data_formats");
 constexpr char kMagic[8] = {'\x89', 'B', 'K', 'T', '\r', '\n', '\x1a', '\n'};
-constexpr uint32_t kVersion = 1;
+// The version says how to interpolate (TableInterpolation): a reader that knows only version 1
+// refuses a Log table instead of interpolating it wrongly.
+constexpr uint32_t kVersionLinear = 1, kVersionLog = 2;
+constexpr const char* kInterpolationLinear = "trilinear in node index";
+constexpr const char* kInterpolationLog = "trilinear in log(f + log_offset), node index";
 constexpr uint32_t kMaxHeaderBytes = 16u << 20;
 
 static_assert(std::endian::native == std::endian::little,
@@ -215,9 +220,21 @@ Result<TableGrid> parse_table_grid(std::string_view spec) {
 
 std::vector<TableBand> rgb_bands() { return {{"r", 0}, {"g", 0}, {"b", 0}}; }
 
-Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands,
-                                    std::vector<float> values, nlohmann::json metadata) {
+const char* to_string(TableInterpolation interpolation) {
+    return interpolation == TableInterpolation::Log ? kInterpolationLog : kInterpolationLinear;
+}
+
+Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands, std::vector<float> values,
+                                    nlohmann::json metadata, TableInterpolation interpolation) {
     BRDFKIT_TRY(validate(grid, bands, values.size()));
+    for (const TableBand& b : bands) {
+        if (b.log_offset && interpolation != TableInterpolation::Log)
+            return unexpected(ErrorCode::InvalidArgument,
+                              "band '" + b.name + "' has a log offset, but the table interpolates f linearly");
+        if (b.log_offset && !(std::isfinite(*b.log_offset) && *b.log_offset >= 0))
+            return unexpected(ErrorCode::InvalidArgument, "band '" + b.name + "' has log offset " +
+                                                              std::to_string(*b.log_offset) + "; it must be finite and >= 0");
+    }
     for (size_t k = 0; k < values.size(); ++k) {
         if (!std::isfinite(values[k]) || values[k] < 0) {
             const size_t nb = bands.size();
@@ -237,7 +254,32 @@ Result<BrdfTable> BrdfTable::create(TableGrid grid, std::vector<TableBand> bands
     t.bands_ = std::move(bands);
     t.values_ = std::move(values);
     t.metadata_ = metadata.is_null() ? nlohmann::json::object() : std::move(metadata);
+    t.interpolation_ = interpolation;
+    if (interpolation == TableInterpolation::Log) t.prepare_log_values();
     return t;
+}
+
+void BrdfTable::prepare_log_values() {
+    const size_t nb = bands_.size();
+    log_offsets_.assign(nb, 0.0f);
+    std::vector<float> floor(nb, 0.0f), band_values;
+    for (size_t b = 0; b < nb; ++b) {
+        band_values.clear();
+        for (size_t k = b; k < values_.size(); k += nb) band_values.push_back(values_[k]);
+        if (!bands_[b].log_offset) {
+            // The median node value: near a paint's diffuse level, below which log(f + c) is
+            // nearly linear (docs/formats.md, "Evaluation").
+            std::nth_element(band_values.begin(), band_values.begin() + ptrdiff_t(band_values.size() / 2),
+                             band_values.end());
+            bands_[b].log_offset = double(band_values[band_values.size() / 2]);
+        }
+        log_offsets_[b] = float(*bands_[b].log_offset);
+        const float largest = *std::max_element(band_values.begin(), band_values.end());
+        floor[b] = std::max(float(largest * kLogInterpolationFloor), std::numeric_limits<float>::min());
+    }
+    log_values_.resize(values_.size());
+    for (size_t k = 0; k < values_.size(); ++k)
+        log_values_[k] = float(std::log(std::max(double(values_[k]) + log_offsets_[k % nb], double(floor[k % nb]))));
 }
 
 void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
@@ -246,13 +288,20 @@ void BrdfTable::eval(const SpecularCoordsd& c, std::span<float> out) const {
     // 0: this is the renderer's hot path, and listing all 8 first cost a third more time.
     const TableCell cell = cell_of(grid_, c);
     const int nb = band_count();
+    const bool log = interpolation_ == TableInterpolation::Log;
+    const float* nodes = log ? log_values_.data() : values_.data();
     for (int b = 0; b < nb; ++b) out[size_t(b)] = 0;
     for (int corner = 0; corner < 8; ++corner) {
         const double w = cell.weight(corner);
         if (w == 0) continue;
-        const float* v = values_.data() + cell.node(grid_, corner) * nb;
+        const float* v = nodes + cell.node(grid_, corner) * nb;
         for (int b = 0; b < nb; ++b) out[size_t(b)] += float(w * v[b]);
     }
+    if (log)
+        for (int b = 0; b < nb; ++b)
+            // In double and clamped: near FLT_MAX, value + offset and its exp overflow a float.
+            out[size_t(b)] = float(std::clamp(std::exp(double(out[size_t(b)])) - log_offsets_[size_t(b)], 0.0,
+                                              double(std::numeric_limits<float>::max())));
 }
 
 float BrdfTable::eval(const SpecularCoordsd& c, int band) const {
@@ -287,7 +336,7 @@ BrdfTable::Stats BrdfTable::stats(int band) const {
 std::string BrdfTable::to_string() const {
     std::string s = "BrdfTable " + grid_.to_string() + ", bands [";
     for (size_t b = 0; b < bands_.size(); ++b) s += (b ? "," : "") + bands_[b].name;
-    return s + "], 1/sr";
+    return s + "], 1/sr" + (interpolation_ == TableInterpolation::Log ? ", log-interpolated" : "");
 }
 
 bool looks_like_brdf_table(std::string_view bytes) {
@@ -296,7 +345,11 @@ bool looks_like_brdf_table(std::string_view bytes) {
 
 std::string serialize_brdf_table(const BrdfTable& table) {
     nlohmann::json bands = nlohmann::json::array();
-    for (const TableBand& b : table.bands()) bands.push_back({{"name", b.name}, {"center_nm", b.center_nm}});
+    for (const TableBand& b : table.bands()) {
+        nlohmann::json band = {{"name", b.name}, {"center_nm", b.center_nm}};
+        if (b.log_offset) band["log_offset"] = *b.log_offset;
+        bands.push_back(band);
+    }
     const nlohmann::json header = {
         {"format", "brdfkit-table"},
         {"axes",
@@ -307,7 +360,7 @@ std::string serialize_brdf_table(const BrdfTable& table) {
         {"bands", bands},
         {"units", "1/sr"},
         {"cosine_factor", false},
-        {"interpolation", "trilinear in node index"},
+        {"interpolation", to_string(table.interpolation())},
         {"domain", "cos(theta_o) = cos(vartheta) cos(sigma) + sin(vartheta) sin(sigma) cos(phi) >= 0;"
                    " values outside are extrapolated, not measured"},
         {"provenance", table.metadata()}};
@@ -315,7 +368,7 @@ std::string serialize_brdf_table(const BrdfTable& table) {
     std::string out;
     out.reserve(32 + json.size() + table.values().size() * 4);
     out.append(kMagic, sizeof kMagic);
-    put<uint32_t>(out, kVersion);
+    put<uint32_t>(out, table.interpolation() == TableInterpolation::Log ? kVersionLog : kVersionLinear);
     put<uint32_t>(out, uint32_t(json.size()));
     out += json;
     put<uint64_t>(out, uint64_t(table.values().size()));
@@ -353,9 +406,12 @@ class TableParser {
     std::string checksum_note_;
 };
 
-// Magic, version and header length; the header length, once the file holds the header and the
-// value count after it.
-Result<uint32_t> read_preamble(TableParser& p) {
+struct Preamble {
+    uint32_t version = 0, header_len = 0;
+};
+
+// Magic, version and header length, once the file holds the header and the value count after it.
+Result<Preamble> read_preamble(TableParser& p) {
     const std::string_view bytes = p.bytes();
     if (bytes.empty()) return p.malformed("empty file, not a brdfkit table");
     if (bytes.size() < 16) {
@@ -366,14 +422,15 @@ Result<uint32_t> read_preamble(TableParser& p) {
     if (!looks_like_brdf_table(bytes)) return p.malformed("not a brdfkit table (bad magic)");
     p.note_checksum();
     const uint32_t version = get<uint32_t>(bytes, 8);
-    if (version != kVersion && __builtin_bswap32(version) == kVersion)
-        return p.fail(ErrorCode::Unsupported,
-                      "table format version field reads " + std::to_string(version) +
-                          ", which is version 1 byte-swapped: a big-endian file; tables are little-endian");
-    if (version != kVersion)
+    const bool known = version == kVersionLinear || version == kVersionLog;
+    const uint32_t swapped = __builtin_bswap32(version);
+    if (!known && (swapped == kVersionLinear || swapped == kVersionLog))
+        return p.fail(ErrorCode::Unsupported, "table format version field reads " + std::to_string(version) +
+                                                  ", which is version " + std::to_string(swapped) +
+                                                  " byte-swapped: a big-endian file; tables are little-endian");
+    if (!known)
         return p.fail(ErrorCode::Unsupported, "table format version " + std::to_string(version) +
-                                                  ", this build reads version " + std::to_string(kVersion) +
-                                                  p.checksum_note());
+                                                  ", this build reads versions 1 and 2" + p.checksum_note());
     const uint32_t header_len = get<uint32_t>(bytes, 12);
     if (header_len > kMaxHeaderBytes)
         return p.fail(ErrorCode::LimitExceeded, "header length " + std::to_string(header_len) + " exceeds the cap of " +
@@ -381,7 +438,23 @@ Result<uint32_t> read_preamble(TableParser& p) {
     if (bytes.size() < 16 + size_t(header_len) + 8)
         return p.malformed("truncated: the header needs " + std::to_string(header_len) +
                            " bytes and the value count 8 more, file holds " + std::to_string(bytes.size()));
-    return header_len;
+    return Preamble{version, header_len};
+}
+
+// The interpolation the version defines; a header that names another is refused, not reinterpreted.
+Result<TableInterpolation> interpolation_from_header(const TableParser& p, const nlohmann::json& header,
+                                                     uint32_t version) {
+    const TableInterpolation interpolation =
+        version == kVersionLog ? TableInterpolation::Log : TableInterpolation::Linear;
+    const bool has = header.contains("interpolation");
+    if (version == kVersionLog && !has)
+        return p.malformed("a version-2 table must declare its 'interpolation' (\"" + std::string(kInterpolationLog) +
+                           "\")");
+    if (has && header["interpolation"] != to_string(interpolation))
+        return p.fail(ErrorCode::Unsupported, "header 'interpolation' " + header["interpolation"].dump() +
+                                                  " is not what format version " + std::to_string(version) +
+                                                  " defines (\"" + to_string(interpolation) + "\")");
+    return interpolation;
 }
 
 // The JSON header: an object of format brdfkit-table in 1/sr.
@@ -406,7 +479,8 @@ Result<TableGrid> grid_from_header(const nlohmann::json& header, const std::stri
     return TableGrid{*s, *v, *p};
 }
 
-Result<std::vector<TableBand>> bands_from_header(const TableParser& p, const nlohmann::json& header) {
+Result<std::vector<TableBand>> bands_from_header(const TableParser& p, const nlohmann::json& header,
+                                                 TableInterpolation interpolation) {
     if (!header.contains("bands") || !header["bands"].is_array() || header["bands"].empty())
         return p.malformed("header 'bands' must be a non-empty array");
     if (header["bands"].size() > size_t(kMaxTableBands))
@@ -417,7 +491,15 @@ Result<std::vector<TableBand>> bands_from_header(const TableParser& p, const nlo
         if (!b.is_object() || !b.contains("name") || !b["name"].is_string())
             return p.malformed("header band without a string 'name'");
         const double c = b.contains("center_nm") && b["center_nm"].is_number() ? b["center_nm"].get<double>() : 0.0;
-        bands.push_back({b["name"].get<std::string>(), c});
+        TableBand band{b["name"].get<std::string>(), c, std::nullopt};
+        if (interpolation == TableInterpolation::Log) {
+            // Required: a reader that chose its own offset would interpolate another function.
+            if (!b.contains("log_offset") || !b["log_offset"].is_number() || !(b["log_offset"].get<double>() >= 0) ||
+                !std::isfinite(b["log_offset"].get<double>()))
+                return p.malformed("header band '" + band.name + "' of a version-2 table needs a number 'log_offset' >= 0");
+            band.log_offset = b["log_offset"].get<double>();
+        }
+        bands.push_back(band);
     }
     return bands;
 }
@@ -457,18 +539,21 @@ Result<std::vector<float>> read_values(TableParser& p, size_t header_end, const 
 
 Result<BrdfTable> parse_brdf_table(std::string_view bytes, std::string_view name) {
     TableParser p(bytes, name);
-    auto header_len = read_preamble(p);
-    if (!header_len) return header_len.error();
-    auto header = read_header(p, *header_len);
+    auto preamble = read_preamble(p);
+    if (!preamble) return preamble.error();
+    auto header = read_header(p, preamble->header_len);
     if (!header) return header.error();
+    auto interpolation = interpolation_from_header(p, *header, preamble->version);
+    if (!interpolation) return interpolation.error();
     auto grid = grid_from_header(*header, p.file());
     if (!grid) return grid.error();
-    auto bands = bands_from_header(p, *header);
+    auto bands = bands_from_header(p, *header, *interpolation);
     if (!bands) return bands.error();
-    auto values = read_values(p, 16 + size_t(*header_len), *grid, bands->size());
+    auto values = read_values(p, 16 + size_t(preamble->header_len), *grid, bands->size());
     if (!values) return values.error();
     nlohmann::json provenance = header->contains("provenance") ? (*header)["provenance"] : nlohmann::json::object();
-    auto table = BrdfTable::create(*grid, std::move(*bands), std::move(*values), std::move(provenance));
+    auto table =
+        BrdfTable::create(*grid, std::move(*bands), std::move(*values), std::move(provenance), *interpolation);
     if (!table) return p.malformed(table.error().message);
     return table;
 }

@@ -230,7 +230,7 @@ namespace {
 // Shared node loop of merl_to_table and tabulate_function: `fn` fills 3 values at a geometry
 // and says whether they are valid there.
 Result<BrdfTable> tabulate_rgb(const TableGrid& grid, nlohmann::json metadata,
-                               const ProgressCallback& progress,
+                               const ProgressCallback& progress, TableInterpolation interpolation,
                                const std::function<bool(const Vec3d&, const Vec3d&, Rgb&)>& fn) {
     std::vector<float> values(size_t(grid.node_count() * 3));
     int64_t fallbacks = 0, unfilled = 0;
@@ -265,16 +265,16 @@ Result<BrdfTable> tabulate_rgb(const TableGrid& grid, nlohmann::json metadata,
     if (unfilled) kLog.warning(str(unfilled, " table nodes had no data anywhere along their view azimuth; set to 0"));
     metadata["nodes_extrapolated_from_higher_view"] = fallbacks;
     metadata["nodes_without_data"] = unfilled;
-    return BrdfTable::create(grid, rgb_bands(), std::move(values), std::move(metadata));
+    return BrdfTable::create(grid, rgb_bands(), std::move(values), std::move(metadata), interpolation);
 }
 
 }  // namespace
 
 Result<BrdfTable> merl_to_table(const MerlBrdf& merl, const TableGrid& grid, MerlPositions positions,
-                                const ProgressCallback& progress) {
+                                const ProgressCallback& progress, TableInterpolation interpolation) {
     nlohmann::json meta = {{"source_format", "MERL"}, {"merl_positions", to_string(positions)},
                            {"resampling", "trilinear in (sqrt theta_h, theta_d, phi_d) bin space"}};
-    return tabulate_rgb(grid, std::move(meta), progress, [&](const Vec3d& wi, const Vec3d& wo, Rgb& v) {
+    return tabulate_rgb(grid, std::move(meta), progress, interpolation, [&](const Vec3d& wi, const Vec3d& wo, Rgb& v) {
         bool measured = false;
         v = merl.eval(wi, wo, positions, &measured);
         return measured;
@@ -282,8 +282,8 @@ Result<BrdfTable> merl_to_table(const MerlBrdf& merl, const TableGrid& grid, Mer
 }
 
 Result<BrdfTable> tabulate_function(const BrdfFunction& f, const TableGrid& grid, nlohmann::json metadata,
-                                    const ProgressCallback& progress) {
-    return tabulate_rgb(grid, std::move(metadata), progress, [&](const Vec3d& wi, const Vec3d& wo, Rgb& v) {
+                                    const ProgressCallback& progress, TableInterpolation interpolation) {
+    return tabulate_rgb(grid, std::move(metadata), progress, interpolation, [&](const Vec3d& wi, const Vec3d& wo, Rgb& v) {
         v = f(wi, wo);
         return std::isfinite(v.r) && std::isfinite(v.g) && std::isfinite(v.b);
     });

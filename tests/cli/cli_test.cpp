@@ -96,6 +96,32 @@ TEST(Cli, ConvertsAnalyticPaintToMerlToTableAndEvaluates) {
     EXPECT_NE(bad.err.find("phi_o"), std::string::npos) << bad.err;
 }
 
+// convert writes tables interpolated in log(f + c) (version 2) unless asked for f (version 1);
+// info and --json say which, and the two agree at the nodes.
+TEST(Cli, ConvertWritesLogTablesUnlessAskedForLinear) {
+    test::TempDir dir;
+    RunResult log = run(dir, "convert analytic:metallic-blue " + quoted(dir / "log.bkt") + " --grid fast --json");
+    ASSERT_EQ(log.exit_code, 0) << log.err;
+    EXPECT_EQ(nlohmann::json::parse(log.out)["interpolation"], "trilinear in log(f + log_offset), node index");
+    ASSERT_EQ(run(dir, "convert analytic:metallic-blue " + quoted(dir / "lin.bkt") + " --grid fast --interpolation linear")
+                  .exit_code,
+              0);
+    const std::string bytes = test::read_bytes(dir / "log.bkt");
+    ASSERT_GT(bytes.size(), 12u);
+    EXPECT_EQ(bytes[8], 2) << "format version";
+    EXPECT_EQ(test::read_bytes(dir / "lin.bkt")[8], 1);
+    auto a = read_brdf_table(dir / "log.bkt"), b = read_brdf_table(dir / "lin.bkt");
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->interpolation(), TableInterpolation::Log);
+    EXPECT_EQ(b->interpolation(), TableInterpolation::Linear);
+    const SpecularCoordsd node{a->grid().sigma.node(5), a->grid().vartheta.node(7), a->grid().phi.node(3)};
+    EXPECT_NEAR(a->eval(node, 1), b->eval(node, 1), 1e-3 * b->eval(node, 1));
+    RunResult info = run(dir, "info --json " + quoted(dir / "log.bkt"));
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    EXPECT_EQ(nlohmann::json::parse(info.out)["kind"], "brdfkit BRDF table (.bkt v2)");
+    EXPECT_EQ(run(dir, "convert analytic:metallic-blue x.bkt --interpolation cubic").exit_code, 2);
+}
+
 TEST(Cli, ConvertsMeasuredDataAndImages) {
     test::TempDir dir;
     RunResult r = run(dir, "convert " + quoted(test::shared_data("brdf/cornell_garnet_red.brdf")) + " " +

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <functional>
@@ -167,10 +168,11 @@ TEST(BrdfTable, RejectsBadMagicVersionAndTrailingBytes) {
     expect_error_contains(parse_brdf_table(magic, "bad.bkt"), "magic");
     expect_error_contains(parse_brdf_table("hello world, not a table", "bad.bkt"), "magic");
     std::string version = bytes;
-    version[8] = 2;
+    version[8] = 3;
     auto v = parse_brdf_table(version, "bad.bkt");
     ASSERT_FALSE(v);
     EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(v.error().message.find("reads versions 1 and 2"), std::string::npos) << v.error().message;
     expect_error_contains(parse_brdf_table(bytes + "x", "bad.bkt"), "unexpected bytes");
 }
 
@@ -264,6 +266,119 @@ TEST(BrdfTable, RejectsNonStringFormatAndNamesBigEndianFiles) {
     auto empty = parse_brdf_table(std::string_view(), "bad.bkt");  // a null data pointer
     ASSERT_FALSE(empty);
     EXPECT_NE(empty.error().message.find("empty"), std::string::npos) << empty.error().message;
+}
+
+// A Log table (format version 2) with offset 0 interpolates log f: at the nodes it is the node
+// values, between two nodes along one axis the geometric mean, and a zero node is taken at the
+// band's floor. With offset c it interpolates log(f + c).
+TEST(BrdfTable, LogInterpolationIsGeometricBetweenNodes) {
+    const TableGrid g = parse_table_grid("2x2x2").value();
+    std::vector<float> v(8);
+    // Node (iσ, iϑ, iφ): σ = 0 holds 4 (φ = 0) and 1 (φ = π); σ = π/2 holds 0 and 100.
+    for (int is = 0; is < 2; ++is)
+        for (int iv = 0; iv < 2; ++iv)
+            for (int ip = 0; ip < 2; ++ip) v[size_t(g.node_id(is, iv, ip))] = is == 0 ? (ip ? 1.f : 4.f) : (ip ? 100.f : 0.f);
+    const BrdfTable log = BrdfTable::create(g, {{"y", 0, 0.0}}, v, {}, TableInterpolation::Log).value();
+    const BrdfTable lin = BrdfTable::create(g, {{"y", 0}}, v).value();
+    const BrdfTable offset = BrdfTable::create(g, {{"y", 0, 1.0}}, v, {}, TableInterpolation::Log).value();
+    EXPECT_NEAR(offset.eval({0, 1.0, kPi / 2}, 0), std::sqrt(5.0 * 2.0) - 1, 1e-5);  // exp(mean of log 5, log 2) − 1
+    EXPECT_FLOAT_EQ(offset.eval({0, 1.0, kPi}, 0), 1.f);
+    // Unset, the offset is the median node value (of 4, 4, 1, 1, 0, 0, 100, 100: the 5th smallest, 4).
+    const BrdfTable median = BrdfTable::create(g, {{"y", 0}}, v, {}, TableInterpolation::Log).value();
+    ASSERT_TRUE(median.bands()[0].log_offset);
+    EXPECT_EQ(*median.bands()[0].log_offset, 4.0);
+    EXPECT_FALSE(BrdfTable::create(g, {{"y", 0, -1.0}}, v, {}, TableInterpolation::Log));
+    EXPECT_FALSE(BrdfTable::create(g, {{"y", 0, 1.0}}, v)) << "an offset on a linear table";
+    // Values and offset near FLT_MAX: their sum overflows a float, the lookup stays finite.
+    const float big = std::numeric_limits<float>::max();
+    const BrdfTable huge =
+        BrdfTable::create(g, {{"y", 0, double(big)}}, std::vector<float>(8, big), {}, TableInterpolation::Log).value();
+    EXPECT_TRUE(std::isfinite(huge.eval({0.4, 1.0, 0.3}, 0)));
+    EXPECT_EQ(log.interpolation(), TableInterpolation::Log);
+    EXPECT_FLOAT_EQ(log.eval({0, 1.0, 0}, 0), 4.f);
+    EXPECT_FLOAT_EQ(log.eval({0, 1.0, kPi}, 0), 1.f);
+    EXPECT_NEAR(log.eval({0, 1.0, kPi / 2}, 0), 2.0, 1e-5);   // sqrt(4 · 1)
+    EXPECT_NEAR(lin.eval({0, 1.0, kPi / 2}, 0), 2.5, 1e-5);   // (4 + 1) / 2
+    // The zero node at (π/2, ·, 0) is taken at 1e-12 × 100: positive and finite beside it, and
+    // the midpoint to its neighbour 100 is sqrt(1e-10 · 100) = 1e-4.
+    EXPECT_NEAR(log.eval({kPi / 2, 1.0, kPi / 2}, 0), 1e-4, 1e-8);
+    EXPECT_NEAR(log.eval({kPi / 2, 1.0, 0}, 0), 1e-10, 1e-14);
+    EXPECT_EQ(log.values()[size_t(g.node_id(1, 0, 0))], 0.f) << "the stored value stays what was given";
+    // TableCorners' weights give eval in log f.
+    const SpecularCoordsd c{0.3, 2.0, 1.1};
+    const TableCorners k = g.corners(c);
+    double l = 0;
+    for (int j = 0; j < 8; ++j)
+        l += k.weight[size_t(j)] * std::log(std::max(1e-10, double(v[size_t(k.node[size_t(j)])])));
+    EXPECT_NEAR(log.eval(c, 0), std::exp(l), 1e-5 * std::exp(l));
+    l = 0;
+    for (int j = 0; j < 8; ++j) l += k.weight[size_t(j)] * std::log(1 + double(v[size_t(k.node[size_t(j)])]));
+    EXPECT_NEAR(offset.eval(c, 0), std::exp(l) - 1, 1e-5 * std::exp(l));
+}
+
+TEST(BrdfTable, LogTablesAreVersionTwoAndRoundTrip) {
+    TableGrid g = parse_table_grid("fast").value();
+    std::vector<float> v(size_t(g.node_count()) * 3);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-6, 3);
+    for (float& x : v) x = float(std::pow(10.0, u(rng)));
+    const BrdfTable t = BrdfTable::create(g, rgb_bands(), v, {{"source", "test"}}, TableInterpolation::Log).value();
+    const std::string bytes = serialize_brdf_table(t);
+    uint32_t version;
+    std::memcpy(&version, bytes.data() + 8, 4);
+    EXPECT_EQ(version, 2u);
+    auto back = parse_brdf_table(bytes, "log.bkt");
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->interpolation(), TableInterpolation::Log);
+    for (int b = 0; b < 3; ++b) EXPECT_EQ(back->bands()[size_t(b)].log_offset, t.bands()[size_t(b)].log_offset);
+    // A version-2 band without its offset, or with a negative one, is refused.
+    for (const nlohmann::json& bad : {nlohmann::json(nullptr), nlohmann::json(-0.5), nlohmann::json("1")}) {
+        const std::string edited = with_header(bytes, [&](nlohmann::json& h) {
+            if (bad.is_null())
+                h["bands"][1].erase("log_offset");
+            else
+                h["bands"][1]["log_offset"] = bad;
+        });
+        expect_error_contains(parse_brdf_table(edited, "bad.bkt"), "'log_offset'");
+    }
+    std::uniform_real_distribution<double> a(0, 1);
+    for (int n = 0; n < 200; ++n) {
+        const SpecularCoordsd c{1.5 * a(rng), 3 * a(rng), 3 * a(rng)};
+        EXPECT_EQ(back->eval(c, 1), t.eval(c, 1));
+    }
+    // A linear table stays version 1, byte for byte what it was.
+    const std::string lin = serialize_brdf_table(linear_table(small_grid()));
+    std::memcpy(&version, lin.data() + 8, 4);
+    EXPECT_EQ(version, 1u);
+    EXPECT_EQ(parse_brdf_table(lin, "lin.bkt")->interpolation(), TableInterpolation::Linear);
+}
+
+// The interpolation belongs to the version: a header naming another is refused, not read as
+// whatever the reader implements; a version-2 header must say it.
+TEST(BrdfTable, RefusesAnInterpolationItsVersionDoesNotDefine) {
+    const std::string lin = serialize_brdf_table(linear_table(small_grid()));
+    auto cubic = parse_brdf_table(with_header(lin, [](nlohmann::json& h) { h["interpolation"] = "tricubic"; }), "bad.bkt");
+    ASSERT_FALSE(cubic);
+    EXPECT_EQ(cubic.error().code, ErrorCode::Unsupported);
+    expect_error_contains(cubic, "tricubic");
+    auto not_string = parse_brdf_table(with_header(lin, [](nlohmann::json& h) { h["interpolation"] = 7; }), "bad.bkt");
+    expect_error_contains(not_string, "'interpolation'");
+    EXPECT_TRUE(parse_brdf_table(with_header(lin, [](nlohmann::json& h) { h.erase("interpolation"); }), "ok.bkt"))
+        << "version 1 without the informative field reads as before";
+    // Version 2 with version 1's interpolation, and version 2 without one.
+    std::string v2 = lin;
+    v2[8] = 2;
+    v2 = with_header(v2, [](nlohmann::json&) {});
+    auto wrong = parse_brdf_table(v2, "bad.bkt");
+    ASSERT_FALSE(wrong);
+    EXPECT_EQ(wrong.error().code, ErrorCode::Unsupported);
+    expect_error_contains(wrong, "trilinear in log(f + log_offset)");
+    expect_error_contains(parse_brdf_table(with_header(v2, [](nlohmann::json& h) { h.erase("interpolation"); }), "bad.bkt"),
+                          "must declare its 'interpolation'");
+    std::string swapped = lin;
+    const uint32_t be_two = 0x02000000u;
+    std::memcpy(swapped.data() + 8, &be_two, 4);
+    expect_error_contains(parse_brdf_table(swapped, "bad.bkt"), "version 2 byte-swapped");
 }
 
 TEST(BrdfTable, ReportsMissingFile) {

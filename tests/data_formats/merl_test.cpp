@@ -276,13 +276,12 @@ TEST(MerlImport, AccuracyPerGridPreset) {
 // share of an error from the table's. The synthesis of the 1.46 M MERL bins (~0.25 s a paint in
 // Release) is most of the run time.
 //
-// At the time of writing the default grid does NOT meet this requirement (docs/accuracy.md gives
-// the numbers): the direct tabulation is almost as far off as the import, so the error is the
-// grid's linear interpolation across the coat peak (ϑ nodes 0.4°–0.9° apart at ϑ = 1°–5°; σ nodes
-// 4.1° apart where the mirror value grows 36× from σ = 60° to 80°, Fresnel times 1/cos²σ), not the
-// import. The target (median ≤ 0.5 %, p95 ≤ 3 % over the whole set) is not met (docs/accuracy.md,
-// "Layered paints near the mirror"); what is asserted is the target away from the mirror and,
-// over the whole set, today's level with a 25 % margin, so a regression fails.
+// Interpolated linearly in f, the tables missed the target far (p95 8–17 %): across the coat
+// peak the chord of f lies above the curve. In log(f + c) (brdf_table.h, TableInterpolation) the
+// near-mirror p95 fell 3–4×, and solid-red meets the target; the others do not (docs/accuracy.md,
+// "Layered paints near the mirror"): what is left is the MERL file's own binning near the mirror
+// (compare "MERL lookup itself") and the σ spacing at grazing. Asserted: the target away from the
+// mirror, and over the whole set today's level with a 25 % margin, so a regression fails.
 TEST(MerlImport, LayeredPaintsOnTheDefaultGridNearTheMirror) {
     const TableGrid grid = parse_table_grid("balanced").value();
     const double max_theta = 80 * kPi / 180, cone = 5 * kPi / 180;
@@ -296,6 +295,8 @@ TEST(MerlImport, LayeredPaintsOnTheDefaultGridNearTheMirror) {
         ASSERT_TRUE(table) << table.error().message;
         auto direct_table = tabulate_function(f, grid);
         ASSERT_TRUE(direct_table) << direct_table.error().message;
+        auto direct_linear = tabulate_function(f, grid, {}, {}, TableInterpolation::Linear);
+        ASSERT_TRUE(direct_linear) << direct_linear.error().message;
 
         const SplitErrorStats e = relative_errors_at(
             *truth, [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*table, wi, wo); }, geometries);
@@ -304,6 +305,9 @@ TEST(MerlImport, LayeredPaintsOnTheDefaultGridNearTheMirror) {
             geometries);
         const SplitErrorStats tabulated = relative_errors_at(
             *truth, [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*direct_table, wi, wo); },
+            geometries);
+        const SplitErrorStats tabulated_linear = relative_errors_at(
+            *truth, [&](const Vec3d& wi, const Vec3d& wo) { return table_rgb(*direct_linear, wi, wo); },
             geometries);
         auto line = [](const char* what, const SplitErrorStats& s) {
             std::cout << "  " << what << ": median " << s.all.median * 100 << " %, p95 " << s.all.p95 * 100
@@ -315,14 +319,16 @@ TEST(MerlImport, LayeredPaintsOnTheDefaultGridNearTheMirror) {
         line("MERL -> table", e);
         line("MERL lookup itself", lookup);
         line("analytic -> table directly", tabulated);
+        line("analytic -> table directly, linear in f", tabulated_linear);
         const std::string key = std::string(preset) + "_balanced";
         test::record_measurement(key + "_median_rel_error", e.all.median);
         test::record_measurement(key + "_p95_rel_error", e.all.p95);
         test::record_measurement(key + "_near_mirror_median_rel_error", e.near_mirror.median);
         test::record_measurement(key + "_near_mirror_p95_rel_error", e.near_mirror.p95);
         EXPECT_LE(e.away.median, 0.005) << preset;
-        EXPECT_LE(e.all.median, 0.009) << preset;  // worst today 0.70 % (glossy-black)
-        EXPECT_LE(e.all.p95, 0.21) << preset;      // worst today 17.0 % (clearcoat-sharp)
+        EXPECT_LE(e.all.median, 0.0085) << preset;  // worst today 0.68 % (clearcoat-sharp)
+        EXPECT_LE(e.all.p95, 0.07) << preset;       // worst today 5.5 % (clearcoat-sharp)
+        EXPECT_LT(e.near_mirror.p95, 0.5 * tabulated_linear.near_mirror.p95) << preset << ": log(f + c) against f";
     }
 }
 

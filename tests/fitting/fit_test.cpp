@@ -273,7 +273,9 @@ TEST(FitGrids, PresetGridsRepresentTheLayeredPaintUnderTheTargets) {
     const std::vector<double> eps = log_offsets(*set, all);
     const FitSamples fs = prepare_fit_samples(*set, all, eps);
     auto floor_of = [&](const TableGrid& g, double* noise) {
-        auto t = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return (*truth)->eval(wi, wo); }, g);
+        // Linear in f: the interpolation fitted tables use (fit.cpp), whose grids this judges.
+        auto t = tabulate_function([&](const Vec3d& wi, const Vec3d& wo) { return (*truth)->eval(wi, wo); }, g, {}, {},
+                                   TableInterpolation::Linear);
         EXPECT_TRUE(t);
         double s = 0, sn = 0;
         float v[3];

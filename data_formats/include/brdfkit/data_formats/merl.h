@@ -90,10 +90,12 @@ MerlBrdf merl_from_function(const BrdfFunction& f, MerlPositions positions);
 // Resamples a MERL BRDF into a table on `grid`. Nodes outside the reflection domain (and nodes
 // whose geometry is unmeasured) take the value at the same (ωi, view azimuth) with the view
 // lifted to θo = 89.5° — a constant-along-the-horizon extrapolation that keeps interpolation
-// near the horizon well behaved.
+// near the horizon well behaved. The table interpolates log f by default (brdf_table.h,
+// TableInterpolation): a resampled lobe keeps its shape between the nodes.
 [[nodiscard]] Result<BrdfTable> merl_to_table(const MerlBrdf& merl, const TableGrid& grid,
                                               MerlPositions positions,
-                                              const ProgressCallback& progress = {});
+                                              const ProgressCallback& progress = {},
+                                              TableInterpolation interpolation = TableInterpolation::Log);
 
 // Evaluates a 3-band table at every bin position.
 [[nodiscard]] Result<MerlBrdf> table_to_merl(const BrdfTable& table, MerlPositions positions);
@@ -102,6 +104,7 @@ MerlBrdf merl_from_function(const BrdfFunction& f, MerlPositions positions);
 // horizon extrapolation as merl_to_table — for tabulating analytic BRDFs.
 [[nodiscard]] Result<BrdfTable> tabulate_function(const BrdfFunction& f, const TableGrid& grid,
                                                   nlohmann::json metadata = nlohmann::json::object(),
-                                                  const ProgressCallback& progress = {});
+                                                  const ProgressCallback& progress = {},
+                                                  TableInterpolation interpolation = TableInterpolation::Log);
 
 }  // namespace brdfkit

@@ -4,7 +4,7 @@
 // For every σ node k the sampler holds a discrete distribution over the table's (ϑ, φ) cells
 // (nodes i..i+1 × j..j+1, φ folded to [0, π] by isotropy) with cell weights
 //   W_k(cell) ≈ ∫_cell Y(f(σ_k, ϑ, φ)) · max(cos θ, 0) dω,
-// Y the Rec.709 luminance (the mean for non-RGB bands) of the table's own trilinear
+// Y the Rec.709 luminance (the mean for non-RGB bands) of the table's own (trilinear in f or log f)
 // interpolation, integrated by a 4×4 midpoint rule uniform in solid angle. A sample picks a
 // cell, then a direction uniformly in the cell's solid angle (1 − cos ϑ and φ uniform), then the
 // sign of φ with probability ½; so within slice k the solid-angle pdf is
