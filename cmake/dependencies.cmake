@@ -10,6 +10,9 @@ find_package(ZLIB REQUIRED)
 find_package(TBB REQUIRED)
 find_package(GTest REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+# acquisition/: GenICam cameras (USB3 Vision, GigE Vision) through Aravis (docs/camera.md). Only
+# acquisition/src/camera_aravis*.cpp and the Aravis tests see arv.h.
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8>=0.8.20)
 # fitting/ (Ceres) and render/ (Embree, tinyobjloader, OpenCV).
 find_package(Ceres 2.1 REQUIRED)
 find_package(embree 3 REQUIRED)

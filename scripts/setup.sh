@@ -33,6 +33,7 @@ packages=(
   libgtest-dev libgmock-dev libtbb-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libtinyobjloader-dev libsuitesparse-dev libbenchmark-dev
   umockdev libumockdev-dev chromium
+  libaravis-dev aravis-tools-cli   # GenICam cameras (docs/camera.md); arv-tool-0.8 to check one
   clang-14 libclang-rt-14-dev   # fuzz/run: libFuzzer with ASan + UBSan
   libopenmpi-dev openmpi-bin     # optional: brdfkit render over MPI ranks (docs/scaling.md)
 )
