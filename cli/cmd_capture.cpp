@@ -34,6 +34,7 @@ struct CaptureCliOptions {
     std::string gonio_faults, camera_faults, stream_faults;
     bool sim_no_replug = false, sim_cooled = false;
     std::string gonio_serial, camera_serial;
+    std::string camera = "u3v";  // u3v, aravis (sim: through the fake GV camera), aravis:<id>
     std::string report;
     int reference_every = 200;
     double reconnect_timeout_s = 10;
@@ -53,8 +54,14 @@ Result<CaptureBench> open_instruments(const CaptureCliOptions& o) {
         uo.gonio_serial = o.gonio_serial;
         uo.camera_serial = o.camera_serial;
         uo.reconnect_timeout_s = o.reconnect_timeout_s;
+        if (o.camera.rfind("aravis:", 0) == 0) uo.aravis_camera = o.camera.substr(7);
+        if (o.camera == "aravis") uo.aravis_camera = "";
         return CaptureBench{make_usb_instruments(uo), GonioSimOptions{}};
     }
+    if (o.camera.rfind("aravis:", 0) == 0)
+        return unexpected(ErrorCode::InvalidArgument,
+                          "--camera " + o.camera + " needs --device usb; the simulated bench's camera through Aravis "
+                          "is --camera aravis");
     SimInstrumentOptions so;
     so.seed = o.seed;
     so.material = o.sim_material;
@@ -63,6 +70,7 @@ Result<CaptureBench> open_instruments(const CaptureCliOptions& o) {
     so.stream_faults = o.stream_faults;
     so.replug_after_s = o.sim_no_replug ? -1 : 3;
     so.cooled_sensor = o.sim_cooled;
+    so.camera_through_aravis = o.camera == "aravis";
     if (!o.gonio_serial.empty()) so.gonio_serial = o.gonio_serial;
     if (!o.camera_serial.empty()) so.camera_serial = o.camera_serial;
     auto sim = SimInstruments::create(so);
@@ -212,6 +220,15 @@ void add_capture_command(CLI::App& root, CommandList& commands) {
     app->add_flag("--sim-cooled", o->sim_cooled, "Simulated bench: a cooled sensor (no dark-current drift)");
     app->add_option("--gonio-serial", o->gonio_serial, "Serial of the gonio to use (default: the first found)");
     app->add_option("--camera-serial", o->camera_serial, "Serial of the camera to use (default: the first found)");
+    app->add_option("--camera", o->camera,
+                    "Camera driver: u3v (brdfkit's USB3 Vision camera, default), aravis:<id> (any GenICam camera "
+                    "Aravis sees, ids from `brdfkit devices`; with --device usb), or aravis (with --device sim: the "
+                    "simulated sensor behind Aravis' fake GigE Vision camera)")
+        ->check([](const std::string& v) {
+            return v == "u3v" || v == "aravis" || v.rfind("aravis:", 0) == 0
+                       ? std::string()
+                       : "expected u3v, aravis or aravis:<device id>, got '" + v + "'";
+        });
     app->add_option("--reference-every", o->reference_every, "Plan rows per calibration epoch")
         ->check(CLI::PositiveNumber);
     app->add_option("--reconnect-timeout", o->reconnect_timeout_s,

@@ -1,10 +1,13 @@
 // brdfkit devices [--sim] [--json] — the gonioreflectometers and cameras that can be opened:
 // VID:PID, serial, and identity as the device itself reports it (*IDN? for the gonio, the
-// bootstrap registers for the camera). --sim lists the built-in simulated instruments, opened
-// through the same drivers over the simulated transport.
+// bootstrap registers for the camera), and every GenICam camera Aravis sees (USB3 Vision and
+// GigE Vision: vendor, model, serial, protocol, address, and the `--camera aravis:<id>` to use
+// it). --sim lists the built-in simulated instruments, opened through the same drivers over the
+// simulated transport.
 #include "cli_util.h"
 
 #include <brdfkit/acquisition/camera.h>
+#include <brdfkit/acquisition/camera_aravis.h>
 #include <brdfkit/acquisition/camera_sim.h>
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/acquisition/gonio.h>
@@ -62,6 +65,14 @@ Result<nlohmann::json> list_usb() {
             found.push_back(j);
         }
     }
+    for (const AravisDeviceInfo& d : list_aravis_cameras()) {
+        // brdfkit's own U3V camera is listed above by VID:PID; Aravis may see it too.
+        found.push_back({{"kind", "camera (GenICam)"},
+                         {"device", "aravis:" + d.id},
+                         {"identity", d.vendor + " " + d.model + " serial " + d.serial},
+                         {"protocol", d.protocol},
+                         {"address", d.address}});
+    }
     return found;
 }
 
@@ -94,8 +105,8 @@ int run_devices(const DevicesOptions& o) {
         return kExitOk;
     }
     if (found.empty()) {
-        std::printf("no gonioreflectometer (%s) or camera (%s) connected; `brdfkit devices --sim` lists the "
-                    "simulated ones\n",
+        std::printf("no gonioreflectometer (%s), camera (%s) or GenICam camera connected; `brdfkit devices --sim` "
+                    "lists the simulated ones\n",
                     usb_id_string(kGonioVendorId, kGonioProductId).c_str(), usb_id_string(kCameraVendorId, kCameraProductId).c_str());
         return kExitOk;
     }
@@ -107,9 +118,12 @@ int run_devices(const DevicesOptions& o) {
                         d["error"].get<std::string>().c_str());
             continue;
         }
+        std::string extra;
+        if (d.contains("sensor")) extra = "  sensor " + d["sensor"].get<std::string>();
+        if (d.contains("protocol"))
+            extra = "  " + d["protocol"].get<std::string>() + " at " + d["address"].get<std::string>();
         std::printf("%-18s %s  %s%s\n", d["kind"].get<std::string>().c_str(), d["device"].get<std::string>().c_str(),
-                    d["identity"].get<std::string>().c_str(),
-                    d.contains("sensor") ? ("  sensor " + d["sensor"].get<std::string>()).c_str() : "");
+                    d["identity"].get<std::string>().c_str(), extra.c_str());
     }
     return all_ok ? kExitOk : kExitRuntimeError;
 }

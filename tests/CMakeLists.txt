@@ -99,6 +99,22 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(layout_check PROPERTIES LABELS unit)
 endif()
 
+# ---- tests that serve Aravis' fake GigE Vision camera ----------------------------------------
+# They bind GVCP's port 3956 on 127.0.0.1, one process at a time: CTest runs every test whose name
+# contains "AravisGv" under one resource lock (tests/acquisition/aravis_gv_test.cpp).
+set(_brdfkit_aravis_gv_lock "${CMAKE_CURRENT_BINARY_DIR}/aravis_gv_lock.cmake")
+file(WRITE "${_brdfkit_aravis_gv_lock}"
+     "file(GLOB _files \"${CMAKE_CURRENT_BINARY_DIR}/*_tests.cmake\")\n"
+     "foreach(_f IN LISTS _files)\n"
+     "  file(STRINGS \"\${_f}\" _lines REGEX \"^add_test\\\\(\\\\[=\\\\[[^]]*AravisGv\")\n"
+     "  foreach(_l IN LISTS _lines)\n"
+     "    if(_l MATCHES \"^add_test\\\\(\\\\[=\\\\[([^]]+)\\\\]=\\\\]\")\n"
+     "      set_tests_properties(\"\${CMAKE_MATCH_1}\" PROPERTIES RESOURCE_LOCK aravis_gvcp_port)\n"
+     "    endif()\n"
+     "  endforeach()\n"
+     "endforeach()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_brdfkit_aravis_gv_lock}")
+
 # ---- slow tests that the sanitizer stage still runs -------------------------------------------
 # Tests named *Slow* (label `slow`) run once, in the Release build (CI stage 1). The sanitizer
 # stage (.ci/run stage 3: ctest -L '^(unit|sanitize)$') skips them, except the ones listed here:

@@ -83,17 +83,47 @@ void CameraSimulator::set_noise_key(std::optional<uint64_t> key) {
     frames_since_key_ = 0;
 }
 
-void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double exposure_s, double temperature_c,
-                             uint64_t block_id, bool saturate) {
+Result<std::vector<uint16_t>> CameraSimulator::expose(const SensorExposure& e) {
+    std::lock_guard lock(mutex_);
     const SensorModel& sm = config_.sensor;
-    const size_t w = width_, h = height_;
+    if (e.width < 1 || e.height < 1 || e.offset_x < 0 || e.offset_y < 0 || e.offset_x + e.width > sm.width ||
+        e.offset_y + e.height > sm.height)
+        return unexpected(ErrorCode::InvalidArgument, "simulated sensor: window " + std::to_string(e.width) + "x" +
+                                                          std::to_string(e.height) + "+" + std::to_string(e.offset_x) +
+                                                          "+" + std::to_string(e.offset_y) + " is off the " +
+                                                          std::to_string(sm.width) + "x" + std::to_string(sm.height) +
+                                                          " sensor");
+    if (!(e.exposure_us > 0 && e.exposure_us <= 60e6))
+        return unexpected(ErrorCode::InvalidArgument,
+                          "simulated sensor: exposure " + std::to_string(e.exposure_us) + " us outside (0, 60 s]");
+    update_temperature();
+    acquiring_ = true;
+    const bool saturate = stream_faults_.fire(SimFault::FrameSaturation);
+    if (stream_faults_.fire(SimFault::DarkDrift)) dark_drift_dn_ += 2;
+    std::vector<uint16_t> codes;
+    render(codes, e, e.exposure_us * 1e-6, temperature_c_, block_id_++, saturate);
+    clock_->advance_by(e.exposure_us * 1e-6 + e.height * sm.line_time_us * 1e-6);
+    return codes;
+}
+
+double CameraSimulator::sensor_temperature_c() {
+    std::lock_guard lock(mutex_);
+    update_temperature();
+    return temperature_c_;
+}
+
+void CameraSimulator::render(std::vector<uint16_t>& codes, const SensorExposure& window, double exposure_s,
+                             double temperature_c, uint64_t block_id, bool saturate) {
+    const SensorModel& sm = config_.sensor;
+    const int filter = window.filter;
+    const size_t w = size_t(window.width), h = size_t(window.height);
     codes.assign(w * h, 0);
     const double adc_max = sm.adc_max();
     if (saturate) {
         std::fill(codes.begin(), codes.end(), uint16_t(adc_max));
         return;
     }
-    const double k = sm.system_gain_at(gain_centi_db_ * 0.01);
+    const double k = sm.system_gain_at(window.gain_db);
     const double mu_dark = sm.dark_current_at(temperature_c) * exposure_s;
     const double qe = sm.quantum_efficiency[size_t(std::clamp(filter, 0, 3))];
 
@@ -128,9 +158,9 @@ void CameraSimulator::render(std::vector<uint16_t>& codes, int filter, double ex
     std::normal_distribution<double> read_noise(0, sm.read_noise_e > 0 ? sm.read_noise_e : 1);
     std::poisson_distribution<int64_t> dark(mu_dark > 0 ? mu_dark : 1);
     for (size_t y = 0; y < h; ++y) {
-        const size_t sy = offset_y_ + y;
+        const size_t sy = size_t(window.offset_y) + y;
         for (size_t x = 0; x < w; ++x) {
-            const size_t sx = offset_x_ + x;
+            const size_t sx = size_t(window.offset_x) + x;
             const size_t p = sy * size_t(sm.width) + sx;
             double rate = flat_field_ ? spot_rate : 0;
             if (spot) {

@@ -41,7 +41,9 @@ void CameraSimulator::schedule_frame() {
 
     // The sensor temperature during this exposure (it changes slowly against a frame time).
     std::vector<uint16_t> codes;
-    render(codes, int(filter_), exposure_s, temperature_c_, id, saturate);
+    const SensorExposure window{exposure_us_ * 1.0, gain_centi_db_ * 0.01, int(filter_), int(width_), int(height_),
+                                int(offset_x_), int(offset_y_)};
+    render(codes, window, exposure_s, temperature_c_, id, saturate);
     const size_t bpp = u3v::bytes_per_pixel(pixel_format_);
     std::vector<uint8_t> payload(codes.size() * bpp);
     for (size_t i = 0; i < codes.size(); ++i) {

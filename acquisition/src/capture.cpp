@@ -72,7 +72,7 @@ Result<void> CaptureRun::connect() {
     if (!id) return id.error();
     auto c = inst_.open_camera();
     if (!c) return c.error();
-    camera_.emplace(std::move(*c));
+    camera_ = std::move(*c);
     devices_ = {{"gonio", id->to_string()}, {"camera", camera_->identify().to_string()}};
     if (journal_) session_["devices"] = devices_;
     kLog.info("gonio " + id->to_string() + ", camera " + camera_->identify().to_string());

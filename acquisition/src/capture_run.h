@@ -139,7 +139,7 @@ class CaptureRun {
     CaptureSummary& s_;
 
     std::optional<Gonio> gonio_;
-    std::optional<Camera> camera_;
+    std::unique_ptr<CameraDevice> camera_;
     std::optional<SampleJournal> journal_;
     json session_ = json::object();
     json devices_ = json::object();

@@ -1,5 +1,6 @@
 // instruments.cpp — the real bench (instruments.h): the gonio and the camera over libusb, found
 // by VID:PID and serial, waited for after an unplug, timed by the monotonic clock.
+#include <brdfkit/acquisition/camera_aravis.h>
 #include <brdfkit/acquisition/device_ids.h>
 #include <brdfkit/acquisition/instruments.h>
 #include <brdfkit/acquisition/transport.h>
@@ -20,8 +21,10 @@ class UsbInstruments final : public Instruments {
     explicit UsbInstruments(UsbInstrumentOptions options) : options_(std::move(options)) {}
 
     std::string describe() const override {
-        return "USB devices " + usb_id_string(kGonioVendorId, kGonioProductId) + " (gonio) and " +
-               usb_id_string(kCameraVendorId, kCameraProductId) + " (camera)";
+        const std::string camera = options_.aravis_camera
+                                       ? "camera aravis:" + *options_.aravis_camera
+                                       : usb_id_string(kCameraVendorId, kCameraProductId) + " (camera)";
+        return "USB devices " + usb_id_string(kGonioVendorId, kGonioProductId) + " (gonio) and " + camera;
     }
 
     Result<Gonio> open_gonio() override {
@@ -31,12 +34,15 @@ class UsbInstruments final : public Instruments {
         return Gonio::open(std::move(*transport));
     }
 
-    Result<Camera> open_camera() override {
+    Result<std::unique_ptr<CameraDevice>> open_camera() override {
+        if (options_.aravis_camera) return open_aravis_camera(*options_.aravis_camera);
         auto transport =
             open_with_retry({kCameraVendorId, kCameraProductId, options_.camera_serial, {0, 2}}, camera_seen_);
         if (!transport) return transport.error();
         camera_seen_ = true;
-        return Camera::open(std::move(*transport));
+        auto camera = Camera::open(std::move(*transport));
+        if (!camera) return camera.error();
+        return std::unique_ptr<CameraDevice>(std::make_unique<Camera>(std::move(*camera)));
     }
 
     double now_s() const override { return monotonic_s(); }

@@ -45,7 +45,26 @@ Result<std::unique_ptr<SimInstruments>> SimInstruments::create(SimInstrumentOpti
 }
 
 std::string SimInstruments::describe() const {
-    return "simulated bench (seed " + std::to_string(options_.seed) + ", sample " + options_.material + ")";
+    return "simulated bench (seed " + std::to_string(options_.seed) + ", sample " + options_.material +
+           (options_.camera_through_aravis ? ", camera through Aravis' fake GigE Vision camera" : "") + ")";
+}
+
+// A fake camera a test stopped is gone like an unplugged one: it comes back (a new one on the
+// same address) after replug_after_s of waiting, or never.
+Result<std::unique_ptr<CameraDevice>> SimInstruments::open_aravis_front_end() {
+    if (fake_gv_ && !fake_gv_->running()) {
+        if (options_.replug_after_s < 0)
+            return unexpected(ErrorCode::NotFound, "no camera at aravis:" + fake_gv_->device_id() +
+                                                       " (the fake GigE Vision camera was stopped for good)");
+        clock_->advance_by(options_.replug_after_s);
+        fake_gv_.reset();
+    }
+    if (!fake_gv_) {
+        auto fake = AravisFakeGvCamera::start(camera_, options_.camera_serial);
+        if (!fake) return fake.error();
+        fake_gv_ = std::move(*fake);
+    }
+    return open_aravis_camera(fake_gv_->device_id());
 }
 
 Result<void> SimInstruments::await_replug(UsbDeviceModel& model, void (*replug)(UsbDeviceModel&),
@@ -73,12 +92,15 @@ Result<Gonio> SimInstruments::open_gonio() {
     return Gonio::open(std::move(*transport), go);
 }
 
-Result<Camera> SimInstruments::open_camera() {
+Result<std::unique_ptr<CameraDevice>> SimInstruments::open_camera() {
+    if (options_.camera_through_aravis) return open_aravis_front_end();
     BRDFKIT_TRY(
         await_replug(*camera_, replug_camera, "camera", kCameraVendorId, kCameraProductId, options_.camera_serial));
     auto transport = open_simulated_transport(camera_);
     if (!transport) return transport.error();
-    return Camera::open(std::move(*transport));
+    auto camera = Camera::open(std::move(*transport));
+    if (!camera) return camera.error();
+    return std::unique_ptr<CameraDevice>(std::make_unique<Camera>(std::move(*camera)));
 }
 
 }  // namespace brdfkit

@@ -96,7 +96,36 @@ struct CameraStats {
     std::string to_string() const;
 };
 
-class Camera {
+// What a capture needs of a camera, whichever code drives it: brdfkit's own GenCP driver (Camera,
+// below: the simulated bench and the fixed-address simulator over any Transport) or Aravis, for
+// every GenICam camera (camera_aravis.h). docs/camera.md, "Two camera backends".
+class CameraDevice {
+  public:
+    virtual ~CameraDevice() = default;
+
+    virtual const CameraIdentity& identify() const = 0;
+    virtual std::string describe() const = 0;  // names the device in every error
+
+    // The exposure the camera applies, which may be the request rounded to the camera's
+    // increment: read it back with exposure_us() and record that, never the request.
+    [[nodiscard]] virtual Result<void> set_exposure_us(double exposure_us) = 0;
+    [[nodiscard]] virtual Result<double> exposure_us() = 0;
+    [[nodiscard]] virtual Result<void> set_gain_db(double gain_db) = 0;
+    [[nodiscard]] virtual Result<void> set_pixel_format(PixelFormat format) = 0;
+    [[nodiscard]] virtual Result<void> set_roi(const Roi& roi) = 0;
+    [[nodiscard]] virtual Result<void> set_filter(ColorFilter filter) = 0;
+    [[nodiscard]] virtual Result<double> temperature_c() = 0;
+    [[nodiscard]] virtual Result<void> stop_acquisition() = 0;
+    virtual bool acquiring() const = 0;
+    // One frame with the settings last written; a lost or partial frame is a Transfer, Timeout or
+    // Protocol error after which the next grab starts on a clean frame.
+    [[nodiscard]] virtual Result<void> grab(Frame& frame) = 0;
+    virtual const CameraStats& stats() const = 0;
+    // Releases the device; later calls fail with NotConnected.
+    virtual void close() = 0;
+};
+
+class Camera final : public CameraDevice {
   public:
     // Bootstraps the device on `transport` (which must reach the control and the streaming
     // interface): reads ABRM (identity, MaxDeviceResponseTime, SBRM address), SBRM (max command
@@ -107,34 +136,34 @@ class Camera {
 
     Camera(Camera&&) noexcept;
     Camera& operator=(Camera&&) noexcept;
-    ~Camera();
+    ~Camera() override;
 
-    const CameraIdentity& identify() const;
-    std::string describe() const;  // the transport's device name
+    const CameraIdentity& identify() const override;
+    std::string describe() const override;  // the transport's device name
 
     // Exposure in µs, [10, 60e6]; rounded to whole µs by the register.
-    [[nodiscard]] Result<void> set_exposure_us(double exposure_us);
-    [[nodiscard]] Result<double> exposure_us();
+    [[nodiscard]] Result<void> set_exposure_us(double exposure_us) override;
+    [[nodiscard]] Result<double> exposure_us() override;
     // Analog gain in dB, [0, 24], in 0.01 dB steps; the factor is 10^(dB/20) on K (DN per e⁻).
-    [[nodiscard]] Result<void> set_gain_db(double gain_db);
+    [[nodiscard]] Result<void> set_gain_db(double gain_db) override;
     [[nodiscard]] Result<double> gain_db();
     // Locked while acquiring (the device answers ACCESS_DENIED): stop first.
-    [[nodiscard]] Result<void> set_pixel_format(PixelFormat format);
+    [[nodiscard]] Result<void> set_pixel_format(PixelFormat format) override;
     [[nodiscard]] Result<PixelFormat> pixel_format();
     // Width/height ≥ 8; the ROI must lie on the sensor. Locked while acquiring.
-    [[nodiscard]] Result<void> set_roi(const Roi& roi);
+    [[nodiscard]] Result<void> set_roi(const Roi& roi) override;
     [[nodiscard]] Result<Roi> roi();
     // Moves the filter wheel (slow: the device answers PENDING_ACK while the wheel turns).
-    [[nodiscard]] Result<void> set_filter(ColorFilter filter);
+    [[nodiscard]] Result<void> set_filter(ColorFilter filter) override;
     [[nodiscard]] Result<ColorFilter> filter();
     // Sensor temperature in °C.
-    [[nodiscard]] Result<double> temperature_c();
+    [[nodiscard]] Result<double> temperature_c() override;
 
     // Configures the stream interface (payload, leader/trailer and transfer sizes for the current
     // ROI and format), enables the stream and starts acquisition.
     [[nodiscard]] Result<void> start_acquisition();
-    [[nodiscard]] Result<void> stop_acquisition();
-    bool acquiring() const;
+    [[nodiscard]] Result<void> stop_acquisition() override;
+    bool acquiring() const override;
 
     // Receives one frame (starts acquisition if needed): leader, payload, trailer; checks block
     // ids, image size and the payload against the trailer. A partial frame (the trailer reports
@@ -145,7 +174,7 @@ class Camera {
     // The frame is tagged with the exposure, gain and filter last written; a setting changed
     // while acquiring applies from the next exposure the device starts (a frame already exposed
     // keeps the old one), so change settings between grabs, not during one.
-    [[nodiscard]] Result<void> grab(Frame& frame);
+    [[nodiscard]] Result<void> grab(Frame& frame) override;
     // `count` complete frames; partial frames are skipped (counted) up to `max_partial` of them.
     // Stops acquisition afterwards if it was not running before.
     [[nodiscard]] Result<std::vector<Frame>> acquire(int count, int max_partial = 3);
@@ -157,11 +186,11 @@ class Camera {
     [[nodiscard]] Result<uint64_t> read_u64(uint64_t address);
     [[nodiscard]] Result<void> write_u32(uint64_t address, uint32_t value);
 
-    const CameraStats& stats() const;
+    const CameraStats& stats() const override;
     // The request id of the last command sent (increments by one per command; resends reuse it).
     uint16_t last_request_id() const;
     // Releases the transport; later calls fail with NotConnected.
-    void close();
+    void close() override;
 
   private:
     struct Impl;

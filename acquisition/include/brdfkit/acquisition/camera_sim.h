@@ -111,6 +111,16 @@ struct SimTransfer {
     std::vector<uint8_t> head;       // the first ≤ 64 bytes
 };
 
+// One exposure asked of the sensor by a camera front end other than the simulator's own U3V
+// interface (the Aravis fake GigE Vision camera, camera_aravis.h), with the settings that front
+// end's registers hold.
+struct SensorExposure {
+    double exposure_us = 10000;
+    double gain_db = 0;
+    int filter = 0;  // 0 clear, 1 red, 2 green, 3 blue
+    int width = 0, height = 0, offset_x = 0, offset_y = 0;
+};
+
 class CameraSimulator final : public UsbDeviceModel {
   public:
     // `ground_truth` as for open_brdf_source. `geometry` may be null: the fixed geometry is used
@@ -183,6 +193,16 @@ class CameraSimulator final : public UsbDeviceModel {
     // measurement however the run was interrupted and resumed. Nothing: back to block ids.
     void set_noise_key(std::optional<uint64_t> key);
 
+    // The 12-bit ADC codes of one exposure (row-major, width × height) at the current geometry,
+    // with this simulator's fixed pattern, noise (keyed as set_noise_key says), temperature and
+    // the stream faults that act on the image (FrameSaturation, DarkDrift); advances the clock by
+    // the exposure and the readout. For front ends that carry the frame themselves.
+    // Errors: InvalidArgument for a window off the sensor or an exposure outside (0, 60 s].
+    // The sensor counts as acquiring from the first expose() on (it warms as when streaming).
+    [[nodiscard]] Result<std::vector<uint16_t>> expose(const SensorExposure& exposure);
+    const SensorModel& sensor() const { return config_.sensor; }
+    double sensor_temperature_c();
+
     // Every transfer (bounded: the last 20000), oldest first.
     std::vector<SimTransfer> transfer_log() const;
     void clear_transfer_log();
@@ -223,8 +243,9 @@ class CameraSimulator final : public UsbDeviceModel {
     void update_temperature();
     void update_stream_requirements();
     void schedule_frame();
-    void render(std::vector<uint16_t>& codes, int filter, double exposure_s, double temperature_c, uint64_t block_id,
-                bool saturate);
+    // `window` gives the size, offset, gain and filter (its exposure is `exposure_s`).
+    void render(std::vector<uint16_t>& codes, const SensorExposure& window, double exposure_s, double temperature_c,
+                uint64_t block_id, bool saturate);
     std::optional<DirectionPair<double>> current_geometry() const;
     UsbTransferStatus serve_stream(size_t max_length, double deadline_s, std::vector<uint8_t>& data);
 

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace brdfkit {
@@ -24,7 +25,7 @@ class Instruments {
     // Finds and opens the device (re-enumerating: after an unplug this is how it comes back).
     // Errors: NotFound naming the VID:PID (and serial) looked for, or the driver's errors.
     [[nodiscard]] virtual Result<Gonio> open_gonio() = 0;
-    [[nodiscard]] virtual Result<Camera> open_camera() = 0;
+    [[nodiscard]] virtual Result<std::unique_ptr<CameraDevice>> open_camera() = 0;
     // The clock the run is timed by: a monotonic wall clock, or the simulator's virtual clock.
     virtual double now_s() const = 0;
     // Waits (backoff between retries): sleeps, or advances the virtual clock.
@@ -39,6 +40,10 @@ class Instruments {
 
 struct UsbInstrumentOptions {
     std::string gonio_serial, camera_serial;  // empty: the first device with the VID:PID
+    // A GenICam camera through Aravis (camera_aravis.h) instead of brdfkit's U3V camera found by
+    // VID:PID: its Aravis device id, "" for the first camera Aravis sees. camera_serial is then
+    // unused.
+    std::optional<std::string> aravis_camera;
     // How long open_*() keeps re-enumerating for a device that was open before and went away (an
     // unplugged device that is plugged back in reappears within a few seconds). A device never
     // seen is looked for once: no device fails at once.

@@ -8,6 +8,7 @@
 // a motor move, an exposure — advances it; the simulated transport lets it run up to the
 // caller's deadline when it waits for data, so a 20 s move costs no wall time in tests.
 #pragma once
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -16,18 +17,25 @@
 
 namespace brdfkit {
 
+// Atomic: a camera front end that serves frames from its own thread (the Aravis fake GigE Vision
+// camera, camera_aravis.h) advances it while the host reads it.
 class VirtualClock {
   public:
-    double now_s() const { return now_s_; }
+    double now_s() const { return now_s_.load(std::memory_order_acquire); }
     void advance_to(double t_s) {
-        if (t_s > now_s_) now_s_ = t_s;
+        double now = now_s_.load(std::memory_order_acquire);
+        while (t_s > now && !now_s_.compare_exchange_weak(now, t_s, std::memory_order_acq_rel)) {
+        }
     }
     void advance_by(double dt_s) {
-        if (dt_s > 0) now_s_ += dt_s;
+        if (!(dt_s > 0)) return;
+        double now = now_s_.load(std::memory_order_acquire);
+        while (!now_s_.compare_exchange_weak(now, now + dt_s, std::memory_order_acq_rel)) {
+        }
     }
 
   private:
-    double now_s_ = 0;
+    std::atomic<double> now_s_{0};
 };
 
 // The outcome of one transfer as the device would produce it.
