@@ -21,6 +21,9 @@
 namespace brdfkit {
 
 namespace u3v = internal::u3v;
+using internal::camera_sim::kGenicamXmlAddress;
+using internal::camera_sim::kManifestAddress;
+using internal::camera_sim::kManifestSize;
 using internal::camera_sim::kSbrmAddress;
 using internal::camera_sim::kSirmAddress;
 
@@ -34,6 +37,21 @@ constexpr size_t kLogHead = 64;
 void put_string(std::vector<uint8_t>& image, uint64_t at, const std::string& s) {
     const size_t n = std::min(s.size(), u3v::abrm::kStringSize - 1);
     std::memcpy(image.data() + at, s.data(), n);
+}
+
+// One entry: the uncompressed GenApi 1.1 device XML, file version 1.0.0, with its SHA-1.
+void write_manifest(uint8_t* table) {
+    namespace m = u3v::manifest;
+    const std::span<const uint8_t> xml = internal::embedded::camera_sim_genicam_xml();
+    const std::span<const uint8_t> sha1 = internal::embedded::camera_sim_genicam_xml_sha1();
+    BRDFKIT_CHECK(sha1.size() == m::kSha1Size);
+    u3v::put_u64(table + m::kEntryCount, 1);
+    uint8_t* e = table + m::kFirstEntry;
+    u3v::put_u32(e + m::kFileVersion, m::file_version(1, 0, 0));
+    u3v::put_u32(e + m::kFileFormatInfo, m::file_format_info(m::kFileTypeDeviceXml, m::kCompressionNone, 1, 1));
+    u3v::put_u64(e + m::kRegisterAddress, kGenicamXmlAddress);
+    u3v::put_u64(e + m::kFileSize, xml.size());
+    std::copy(sha1.begin(), sha1.end(), e + m::kSha1);
 }
 
 int index_of(uint8_t endpoint) {
@@ -137,9 +155,10 @@ CameraSimulator::CameraSimulator(std::shared_ptr<VirtualClock> clock, std::strin
 
 CameraSimulator::~CameraSimulator() = default;
 
-// The ABRM and SBRM: identity strings, capabilities and where the SIRM is.
+// The ABRM, SBRM and manifest table: identity strings, capabilities, where the SIRM and the
+// GenICam XML are.
 void CameraSimulator::build_bootstrap_image(const std::string& serial) {
-    bootstrap_.assign(kSbrmAddress + u3v::sbrm::kSize, 0);
+    bootstrap_.assign(kManifestAddress + kManifestSize, 0);
     uint8_t* b = bootstrap_.data();
     u3v::put_u32(b + u3v::abrm::kGenCpVersion, 0x00010000);  // GenCP 1.0
     put_string(bootstrap_, u3v::abrm::kManufacturerName, "brdfkit");
@@ -148,10 +167,11 @@ void CameraSimulator::build_bootstrap_image(const std::string& serial) {
     put_string(bootstrap_, u3v::abrm::kDeviceVersion, "1.0");
     put_string(bootstrap_, u3v::abrm::kManufacturerInfo, "EMVA 1288 sensor model, filter wheel");
     put_string(bootstrap_, u3v::abrm::kSerialNumber, serial);
-    // Capability: bit 6 family name, bit 7 SBRM present, bit 9 written length in WRITEMEM_ACK.
-    u3v::put_u64(b + u3v::abrm::kDeviceCapability, (1u << 6) | (1u << 7) | (1u << 9));
+    // String encoding ASCII (bits 4..7 = 0).
+    u3v::put_u64(b + u3v::abrm::kDeviceCapability,
+                 u3v::capability::kFamilyName | u3v::capability::kSbrm | u3v::capability::kWrittenLength);
     u3v::put_u32(b + u3v::abrm::kMaxDeviceResponseTime, uint32_t(config_.max_device_response_ms));
-    u3v::put_u64(b + u3v::abrm::kManifestTableAddress, 0);  // no GenICam XML: fixed registers
+    u3v::put_u64(b + u3v::abrm::kManifestTableAddress, kManifestAddress);
     u3v::put_u64(b + u3v::abrm::kSbrmAddress, kSbrmAddress);
     uint8_t* s = b + kSbrmAddress;
     u3v::put_u32(s + u3v::sbrm::kU3vVersion, 0x00010000);
@@ -162,6 +182,7 @@ void CameraSimulator::build_bootstrap_image(const std::string& serial) {
     u3v::put_u64(s + u3v::sbrm::kSirmAddress, kSirmAddress);
     u3v::put_u32(s + u3v::sbrm::kSirmLength, uint32_t(u3v::sirm::kSize));
     u3v::put_u32(s + u3v::sbrm::kCurrentSpeed, 4);  // SuperSpeed
+    write_manifest(b + kManifestAddress);
 }
 
 // The DSNU and PRNU maps, from the seed alone.

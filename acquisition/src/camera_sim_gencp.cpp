@@ -1,7 +1,7 @@
 // camera_sim_gencp.cpp — the simulated camera's control channel (camera_sim.h): GenCP commands
 // over bulk with their acknowledgements (PENDING_ACK for slow ones, resends, the reply faults),
-// READMEM/WRITEMEM on the ABRM/SBRM bootstrap image, the SIRM and the feature registers of
-// docs/camera.md.
+// READMEM/WRITEMEM on the ABRM/SBRM bootstrap image, the manifest table and the GenICam XML
+// (read-only), the SIRM and the feature registers of docs/camera.md.
 #include <brdfkit/acquisition/camera_sim.h>
 #include <brdfkit/core/log.h>
 
@@ -15,6 +15,9 @@
 namespace brdfkit {
 
 namespace u3v = internal::u3v;
+using internal::camera_sim::kGenicamXmlAddress;
+using internal::camera_sim::kManifestAddress;
+using internal::camera_sim::kManifestSize;
 using internal::camera_sim::kSbrmAddress;
 using internal::camera_sim::kSirmAddress;
 
@@ -129,10 +132,19 @@ uint16_t CameraSimulator::read_memory(uint64_t address, size_t size, std::vector
     const uint64_t end = address + size;
     if (end < address) return u3v::kStatusInvalidAddress;
     auto in = [&](uint64_t lo, uint64_t hi) { return address >= lo && end <= hi; };
-    if (in(0, u3v::abrm::kSize) || in(kSbrmAddress, kSbrmAddress + u3v::sbrm::kSize)) {
+    if (in(0, u3v::abrm::kSize) || in(kSbrmAddress, kSbrmAddress + u3v::sbrm::kSize) ||
+        in(kManifestAddress, kManifestAddress + kManifestSize)) {
         // The ABRM timestamp (ns of the device clock) is live; everything else is the image.
         u3v::put_u64(bootstrap_.data() + u3v::abrm::kTimestamp, uint64_t(std::llround(clock_->now_s() * 1e9)));
         out.assign(bootstrap_.begin() + std::ptrdiff_t(address), bootstrap_.begin() + std::ptrdiff_t(end));
+        return u3v::kStatusSuccess;
+    }
+    const std::span<const uint8_t> xml = internal::embedded::camera_sim_genicam_xml();
+    if (in(kGenicamXmlAddress, kGenicamXmlAddress + xml.size())) {
+        // Any byte range of the file, in as many READMEMs as the host needs (each bounded by
+        // the SBRM max ack transfer).
+        const auto from = xml.begin() + std::ptrdiff_t(address - kGenicamXmlAddress);
+        out.assign(from, from + std::ptrdiff_t(size));
         return u3v::kStatusSuccess;
     }
     if (in(kSirmAddress, kSirmAddress + u3v::sirm::kSize) || in(u3v::feature::kBase, u3v::feature::kEnd)) {
@@ -192,7 +204,10 @@ uint16_t CameraSimulator::write_memory(uint64_t address, std::span<const uint8_t
     const uint64_t end = address + data.size();
     if (end < address) return u3v::kStatusInvalidAddress;
     auto in = [&](uint64_t lo, uint64_t hi) { return address >= lo && end <= hi; };
-    if (in(0, u3v::abrm::kSize) || in(kSbrmAddress, kSbrmAddress + u3v::sbrm::kSize)) return u3v::kStatusWriteProtect;
+    if (in(0, u3v::abrm::kSize) || in(kSbrmAddress, kSbrmAddress + u3v::sbrm::kSize) ||
+        in(kManifestAddress, kManifestAddress + kManifestSize) ||
+        in(kGenicamXmlAddress, kGenicamXmlAddress + internal::embedded::camera_sim_genicam_xml().size()))
+        return u3v::kStatusWriteProtect;
     const bool sirm = in(kSirmAddress, kSirmAddress + u3v::sirm::kSize);
     if (!sirm && !in(u3v::feature::kBase, u3v::feature::kEnd)) return u3v::kStatusInvalidAddress;
     if (address % 4 != 0 || data.size() % 4 != 0) return u3v::kStatusBadAlignment;

@@ -194,6 +194,41 @@ inline constexpr uint64_t kCurrentSpeed = 0x40;            // u32
 inline constexpr uint64_t kSize = 0x44;
 }  // namespace sbrm
 
+// Device capability bits (ABRM 0x1C4, GenCP; bit 0 = least significant).
+namespace capability {
+inline constexpr uint64_t kFamilyName = 1ull << 8;      // ABRM FamilyName is implemented
+inline constexpr uint64_t kSbrm = 1ull << 9;            // a technology-specific SBRM exists
+inline constexpr uint64_t kWrittenLength = 1ull << 11;  // WRITEMEM_ACK carries the bytes written
+}  // namespace capability
+
+// Manifest table (at the address in ABRM 0x1D0): u64 entry count, then 64-byte entries, one per
+// GenICam file. Entry: u32 file version (major << 24 | minor << 16 | subminor), u32 file format
+// info (bits 0..2 file type: 0 device XML; bits 10..15 compression: 0 uncompressed, 1 ZIP;
+// bits 16..23 / 24..31 GenApi schema minor / major), u64 register address of the file, u64 file
+// size, 20-byte SHA-1 of the file (all zero: none), reserved to 64 bytes. (Aravis
+// src/arvuvcpprivate.h ArvUvcpManifestEntry.)
+namespace manifest {
+inline constexpr uint64_t kEntryCount = 0x00;   // u64
+inline constexpr uint64_t kFirstEntry = 0x08;
+inline constexpr uint64_t kEntrySize = 64;
+// Offsets inside an entry.
+inline constexpr uint64_t kFileVersion = 0x00;     // u32
+inline constexpr uint64_t kFileFormatInfo = 0x04;  // u32
+inline constexpr uint64_t kRegisterAddress = 0x08;  // u64
+inline constexpr uint64_t kFileSize = 0x10;        // u64
+inline constexpr uint64_t kSha1 = 0x18;            // 20 bytes
+inline constexpr size_t kSha1Size = 20;
+inline constexpr uint32_t kFileTypeDeviceXml = 0;
+inline constexpr uint32_t kCompressionNone = 0;
+inline constexpr uint32_t file_format_info(uint32_t file_type, uint32_t compression, uint32_t schema_major,
+                                           uint32_t schema_minor) {
+    return (schema_major << 24) | (schema_minor << 16) | (compression << 10) | file_type;
+}
+inline constexpr uint32_t file_version(uint32_t major, uint32_t minor, uint32_t subminor) {
+    return (major << 24) | (minor << 16) | subminor;
+}
+}  // namespace manifest
+
 // SIRM (streaming interface register map), at the address in SBRM +0x20.
 namespace sirm {
 inline constexpr uint64_t kInfo = 0x00;               // u32 (bits 31..24: log2 payload alignment)
@@ -212,9 +247,11 @@ inline constexpr uint32_t kControlStreamEnable = 1;
 }  // namespace sirm
 
 // --- feature registers -----------------------------------------------------------------------
-// A real U3V camera describes its features in a GenICam XML (ABRM manifest table) and the host
-// finds the addresses there. brdfkit's camera has them at these fixed, documented addresses
-// (docs/camera.md); every one is a 32-bit little-endian word, accessed whole and 4-aligned.
+// The simulator's GenICam XML (acquisition/genicam/brdfkit-u3v-sim.xml, served through the
+// manifest table) describes these registers, so a GenICam host (Aravis) finds them there; they
+// also stay at these fixed, documented addresses (docs/camera.md), which brdfkit's own driver
+// uses without parsing the XML. Every one is a 32-bit little-endian word, accessed whole and
+// 4-aligned.
 namespace feature {
 inline constexpr uint64_t kBase = 0x10000;
 inline constexpr uint64_t kAcquisitionStart = 0x10000;   // WO: write 1
