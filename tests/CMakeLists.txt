@@ -45,10 +45,11 @@ find_program(BRDFKIT_UMOCKDEV_WRAPPER umockdev-wrapper)
 if(_brdfkit_umockdev_tests AND UMOCKDEV_FOUND AND BRDFKIT_UMOCKDEV_WRAPPER)
   add_executable(acquisition_umockdev_tests ${_brdfkit_umockdev_tests}
                  "${BRDFKIT_UMOCKDEV_TEST_DIR}/umockdev_bench.cpp")
+  # aravis_u3v_test.cpp drives the simulator with Aravis' own U3V driver (docs/camera.md).
   target_link_libraries(acquisition_umockdev_tests PRIVATE brdfkit::acquisition PkgConfig::UMOCKDEV
-                        PkgConfig::LIBUSB GTest::gtest GTest::gtest_main)
+                        PkgConfig::LIBUSB PkgConfig::ARAVIS GTest::gtest GTest::gtest_main)
   target_compile_definitions(acquisition_umockdev_tests PRIVATE
-      BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}")
+      BRDFKIT_SHARED_DATA_DIR="${BRDFKIT_SHARED_DATA_DIR}" BRDFKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_include_directories(acquisition_umockdev_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   brdfkit_warnings(acquisition_umockdev_tests)
   if(BRDFKIT_SANITIZE)

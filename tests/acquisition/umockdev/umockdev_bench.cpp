@@ -7,6 +7,7 @@
 #include <linux/ioctl.h>
 #include <linux/usbdevice_fs.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -286,8 +287,13 @@ void UmockdevPlug::run_control_urb(Urb& u) {
 void UmockdevPlug::retry_pending_in() {
     if (!retry_pending) return;
     retry_pending = false;
+    // URBs on one endpoint complete in submission order, as the host controller runs them: once
+    // one waits, the later ones on its endpoint wait behind it (several are in flight when a host
+    // queues asynchronous transfers, as Aravis' U3V stream does).
+    std::vector<uint8_t> waiting;
     for (auto it = pending.begin(); it != pending.end();) {
-        if (!(it->endpoint & 0x80)) {  // a NAKed OUT waits for its discard
+        const bool behind = std::find(waiting.begin(), waiting.end(), it->endpoint) != waiting.end();
+        if (!(it->endpoint & 0x80) || behind) {  // a NAKed OUT waits for its discard
             ++it;
             continue;
         }
@@ -295,6 +301,7 @@ void UmockdevPlug::retry_pending_in() {
         const UsbTransferStatus s = model->bulk_in(it->endpoint, static_cast<size_t>(it->buffer.p->data_len),
                                                    model->clock().now_s() + kVirtualWaitS, data);
         if (s == UsbTransferStatus::NotReady) {
+            waiting.push_back(it->endpoint);
             ++it;
             continue;
         }
@@ -338,6 +345,14 @@ void UmockdevPlug::submit(UMockdevIoctlClient* client, UMockdevIoctlData* arg) {
         finished.push_back(std::move(u));
     } else if (u.type == USBDEVFS_URB_TYPE_BULK || u.type == USBDEVFS_URB_TYPE_INTERRUPT) {
         if (u.endpoint & 0x80) {
+            const bool queued_behind = std::any_of(pending.begin(), pending.end(),
+                                                   [&](const Urb& p) { return p.endpoint == u.endpoint; });
+            if (queued_behind) {  // an earlier URB on this endpoint still waits: keep the order
+                pending.push_back(std::move(u));
+                retry_pending = true;
+                umockdev_ioctl_client_complete(client, 0, 0);
+                return;
+            }
             std::vector<uint8_t> data;
             const UsbTransferStatus s = model->bulk_in(u.endpoint, static_cast<size_t>(urb->buffer_length),
                                                        model->clock().now_s() + kVirtualWaitS, data);

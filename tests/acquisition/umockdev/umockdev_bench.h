@@ -10,7 +10,8 @@
 //   SETCONFIGURATION, CONNECTINFO, GET_SPEED, GETDRIVER, RESET(EP), CLEAR_HALT → model
 //   clear_halt, CONTROL (synchronous) → model control, SUBMITURB → queue, REAPURB(NDELAY) →
 //   the next finished URB (EAGAIN when none), DISCARDURB → the URB comes back as -ENOENT.
-// A bulk-OUT the model answers NotReady (NAK) stays pending the same way.
+// A bulk-OUT the model answers NotReady (NAK) stays pending the same way. Several IN URBs may be
+// in flight on one endpoint (asynchronous libusb transfers); they complete in submission order.
 // Bulk/interrupt URBs go to the model's bulk_out / bulk_in; control URBs to control(), except
 // the standard GET_DESCRIPTOR / GET_STATUS requests, which the bench answers from the
 // descriptors as a USB device's firmware would. Device outcomes map to URB statuses as the
