@@ -49,6 +49,7 @@ struct FrameStats {
 constexpr int kRoiX = 96, kRoiY = 40, kRoiSize = 64;
 constexpr int kFrames = 4;
 constexpr double kExposureUs = 10000;
+constexpr double kFlatFieldPhotonsPerS = 3e5;
 
 class AravisU3v : public ::testing::Test {
   protected:
@@ -195,6 +196,35 @@ class AravisU3v : public ::testing::Test {
         return {s.black_offset_dn + k * (signal_e + dark_e), std::sqrt(variance / (n * kFrames))};
     }
 
+    void set_exposure_and_gain() {
+        GError* error = nullptr;
+        arv_camera_set_acquisition_mode(camera_.get(), ARV_ACQUISITION_MODE_CONTINUOUS, &error);
+        if (!error) arv_camera_set_exposure_time(camera_.get(), kExposureUs, &error);
+        if (!error) arv_camera_set_gain(camera_.get(), 0, &error);
+        ErrorPtr owned(error);
+        ASSERT_FALSE(owned) << message(owned);
+    }
+
+    // Streams `format` with the simulator's flat field at `photons_per_s` (0: lens cap) and
+    // compares the mean with the model within 5 standard errors (a false failure once in 1.7
+    // million runs; the seed is fixed, so a run is repeatable anyway).
+    void check_frame_means(ArvPixelFormat format, double photons_per_s) {
+        const bool mono16 = format == ARV_PIXEL_FORMAT_MONO_16;
+        SCOPED_TRACE(std::string(mono16 ? "Mono16" : "Mono12") + (photons_per_s > 0 ? ", flat field" : ", lens cap"));
+        configure(format);
+        sim_->set_flat_field(photons_per_s);
+        const FrameStats stats = stream(format);
+        ASSERT_EQ(stats.frames, kFrames);
+        const Expected model = expected_12bit(photons_per_s);
+        const double mean_12bit = stats.mean_dn / (mono16 ? 16 : 1);  // Mono16 = the 12-bit code << 4
+        std::printf("  mean %.3f DN (12-bit) against the model's %.3f ± %.3f (1 SE)\n", mean_12bit, model.mean_dn,
+                    model.standard_error_dn);
+        EXPECT_NEAR(mean_12bit, model.mean_dn, 5 * model.standard_error_dn);
+        if (photons_per_s == 0) {
+            EXPECT_NEAR(mean_12bit, sim_->config().sensor.black_offset_dn, 0.05);
+        }
+    }
+
     std::unique_ptr<UmockdevBench> bench_;
     std::shared_ptr<CameraSimulator> sim_;
     GPtr<ArvCamera> camera_;
@@ -293,39 +323,22 @@ TEST_F(AravisU3v, SetsFeaturesByTheirSfncNames) {
 TEST_F(AravisU3v, EnumeratesAndStreamsFromTheSimulator) {
     open_camera();
     ASSERT_TRUE(camera_);
-    GError* error = nullptr;
-    arv_camera_set_acquisition_mode(camera_.get(), ARV_ACQUISITION_MODE_CONTINUOUS, &error);
-    arv_camera_set_exposure_time(camera_.get(), kExposureUs, &error);
-    arv_camera_set_gain(camera_.get(), 0, &error);
-    ErrorPtr owned(error);
-    ASSERT_FALSE(owned) << message(owned);
+    set_exposure_and_gain();
+    check_frame_means(ARV_PIXEL_FORMAT_MONO_12, kFlatFieldPhotonsPerS);
+    check_frame_means(ARV_PIXEL_FORMAT_MONO_16, kFlatFieldPhotonsPerS);
+    check_frame_means(ARV_PIXEL_FORMAT_MONO_12, 0);
+}
 
-    constexpr double kPhotonsPerS = 3e5;
-    // Tolerance: 5 standard errors of the mean (a false failure once in 1.7 million runs; the
-    // seed is fixed, so a run is repeatable anyway).
-    constexpr double kSigmas = 5;
-    struct Case {
-        ArvPixelFormat format;
-        double photons_per_s;
-        double dn_per_12bit_dn;  // the format's DN for one 12-bit DN
-    };
-    for (const Case& c : {Case{ARV_PIXEL_FORMAT_MONO_12, kPhotonsPerS, 1}, Case{ARV_PIXEL_FORMAT_MONO_16, kPhotonsPerS, 16},
-                          Case{ARV_PIXEL_FORMAT_MONO_12, 0, 1}}) {
-        SCOPED_TRACE(std::string(c.format == ARV_PIXEL_FORMAT_MONO_12 ? "Mono12" : "Mono16") +
-                     (c.photons_per_s > 0 ? ", flat field" : ", lens cap"));
-        configure(c.format);
-        sim_->set_flat_field(c.photons_per_s);
-        const FrameStats stats = stream(c.format);
-        ASSERT_EQ(stats.frames, kFrames);
-        const Expected model = expected_12bit(c.photons_per_s);
-        const double mean_12bit = stats.mean_dn / c.dn_per_12bit_dn;
-        std::printf("  mean %.3f DN (12-bit) against the model's %.3f ± %.3f (1 SE)\n", mean_12bit, model.mean_dn,
-                    model.standard_error_dn);
-        EXPECT_NEAR(mean_12bit, model.mean_dn, kSigmas * model.standard_error_dn);
-        if (c.photons_per_s == 0) {
-            EXPECT_NEAR(mean_12bit, sim_->config().sensor.black_offset_dn, 0.05);
-        }
-    }
+// Aravis' asynchronous mode queues the leader, every payload transfer and the trailer of each
+// buffer as libusb transfers at once (several URBs in flight on the stream endpoint).
+TEST_F(AravisU3v, StreamsWithAsynchronousUsbTransfers) {
+    open_camera();
+    ASSERT_TRUE(camera_);
+    ArvDevice* device = arv_camera_get_device(camera_.get());
+    ASSERT_TRUE(ARV_IS_UV_DEVICE(device));
+    arv_uv_device_set_usb_mode(ARV_UV_DEVICE(device), ARV_UV_USB_MODE_ASYNC);
+    set_exposure_and_gain();
+    check_frame_means(ARV_PIXEL_FORMAT_MONO_16, kFlatFieldPhotonsPerS);
 }
 
 }  // namespace
