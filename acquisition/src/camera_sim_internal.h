@@ -13,7 +13,7 @@ inline constexpr uint64_t kSbrmAddress = 0x1000;
 inline constexpr uint64_t kSirmAddress = 0x2000;
 // One manifest entry: the uncompressed GenICam XML at kGenicamXmlAddress (docs/camera.md,
 // "GenICam XML"). The XML sits well above the feature registers (0x10000..).
-inline constexpr uint64_t kManifestAddress = 0x3000;
+inline constexpr uint64_t kManifestAddress = 0x1800;  // between the SBRM and the SIRM
 inline constexpr uint64_t kManifestSize = 8 + 64;
 inline constexpr uint64_t kGenicamXmlAddress = 0x100000;
 
