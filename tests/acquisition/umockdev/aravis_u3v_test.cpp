@@ -9,6 +9,7 @@
 #include <arv.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -243,6 +244,7 @@ TEST_F(AravisU3v, EnumeratesTheSimulatorAndReadsItsGenicamXml) {
     EXPECT_STREQ(arv_get_device_vendor(unsigned(index)), "brdfkit");
     EXPECT_STREQ(arv_get_device_model(unsigned(index)), "brdfkit simulated U3V camera");
     EXPECT_STREQ(arv_get_device_serial_nbr(unsigned(index)), kSerial);
+    std::printf("  Aravis device id: %s\n", arv_get_device_id(unsigned(index)));
 
     open_camera();
     ASSERT_TRUE(camera_);
@@ -339,6 +341,42 @@ TEST_F(AravisU3v, StreamsWithAsynchronousUsbTransfers) {
     arv_uv_device_set_usb_mode(ARV_UV_DEVICE(device), ARV_UV_USB_MODE_ASYNC);
     set_exposure_and_gain();
     check_frame_means(ARV_PIXEL_FORMAT_MONO_16, kFlatFieldPhotonsPerS);
+}
+
+// The statuses of the simulator's acknowledgements (bytes 4..5 of each on the control IN
+// endpoint), from its transfer log.
+std::vector<uint16_t> ack_statuses(const CameraSimulator& sim) {
+    std::vector<uint16_t> out;
+    for (const SimTransfer& t : sim.transfer_log())
+        if (t.endpoint == 0x81 && t.head.size() >= 12) out.push_back(uint16_t(t.head[4] | (t.head[5] << 8)));
+    return out;
+}
+
+// Aravis 0.8.26 writes SIRM payload transfer size = the payload (here 60 × 60 Mono8 = 3600
+// bytes) without rounding it to the 512-byte alignment SIRM info declares; the U3V standard
+// requires a multiple of it, so the simulator refuses the write (SI_PAYLOAD_SIZE_NOT_ALIGNED)
+// and, with no transfer size set, the stream enable (SI_REGISTERS_INCONSISTENT): no frames.
+// docs/camera.md, "GenICam XML", says why the simulator keeps the standard here.
+TEST_F(AravisU3v, UnalignedPayloadTransferSizeIsRefusedAsTheStandardRequires) {
+    open_camera();
+    ASSERT_TRUE(camera_);
+    GError* error = nullptr;
+    arv_camera_set_pixel_format(camera_.get(), ARV_PIXEL_FORMAT_MONO_8, &error);
+    if (!error) arv_camera_set_region(camera_.get(), 0, 0, 60, 60, &error);
+    ErrorPtr owned(error);
+    ASSERT_FALSE(owned) << message(owned);
+    sim_->clear_transfer_log();
+    GPtr<ArvStream> stream(arv_camera_create_stream(camera_.get(), nullptr, nullptr, nullptr));
+    ASSERT_TRUE(stream);
+    for (int i = 0; i < 2; ++i) arv_stream_push_buffer(stream.get(), arv_buffer_new(3600, nullptr));
+    arv_camera_start_acquisition(camera_.get(), nullptr);
+    GPtr<ArvBuffer> buffer(arv_stream_timeout_pop_buffer(stream.get(), 1'000'000));
+    EXPECT_FALSE(buffer) << "a frame streamed with an unaligned payload transfer size";
+    arv_camera_stop_acquisition(camera_.get(), nullptr);
+    const std::vector<uint16_t> statuses = ack_statuses(*sim_);
+    auto count = [&](uint16_t status) { return std::count(statuses.begin(), statuses.end(), status); };
+    EXPECT_EQ(count(0xA003), 1) << "SI_PAYLOAD_SIZE_NOT_ALIGNED for the 3600-byte transfer size";
+    EXPECT_EQ(count(0xA004), 1) << "SI_REGISTERS_INCONSISTENT for the stream enable";
 }
 
 }  // namespace
