@@ -1,7 +1,10 @@
-// camera_sim.h — a simulated USB3 Vision-style camera (docs/camera.md): the device side
-// of GenCP over bulk (strict parsing, PENDING_ACK for slow operations), the ABRM/SBRM/SIRM
-// bootstrap and the feature registers of docs/camera.md, and a stream interface that sends
-// leader/payload/trailer transfers split to the host's SIRM transfer sizes.
+// camera_sim.h — a simulated USB3 Vision camera (docs/camera.md): the device side of GenCP
+// over bulk (strict parsing, PENDING_ACK for slow operations), the ABRM/SBRM/SIRM bootstrap, the
+// feature registers of docs/camera.md, a manifest table publishing a GenICam XML that describes
+// them by their SFNC names (acquisition/genicam/brdfkit-u3v-sim.xml, embedded at build time; a
+// GenICam host such as Aravis drives the simulator through it, docs/camera.md "GenICam XML"),
+// and a stream interface that sends leader/payload/trailer transfers split to the host's SIRM
+// transfer sizes.
 //
 // What it images: a sample lit by a collimated beam (LightSource) seen through a lens (Optics)
 // by an EMVA 1288 sensor (SensorModel). The sample's BRDF is the ground truth (any spec
