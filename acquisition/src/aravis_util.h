@@ -6,10 +6,18 @@
 
 #include <arv.h>
 
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace brdfkit::internal {
+
+namespace embedded {
+// acquisition/genicam/brdfkit-gv-sim.xml and its SHA-1 (cmake/embed_file.cmake).
+std::span<const uint8_t> gv_sim_genicam_xml();
+std::span<const uint8_t> gv_sim_genicam_xml_sha1();
+}  // namespace embedded
 
 struct GObjectUnref {
     void operator()(gpointer p) const {

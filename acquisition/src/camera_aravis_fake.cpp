@@ -16,9 +16,6 @@
 #include <cmath>
 #include <cstring>
 
-extern const unsigned char kBrdfkitGvSimXml[];
-extern const std::size_t kBrdfkitGvSimXml_size;
-
 namespace brdfkit {
 
 namespace {
@@ -108,7 +105,8 @@ Result<std::unique_ptr<AravisFakeGvCamera>> AravisFakeGvCamera::start(std::share
     internal::GErrorHolder e;
     const gint fd = g_file_open_tmp("brdfkit-gv-sim-XXXXXX.xml", &path, e.out());
     if (fd < 0) return internal::aravis_error(e, "fake GigE Vision camera: writing its GenICam XML");
-    const bool written = write(fd, kBrdfkitGvSimXml, kBrdfkitGvSimXml_size) == ssize_t(kBrdfkitGvSimXml_size);
+    const std::span<const uint8_t> xml = internal::embedded::gv_sim_genicam_xml();
+    const bool written = write(fd, xml.data(), xml.size()) == ssize_t(xml.size());
     close(fd);
     auto impl = std::make_unique<Impl>();
     impl->sensor = std::move(sensor);
