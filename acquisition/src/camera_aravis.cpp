@@ -7,6 +7,7 @@
 #include "aravis_util.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -95,7 +96,19 @@ class AravisCamera final : public CameraDevice {
 
     Result<void> connected() const {
         if (!camera_) return unexpected(ErrorCode::NotConnected, name_ + ": closed");
+        if (control_lost_) return unexpected(ErrorCode::NotConnected, name_ + ": control lost (no heartbeat answer)");
         return {};
+    }
+    // A control access that timed out after Aravis' own resends (GVCP: each 3 times) is a camera
+    // that stopped answering — powered off, cable pulled — not a slow one: NotConnected, so the
+    // capture re-opens the camera instead of retrying a dead handle.
+    Unexpected control_error(const GErrorHolder& e, const std::string& what) const {
+        if (e.code() == ErrorCode::Timeout)
+            return unexpected(ErrorCode::NotConnected, what + ": the camera stopped answering (" + e.message() + ")");
+        return aravis_error(e, what);
+    }
+    static void on_control_lost(ArvDevice*, gpointer self) {
+        static_cast<AravisCamera*>(self)->control_lost_ = true;
     }
     // The first of `names` the camera offers, or nullptr.
     const char* feature(const FeatureNames& names) const;
@@ -114,6 +127,7 @@ class AravisCamera final : public CameraDevice {
     CameraStats stats_;
     bool acquiring_ = false;
     bool software_trigger_ = false;
+    std::atomic<bool> control_lost_{false};  // set from Aravis' heartbeat thread
     PixelFormat format_ = PixelFormat::Mono12;
     double exposure_us_ = 0, gain_db_ = 0;
     ColorFilter filter_ = ColorFilter::Clear;
@@ -142,7 +156,7 @@ Result<void> AravisCamera::set_float_within_limits(const char* name, double valu
     GErrorHolder e;
     double lo = 0, hi = 0;
     arv_camera_get_float_bounds(camera_.get(), name, &lo, &hi, e.out());
-    if (e) return aravis_error(e, name_ + ": reading the limits of " + name);
+    if (e) return control_error(e, name_ + ": reading the limits of " + name);
     if (!(value >= lo && value <= hi))
         return unexpected(ErrorCode::InvalidArgument, name_ + ": " + name + " " + str(value) + " " + unit +
                                                           " is outside the camera's range [" + str(lo) +
@@ -150,7 +164,7 @@ Result<void> AravisCamera::set_float_within_limits(const char* name, double valu
     const double inc = arv_camera_get_float_increment(camera_.get(), name, e.out());
     if (!e && inc > 0) value = std::clamp(lo + std::round((value - lo) / inc) * inc, lo, hi);
     arv_camera_set_float(camera_.get(), name, value, e.out());
-    if (e) return aravis_error(e, name_ + ": setting " + name + " to " + str(value) + " " + unit);
+    if (e) return control_error(e, name_ + ": setting " + name + " to " + str(value) + " " + unit);
     return {};
 }
 
@@ -170,7 +184,7 @@ Result<double> AravisCamera::exposure_us() {
     if (!name) return name.error();
     GErrorHolder e;
     const double v = arv_camera_get_float(camera_.get(), *name, e.out());
-    if (e) return aravis_error(e, name_ + ": reading " + std::string(*name));
+    if (e) return control_error(e, name_ + ": reading " + std::string(*name));
     return v;
 }
 
@@ -180,7 +194,7 @@ Result<void> AravisCamera::set_gain_db(double gain_db) {
         BRDFKIT_TRY(set_float_within_limits(kGain.sfnc, gain_db, "dB"));
         GErrorHolder e;
         gain_db_ = arv_camera_get_float(camera_.get(), kGain.sfnc, e.out());
-        if (e) return aravis_error(e, name_ + ": reading Gain");
+        if (e) return control_error(e, name_ + ": reading Gain");
         return {};
     }
     // GainRaw is in device units whose scale only the vendor documents: only 0 dB (the raw
@@ -190,7 +204,7 @@ Result<void> AravisCamera::set_gain_db(double gain_db) {
         gint64 lo = 0, hi = 0;
         arv_camera_get_integer_bounds(camera_.get(), kGain.fallback, &lo, &hi, e.out());
         if (!e) arv_camera_set_integer(camera_.get(), kGain.fallback, lo, e.out());
-        if (e) return aravis_error(e, name_ + ": setting GainRaw to its minimum");
+        if (e) return control_error(e, name_ + ": setting GainRaw to its minimum");
         gain_db_ = 0;
         return {};
     }
@@ -203,7 +217,7 @@ Result<void> AravisCamera::set_pixel_format(PixelFormat format) {
     if (acquiring_) BRDFKIT_TRY(stop_acquisition());
     GErrorHolder e;
     arv_camera_set_pixel_format(camera_.get(), ArvPixelFormat(format), e.out());
-    if (e) return aravis_error(e, name_ + ": setting PixelFormat " + to_string(format));
+    if (e) return control_error(e, name_ + ": setting PixelFormat " + to_string(format));
     format_ = format;
     return {};
 }
@@ -232,7 +246,7 @@ Result<void> AravisCamera::set_roi(const Roi& roi) {
                                                           std::to_string(identity_.sensor_height) + " sensor");
     GErrorHolder e;
     arv_camera_set_region(camera_.get(), roi.offset_x, roi.offset_y, roi.width, roi.height, e.out());
-    if (e) return aravis_error(e, name_ + ": setting the window " + roi.to_string());
+    if (e) return control_error(e, name_ + ": setting the window " + roi.to_string());
     roi_ = roi;
     return {};
 }
@@ -250,7 +264,7 @@ Result<void> AravisCamera::set_filter(ColorFilter filter) {
     const char* entry = kEntries[std::min<size_t>(size_t(filter), 3)];
     GErrorHolder e;
     arv_camera_set_string(camera_.get(), name, entry, e.out());
-    if (e) return aravis_error(e, name_ + ": setting " + std::string(name) + " to " + entry);
+    if (e) return control_error(e, name_ + ": setting " + std::string(name) + " to " + entry);
     filter_ = filter;
     return {};
 }
@@ -260,20 +274,20 @@ Result<double> AravisCamera::temperature_c() {
     if (!name) return name.error();
     GErrorHolder e;
     const double t = arv_camera_get_float(camera_.get(), *name, e.out());
-    if (e) return aravis_error(e, name_ + ": reading " + std::string(*name));
+    if (e) return control_error(e, name_ + ": reading " + std::string(*name));
     return t;
 }
 
 Result<void> AravisCamera::configure() {
     GErrorHolder e;
     arv_camera_set_acquisition_mode(camera_.get(), ARV_ACQUISITION_MODE_CONTINUOUS, e.out());
-    if (e) return aravis_error(e, name_ + ": setting AcquisitionMode Continuous");
+    if (e) return control_error(e, name_ + ": setting AcquisitionMode Continuous");
     // One frame per exposure: the camera exposes when told, so no frame taken with the previous
     // settings is mistaken for one with the new (docs/camera.md, "Cameras through Aravis").
     software_trigger_ = arv_camera_is_software_trigger_supported(camera_.get(), e.out());
     if (software_trigger_) {
         arv_camera_set_trigger(camera_.get(), "Software", e.out());
-        if (e) return aravis_error(e, name_ + ": setting TriggerMode On, TriggerSource Software");
+        if (e) return control_error(e, name_ + ": setting TriggerMode On, TriggerSource Software");
     } else {
         kLog.warning(name_ + ": no software trigger; frames are taken from the free-running stream");
     }
@@ -313,6 +327,7 @@ Result<std::unique_ptr<CameraDevice>> AravisCamera::open(const std::string& devi
     id.sensor_width = sw;
     id.sensor_height = sh;
     c->name_ = label + " (" + id.manufacturer + " " + id.model + " serial " + id.serial + ")";
+    g_signal_connect(arv_camera_get_device(cam), "control-lost", G_CALLBACK(&AravisCamera::on_control_lost), c.get());
     BRDFKIT_TRY(c->configure());
     kLog.info("opened " + c->name_);
     return std::unique_ptr<CameraDevice>(std::move(c));
@@ -322,15 +337,15 @@ Result<void> AravisCamera::start() {
     GErrorHolder e;
     if (!stream_) {
         stream_.reset(arv_camera_create_stream(camera_.get(), nullptr, nullptr, e.out()));
-        if (!stream_) return aravis_error(e, name_ + ": creating the stream");
+        if (!stream_) return control_error(e, name_ + ": creating the stream");
     }
     const guint payload = arv_camera_get_payload(camera_.get(), e.out());
-    if (e) return aravis_error(e, name_ + ": reading PayloadSize");
+    if (e) return control_error(e, name_ + ": reading PayloadSize");
     drain();
     for (int i = 0; i < std::max(1, options_.buffers); ++i)
         arv_stream_push_buffer(stream_.get(), arv_buffer_new(payload, nullptr));
     arv_camera_start_acquisition(camera_.get(), e.out());
-    if (e) return aravis_error(e, name_ + ": AcquisitionStart");
+    if (e) return control_error(e, name_ + ": AcquisitionStart");
     acquiring_ = true;
     return {};
 }
@@ -359,7 +374,7 @@ Result<void> AravisCamera::stop_acquisition() {
     GErrorHolder e;
     arv_camera_stop_acquisition(camera_.get(), e.out());
     stream_.reset();  // frees its buffers; the next start queues fresh ones
-    if (e) return aravis_error(e, name_ + ": AcquisitionStop");
+    if (e) return control_error(e, name_ + ": AcquisitionStop");
     return {};
 }
 
@@ -368,7 +383,7 @@ Result<void> AravisCamera::grab_once(Frame& frame, int timeout_ms) {
     const guint64 triggered_ns = guint64(g_get_real_time()) * 1000;
     if (software_trigger_) {
         arv_camera_software_trigger(camera_.get(), e.out());
-        if (e) return aravis_error(e, name_ + ": TriggerSoftware");
+        if (e) return control_error(e, name_ + ": TriggerSoftware");
     }
     const gint64 deadline_us = g_get_monotonic_time() + gint64(timeout_ms) * 1000;
     for (;;) {
@@ -453,6 +468,7 @@ Result<void> AravisCamera::grab(Frame& frame) {
 
 void AravisCamera::close() {
     if (!camera_) return;
+    g_signal_handlers_disconnect_by_data(arv_camera_get_device(camera_.get()), this);
     if (acquiring_) {
         GErrorHolder e;
         arv_camera_stop_acquisition(camera_.get(), e.out());

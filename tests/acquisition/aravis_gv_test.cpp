@@ -127,20 +127,22 @@ TEST(AravisGv, FlatFieldFramesMatchTheSensorModel) {
     EXPECT_LT(*std::max_element(m8.pixels.begin(), m8.pixels.end()), 256);
 }
 
-MeasurementPlan small_plan() {
+MeasurementPlan uniform_plan(int n_sigma, int n_vartheta, int n_phi) {
     PlanOptions po;
-    po.n_sigma = 4;
-    po.n_vartheta = 4;
-    po.n_phi = 3;
+    po.n_sigma = n_sigma;
+    po.n_vartheta = n_vartheta;
+    po.n_phi = n_phi;
     auto plan = make_plan(po, GonioKinematics{}, default_plan_motion());
     EXPECT_TRUE(plan) << plan.error().to_string();
     return *plan;
 }
+MeasurementPlan small_plan() { return uniform_plan(4, 4, 3); }
 
-std::unique_ptr<SimInstruments> bench(bool through_aravis) {
+std::unique_ptr<SimInstruments> bench(bool through_aravis, uint64_t seed = 11,
+                                      const std::string& material = "analytic:metallic-blue") {
     SimInstrumentOptions o;
-    o.seed = 11;
-    o.material = "analytic:metallic-blue";
+    o.seed = seed;
+    o.material = material;
     o.cooled_sensor = true;
     o.camera_through_aravis = through_aravis;
     auto b = SimInstruments::create(o);
@@ -160,47 +162,79 @@ void expect_each_index_once(const SampleSet& set, size_t plan_size) {
     EXPECT_EQ(seen.size(), plan_size);
 }
 
-// The same plan, seed and material through Aravis' fake GV camera and through the in-process U3V
-// bench: the calibrated samples agree within their stated uncertainties. The two runs key the
-// sensor's noise the same way, so most of the difference is what the transports do differently
-// (the exposure each camera applies, frames retaken after a glitch); the bound is on
-// z = Δf / sqrt(u_a² + u_b²): |z| < 3 for 99 % of the values.
-TEST(AravisGv, CaptureAgreesWithTheInProcessBench) {
-    test::TempDir dir;
-    const MeasurementPlan plan = small_plan();
-    CaptureOptions o;
-    o.session = dir / "u3v";
-    auto in_process = bench(false);
-    ASSERT_TRUE(run_capture(*in_process, plan, o)) << "in-process capture";
-    o.session = dir / "aravis";
-    auto aravis = bench(true);
-    auto r = run_capture(*aravis, plan, o);
-    ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_TRUE(r->complete);
-    const SampleSet a = journal(dir / "u3v"), b = journal(dir / "aravis");
-    ASSERT_EQ(a.samples.size(), plan.positions.size());
-    ASSERT_EQ(b.samples.size(), plan.positions.size());
-    expect_each_index_once(b, plan.positions.size());
+// z = Δf / sqrt(u_a² + u_b²) over every band of every row both captures measured.
+struct Agreement {
+    int values = 0, beyond_3 = 0, identical = 0;
+    double rms_z = 0, max_relative = 0;
+};
+
+Agreement compare(const SampleSet& a, const SampleSet& b) {
     std::map<int64_t, const Sample*> by_index;
     for (const Sample& s : a.samples) by_index[s.index] = &s;
-    int values = 0, beyond = 0;
-    double max_rel = 0, sum_z2 = 0;
+    Agreement g;
+    double sum_z2 = 0;
     for (const Sample& s : b.samples) {
         const Sample& t = *by_index.at(s.index);
         for (size_t band = 0; band < s.f.size(); ++band) {
-            const double u = std::hypot(s.u[band], t.u[band]);
-            const double z = (s.f[band] - t.f[band]) / u;
-            ++values;
+            const double z = (s.f[band] - t.f[band]) / std::hypot(s.u[band], t.u[band]);
+            ++g.values;
             sum_z2 += z * z;
-            if (std::abs(z) >= 3) ++beyond;
-            max_rel = std::max(max_rel, std::abs(s.f[band] - t.f[band]) / std::max(1e-12, std::abs(t.f[band])));
+            g.beyond_3 += std::abs(z) >= 3;
+            g.identical += s.f[band] == t.f[band];
+            g.max_relative =
+                std::max(g.max_relative, std::abs(s.f[band] - t.f[band]) / std::max(1e-12, std::abs(t.f[band])));
         }
     }
-    std::printf("%d values: rms z %.3f, |z| >= 3 for %d, largest relative difference %.4f %%\n", values,
-                std::sqrt(sum_z2 / values), beyond, 100 * max_rel);
-    test::record_measurement("rms_z", std::sqrt(sum_z2 / values));
-    test::record_measurement("max_relative_difference", max_rel);
-    EXPECT_LE(beyond, values / 100);
+    g.rms_z = g.values ? std::sqrt(sum_z2 / g.values) : 0;
+    std::printf("%d values: rms z %.3f, |z| >= 3 for %d, %d identical, largest relative difference %.4f %%\n",
+                g.values, g.rms_z, g.beyond_3, g.identical, 100 * g.max_relative);
+    return g;
+}
+
+// Runs `plan` on both benches and compares their journals; both must be complete, every row once.
+Agreement capture_both(const MeasurementPlan& plan, std::unique_ptr<SimInstruments> in_process,
+                       std::unique_ptr<SimInstruments> through_aravis) {
+    test::TempDir dir;
+    CaptureOptions o;
+    o.session = dir / "u3v";
+    auto a = run_capture(*in_process, plan, o);
+    EXPECT_TRUE(a) << a.error().to_string();
+    o.session = dir / "aravis";
+    auto b = run_capture(*through_aravis, plan, o);
+    EXPECT_TRUE(b) << b.error().to_string();
+    if (!a || !b) return {};
+    EXPECT_TRUE(b->complete);
+    const SampleSet sa = journal(dir / "u3v"), sb = journal(dir / "aravis");
+    EXPECT_EQ(sa.samples.size(), plan.positions.size());
+    expect_each_index_once(sb, plan.positions.size());
+    return compare(sa, sb);
+}
+
+// The demo's plan (12 × 16 × 10 uniform, its paint and seed) through Aravis' fake GV camera and
+// through the in-process U3V bench. The runs key the sensor's noise alike, so the difference is
+// what the transports do differently (a frame retaken after a glitch draws new noise); the bound
+// is the sensor noise: |z| < 3 for 99 % of the values, z = Δf / sqrt(u_a² + u_b²) with the
+// journal's own standard uncertainties.
+TEST(AravisGvSlow, DemoPlanCaptureAgreesWithTheInProcessBench) {
+    const Agreement g = capture_both(uniform_plan(12, 16, 10), bench(false, 1, "analytic:pearl-colorshift"),
+                                     bench(true, 1, "analytic:pearl-colorshift"));
+    test::record_measurement("rms_z", g.rms_z);
+    test::record_measurement("max_relative_difference", g.max_relative);
+    ASSERT_GT(g.values, 3000);
+    EXPECT_LE(g.beyond_3, g.values / 100);
+    EXPECT_LT(g.rms_z, 1.25);
+}
+
+// With independent noise (seeds 11 and 12: other fixed-pattern maps, other frames) the same
+// comparison tests the stated uncertainties themselves: z must scatter as a unit normal does
+// (rms in [0.8, 1.25], |z| ≥ 3 for at most 1 % + 1). Measured: 687 values, rms z 1.016, 3 beyond.
+TEST(AravisGv, IndependentCapturesAgreeWithinTheirStatedUncertainties) {
+    const Agreement g = capture_both(uniform_plan(8, 10, 6), bench(false, 11), bench(true, 12));
+    test::record_measurement("rms_z", g.rms_z);
+    ASSERT_GT(g.values, 600);
+    EXPECT_GE(g.rms_z, 0.8);
+    EXPECT_LE(g.rms_z, 1.25);
+    EXPECT_LE(g.beyond_3, g.values / 100 + 1);
 }
 
 // The camera stops answering mid-run (its GVCP/GVSP thread ends): the grab times out, the
