@@ -11,7 +11,7 @@ brdfkit_test_suite(render_tests "${CMAKE_CURRENT_SOURCE_DIR}/render" brdfkit::re
 brdfkit_test_suite(report_tests "${CMAKE_CURRENT_SOURCE_DIR}/report" brdfkit::report opencv_imgcodecs
                    opencv_core nlohmann_json::nlohmann_json)
 # The CLI tests run the real binary: exit codes, messages and files, as a user sees them.
-brdfkit_test_suite(cli_tests "${CMAKE_CURRENT_SOURCE_DIR}/cli" brdfkit::data_formats)
+brdfkit_test_suite(cli_tests "${CMAKE_CURRENT_SOURCE_DIR}/cli" brdfkit::acquisition)
 if(TARGET cli_tests)
   add_dependencies(cli_tests brdfkit)
   target_compile_definitions(cli_tests PRIVATE BRDFKIT_CLI="$<TARGET_FILE:brdfkit>")

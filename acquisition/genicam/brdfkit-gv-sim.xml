@@ -38,7 +38,7 @@
 		<pFeature>DeviceVersion</pFeature>
 		<pFeature>DeviceSerialNumber</pFeature>
 		<pFeature>DeviceTemperature</pFeature>
-		<pFeature>FilterWheelPosition</pFeature>
+		<pFeature>FilterSelect</pFeature>
 	</Category>
 
 	<StringReg Name="DeviceVendorName" NameSpace="Standard">
@@ -89,7 +89,7 @@
 		<Endianess>BigEndian</Endianess>
 	</IntReg>
 
-	<Enumeration Name="FilterWheelPosition" NameSpace="Custom">
+	<Enumeration Name="FilterSelect" NameSpace="Custom">
 		<ToolTip>The filter in front of the monochrome sensor (brdfkit's filter wheel)</ToolTip>
 		<EnumEntry Name="Clear" NameSpace="Custom"><Value>0</Value></EnumEntry>
 		<EnumEntry Name="Red" NameSpace="Custom"><Value>1</Value></EnumEntry>

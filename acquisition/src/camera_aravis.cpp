@@ -67,7 +67,7 @@ struct FeatureNames {
 constexpr FeatureNames kExposure{"ExposureTime", "ExposureTimeAbs"};
 constexpr FeatureNames kGain{"Gain", "GainRaw"};  // GainRaw: device units, not dB (see set_gain_db)
 constexpr FeatureNames kTemperature{"DeviceTemperature", "SensorTemperature"};
-constexpr FeatureNames kFilterWheel{"FilterWheelPosition", nullptr};  // brdfkit's, docs/camera.md
+constexpr FeatureNames kFilterWheel{"FilterSelect", nullptr};  // brdfkit's, docs/camera.md
 
 class AravisCamera final : public CameraDevice {
   public:
@@ -259,7 +259,7 @@ Result<void> AravisCamera::set_filter(ColorFilter filter) {
         return unexpected(ErrorCode::Unsupported, name_ + ": no filter wheel (feature " + kFilterWheel.sfnc +
                                                       "): a monochrome camera without one measures one band, clear");
     }
-    // The entries of brdfkit's FilterWheelPosition enumeration (acquisition/genicam/brdfkit-gv-sim.xml).
+    // The entries of brdfkit's FilterSelect enumeration (acquisition/genicam/brdfkit-gv-sim.xml).
     static constexpr const char* kEntries[] = {"Clear", "Red", "Green", "Blue"};
     const char* entry = kEntries[std::min<size_t>(size_t(filter), 3)];
     GErrorHolder e;

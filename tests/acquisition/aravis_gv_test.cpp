@@ -81,6 +81,13 @@ TEST(AravisGv, ListsTheFakeCameraAndRespectsItsDeclaredLimits) {
     EXPECT_NEAR(*t, sim->sensor().ambient_temperature_c, 0.5);
 }
 
+TEST(AravisGv, OpeningACameraThatIsNotThereNamesIt) {
+    auto cam = open_aravis_camera("no-such-camera");
+    ASSERT_FALSE(cam);
+    EXPECT_EQ(cam.error().code, ErrorCode::NotFound) << cam.error().to_string();
+    EXPECT_NE(cam.error().message.find("aravis:no-such-camera"), std::string::npos) << cam.error().message;
+}
+
 // A flat field through Aravis: the mean code is the EMVA 1288 model's, K·(QE·photons + dark) +
 // black offset, within 4 standard errors of the mean of the window's pixels.
 TEST(AravisGv, FlatFieldFramesMatchTheSensorModel) {

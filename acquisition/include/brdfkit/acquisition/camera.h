@@ -6,8 +6,9 @@
 // (camera_sim.h).
 //
 // Feature registers (exposure, gain, pixel format, ROI, acquisition start/stop, temperature and
-// the filter wheel) sit at fixed addresses documented in docs/camera.md; a real U3V camera
-// publishes them in its GenICam XML instead, which this driver does not parse.
+// the filter wheel) sit at the fixed addresses of brdfkit's camera (docs/camera.md); its GenICam
+// XML describes the same registers, and other GenICam cameras are driven through Aravis
+// (camera_aravis.h), which interprets their XML. docs/camera.md, "Two camera backends".
 //
 // Colour: the camera is a monochrome sensor behind a four-position filter wheel (clear, red,
 // green, blue), as lab photometry is done: one exposure per band, no demosaicing, every pixel
