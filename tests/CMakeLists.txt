@@ -102,12 +102,13 @@ endif()
 
 # ---- tests that serve Aravis' fake GigE Vision camera ----------------------------------------
 # They bind GVCP's port 3956 on 127.0.0.1, one process at a time: CTest runs every test whose name
-# contains "AravisGv" under one resource lock (tests/acquisition/aravis_gv_test.cpp).
+# contains "AravisGv" under one resource lock (tests/acquisition/aravis_gv_test.cpp), and the plain
+# `devices` listing's test, which would otherwise see their camera on the network.
 set(_brdfkit_aravis_gv_lock "${CMAKE_CURRENT_BINARY_DIR}/aravis_gv_lock.cmake")
 file(WRITE "${_brdfkit_aravis_gv_lock}"
      "file(GLOB _files \"${CMAKE_CURRENT_BINARY_DIR}/*_tests.cmake\")\n"
      "foreach(_f IN LISTS _files)\n"
-     "  file(STRINGS \"\${_f}\" _lines REGEX \"^add_test\\\\(\\\\[=\\\\[[^]]*AravisGv\")\n"
+     "  file(STRINGS \"\${_f}\" _lines REGEX \"^add_test\\\\(\\\\[=\\\\[([^]]*AravisGv|Cli[.]DevicesLists)\")\n"
      "  foreach(_l IN LISTS _lines)\n"
      "    if(_l MATCHES \"^add_test\\\\(\\\\[=\\\\[([^]]+)\\\\]=\\\\]\")\n"
      "      set_tests_properties(\"\${CMAKE_MATCH_1}\" PROPERTIES RESOURCE_LOCK aravis_gvcp_port)\n"

@@ -60,8 +60,16 @@ Result<void> CaptureRun::set_up_bench() {
     return {};
 }
 
+// The exposure the camera applied for a ladder step, as it reported it (a camera rounds to its
+// increment: docs/camera.md, "Cameras through Aravis"); the ladder's value before any frame.
+double CaptureRun::exposure_of(int step) const {
+    const auto it = applied_exposure_us_.find(step);
+    return it != applied_exposure_us_.end() ? it->second : ladder_exposure_us(step);
+}
+
 Result<void> CaptureRun::connect() {
     filter_.reset();
+    applied_exposure_us_.clear();
     slot_.reset();
     shutter_.reset();
     window_ = 0;
@@ -87,6 +95,7 @@ Result<void> CaptureRun::reconnect() {
     if (s_.reconnects > o_.max_reconnects)
         return unexpected(ErrorCode::NotConnected, "gave up after " + std::to_string(o_.max_reconnects) + " reconnects");
     kLog.warning("a device went away; dropping both handles and re-enumerating");
+    collect_camera_stats();
     if (camera_) camera_->close();
     if (gonio_) gonio_->close();
     camera_.reset();
@@ -124,6 +133,11 @@ Result<void> CaptureRun::grab(int step, uint64_t key, std::vector<uint16_t>& cod
         [&]() -> Result<void> {
             if (window_ == 0) BRDFKIT_TRY(set_window(o_.window_px));  // unknown after a failure
             BRDFKIT_TRY(camera_->set_exposure_us(ladder_exposure_us(step)));
+            if (!applied_exposure_us_.count(step)) {
+                auto applied = camera_->exposure_us();
+                if (!applied) return applied.error();
+                applied_exposure_us_[step] = *applied;
+            }
             inst_.key_measurement(key);
             Frame frame;
             BRDFKIT_TRY(camera_->grab(frame));
@@ -222,7 +236,7 @@ Result<MergedSignal> CaptureRun::bracket(size_t band, int64_t row) {
     const auto& source = kept.empty() ? saturated_frames : kept;
     const auto& steps = kept.empty() ? saturated_steps : kept_steps;
     for (size_t i = 0; i < source.size(); ++i)
-        frames.push_back({ladder_exposure_us(steps[i]), source[i], &cal_.darks.at(steps[i])});
+        frames.push_back({exposure_of(steps[i]), source[i], &cal_.darks.at(steps[i])});
     if (frames.empty()) return unexpected(ErrorCode::Protocol, camera_->describe() + ": no usable frame");
     MergeLimits limits{cal_.saturated_code, 20};
     return merge_brackets(frames, cal_.noise, limits, cal_.black_dn);
@@ -413,6 +427,18 @@ Result<void> CaptureRun::run() {
     return finish_run();
 }
 
+void CaptureRun::collect_camera_stats() {
+    if (!camera_) return;
+    const CameraStats& c = camera_->stats();
+    CameraStats& t = s_.camera;
+    t.frames += c.frames;
+    t.partial_frames += c.partial_frames;
+    t.lost_frames += c.lost_frames;
+    t.stream_errors += c.stream_errors;
+    t.control_retries += c.control_retries;
+    t.pending_acks += c.pending_acks;
+}
+
 Result<void> CaptureRun::finish_run() {
     if (gonio_) (void)gonio_->set_shutter(false);
     s_.complete = done_.size() == plan_.positions.size();
@@ -443,6 +469,8 @@ std::string CaptureSummary::to_string() const {
     if (rehomes) s << ", " << rehomes << " re-homing(s)";
     if (saturation_glitches) s << ", " << saturation_glitches << " saturated frame(s) that did not repeat dropped";
     if (dark_refreshes) s << ", " << dark_refreshes << " dark refresh(es)";
+    if (camera.partial_frames || camera.lost_frames || camera.stream_errors || camera.control_retries)
+        s << "; camera " << camera.to_string();
     s << "; " << duration_s << " s";
     return s.str();
 }
@@ -455,6 +483,7 @@ Result<CaptureSummary> run_capture(Instruments& instruments, const MeasurementPl
     const double start = instruments.now_s();
     internal::CaptureRun run(instruments, plan, options, s);
     auto r = run.run();
+    run.collect_camera_stats();
     s.duration_s = instruments.now_s() - start;
     if (!r) return r.error();
     return s;

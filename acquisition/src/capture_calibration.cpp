@@ -25,7 +25,7 @@ Result<void> CaptureRun::measure_darks(int step) {
     for (size_t i = 0; i < frames.size(); ++i)
         BRDFKIT_TRY(grab_clean(
             step, key_of({kKeyDark, uint64_t(cal_.epoch), uint64_t(step), i, uint64_t(s_.dark_refreshes)}), frames[i]));
-    auto m = average_dark(frames, ladder_exposure_us(step));
+    auto m = average_dark(frames, exposure_of(step));
     if (!m) return m.error();
     cal_.darks[step] = std::move(*m);
     return {};
@@ -50,7 +50,7 @@ Result<MergedSignal> CaptureRun::white_signal(size_t band, uint64_t key_kind, ui
     std::vector<BracketFrame> bf;
     for (size_t i = 0; i < frames.size(); ++i) {
         BRDFKIT_TRY(grab(step, key_of({key_kind, uint64_t(cal_.epoch), band, i, key_extra}), frames[i]));
-        bf.push_back({ladder_exposure_us(step), frames[i], *d});
+        bf.push_back({exposure_of(step), frames[i], *d});
     }
     MergeLimits limits{cal_.saturated_code, 0};
     auto m = merge_brackets(bf, cal_.noise, limits, cal_.black_dn);
@@ -127,7 +127,7 @@ Result<double> CaptureRun::measure_clipping_level() {
     double best_rate = 0;
     for (const RampFrame& f : ramp)
         if (f.max_code < cal_.saturated_code && f.mean_signal > 0)
-            best_rate = f.mean_signal / (ladder_exposure_us(f.step) * 1e-6);
+            best_rate = f.mean_signal / (exposure_of(f.step) * 1e-6);
     if (!(best_rate > 0))
         return unexpected(ErrorCode::Calibration,
                           camera_->describe() + ": the white reference gives no signal below saturation");
@@ -149,7 +149,7 @@ Result<void> CaptureRun::choose_base_exposures(double band0_rate) {
     for (size_t b = 1; b < bands_.size(); ++b) {
         BRDFKIT_TRY(use_filter(b));
         BRDFKIT_TRY(grab_clean(cal_.white[0].base_step, key_of({kKeyProbe, uint64_t(cal_.epoch), b}), codes));
-        double rate = (mean_code(codes) - cal_.black_dn) / (ladder_exposure_us(cal_.white[0].base_step) * 1e-6);
+        double rate = (mean_code(codes) - cal_.black_dn) / (exposure_of(cal_.white[0].base_step) * 1e-6);
         if (*std::max_element(codes.begin(), codes.end()) >= cal_.saturated_code) rate = band0_rate * 4;
         cal_.white[b].base_step = base_for(std::max(rate, 1.0));
     }
@@ -221,7 +221,7 @@ Result<void> CaptureRun::record_epoch(int64_t row) {
               {"black_dn", cal_.black_dn}, {"clip_code", cal_.clip_code},
               {"gain_dn_per_e", cal_.noise.gain_dn_per_e}, {"dark_variance_dn2", cal_.noise.dark_variance_dn2}};
     for (size_t band = 0; band < bands_.size(); ++band)
-        e["white_" + bands_[band].name] = {{"base_exposure_us", ladder_exposure_us(cal_.white[band].base_step)},
+        e["white_" + bands_[band].name] = {{"base_exposure_us", exposure_of(cal_.white[band].base_step)},
                                            {"rate_dn_per_s", cal_.white[band].rate}};
     session_["epochs"].push_back(e);
     std::ostringstream msg;
@@ -240,7 +240,7 @@ Result<bool> CaptureRun::recheck(int64_t row) {
     std::vector<std::vector<uint16_t>> frames(size_t(std::max(o_.dark_frames, 1)));
     for (size_t i = 0; i < frames.size(); ++i)
         BRDFKIT_TRY(grab_clean(0, key_of({kKeyCheck, uint64_t(s_.rechecks), 1000 + i}), frames[i]));
-    auto black = average_dark(frames, ladder_exposure_us(0));
+    auto black = average_dark(frames, exposure_of(0));
     if (!black) return black.error();
     const double black_shift = black->window_mean_dn() - cal_.black_dn;
     bool ok = std::abs(black_shift) <= 0.5;

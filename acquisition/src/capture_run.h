@@ -65,6 +65,8 @@ class CaptureRun {
         : inst_(instruments), plan_(plan), o_(options), s_(summary) {}
 
     Result<void> run();
+    // Adds the open camera's stream counters to the summary (also done before a reconnect drops it).
+    void collect_camera_stats();
 
   private:
     // --- session (capture_session.cpp) ---
@@ -80,6 +82,7 @@ class CaptureRun {
     // --- the bench (capture.cpp) ---
     Result<void> set_up_bench();
     Result<void> connect();
+    double exposure_of(int step) const;
     Result<void> reconnect();
     Result<void> rehome();
     Result<void> set_window(int side);
@@ -149,6 +152,7 @@ class CaptureRun {
     bool have_cal_ = false;
     bool need_recheck_ = false;
     int window_ = 0;
+    std::map<int, double> applied_exposure_us_;  // ladder step → what the camera reported, this handle
     std::optional<size_t> filter_;
     std::optional<SampleSlot> slot_;
     std::optional<bool> shutter_;

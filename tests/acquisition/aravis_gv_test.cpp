@@ -9,6 +9,7 @@
 #include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "aravis_loopback.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -32,6 +33,7 @@ std::shared_ptr<CameraSimulator> sensor(uint64_t seed = 5) {
 }
 
 TEST(AravisGv, ListsTheFakeCameraAndRespectsItsDeclaredLimits) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     auto sim = sensor();
     auto fake = AravisFakeGvCamera::start(sim, "GV-0001");
     ASSERT_TRUE(fake) << fake.error().to_string();
@@ -91,6 +93,7 @@ TEST(AravisGv, OpeningACameraThatIsNotThereNamesIt) {
 // A flat field through Aravis: the mean code is the EMVA 1288 model's, K·(QE·photons + dark) +
 // black offset, within 4 standard errors of the mean of the window's pixels.
 TEST(AravisGv, FlatFieldFramesMatchTheSensorModel) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     auto sim = sensor(9);
     const SensorModel& sm = sim->sensor();
     const double photons_per_s = 2.0e6;
@@ -223,6 +226,7 @@ Agreement capture_both(const MeasurementPlan& plan, std::unique_ptr<SimInstrumen
 // is the sensor noise: |z| < 3 for 99 % of the values, z = Δf / sqrt(u_a² + u_b²) with the
 // journal's own standard uncertainties.
 TEST(AravisGvSlow, DemoPlanCaptureAgreesWithTheInProcessBench) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     const Agreement g = capture_both(uniform_plan(12, 16, 10), bench(false, 1, "analytic:pearl-colorshift"),
                                      bench(true, 1, "analytic:pearl-colorshift"));
     test::record_measurement("rms_z", g.rms_z);
@@ -236,6 +240,7 @@ TEST(AravisGvSlow, DemoPlanCaptureAgreesWithTheInProcessBench) {
 // comparison tests the stated uncertainties themselves: z must scatter as a unit normal does
 // (rms in [0.8, 1.25], |z| ≥ 3 for at most 1 % + 1). Measured: 687 values, rms z 1.016, 3 beyond.
 TEST(AravisGv, IndependentCapturesAgreeWithinTheirStatedUncertainties) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     const Agreement g = capture_both(uniform_plan(8, 10, 6), bench(false, 11), bench(true, 12));
     test::record_measurement("rms_z", g.rms_z);
     ASSERT_GT(g.values, 600);
@@ -248,6 +253,7 @@ TEST(AravisGv, IndependentCapturesAgreeWithinTheirStatedUncertainties) {
 // control channel is found dead, the runner re-opens the camera (a new fake on the same address,
 // as a power-cycled camera comes back) and finishes: every plan row once.
 TEST(AravisGv, CameraStoppedMidStreamRecoversWithEveryRowOnce) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     test::TempDir dir;
     const MeasurementPlan plan = small_plan();
     auto b = bench(true);
@@ -280,6 +286,7 @@ TEST(AravisGv, CameraStoppedMidStreamRecoversWithEveryRowOnce) {
 // One frame leaves 1.5 s late: the grab times out and triggers again; the late frame, begun
 // before the second trigger, is dropped rather than taken as its answer.
 TEST(AravisGv, LateFrameIsRetakenNotTakenTwice) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     auto sim = sensor(3);
     sim->set_flat_field(1e6);
     auto fake = AravisFakeGvCamera::start(sim, "GV-0003");

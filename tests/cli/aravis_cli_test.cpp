@@ -6,6 +6,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "cli_run.h"
+#include "aravis_loopback.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -20,6 +21,7 @@ using test::quoted;
 using test::run_cli;
 
 TEST(CaptureCliAravisGv, SimulatedBenchThroughTheFakeCamera) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     test::TempDir dir;
     ASSERT_EQ(run_cli(dir, "plan --kind uniform --n-sigma 4 --n-vartheta 4 --n-phi 3 --out " + quoted(dir / "plan.csv"))
                   .exit_code,
@@ -40,6 +42,7 @@ TEST(CaptureCliAravisGv, SimulatedBenchThroughTheFakeCamera) {
 }
 
 TEST(DevicesCliAravisGv, ListsAGigECameraOnTheNetwork) {
+    BRDFKIT_REQUIRE_LOOPBACK();
     test::TempDir dir;
     auto clock = std::make_shared<VirtualClock>();
     auto sensor = CameraSimulator::create(clock, "GV-0042", 1, "analytic:lambert-grey");

@@ -108,6 +108,7 @@ struct CaptureSummary {
     int epochs = 0;              // calibrations measured by this run
     int rechecks = 0;            // reference re-checks (resume, reconnect)
     std::map<std::string, int64_t> faults;  // recovered errors by code ("timeout", "protocol", ...)
+    CameraStats camera;          // the camera's stream counters, summed over every handle opened
     double duration_s = 0;       // on the instruments' clock
     double motor_s = 0;          // plan's motor time for the rows measured
     bool complete = false;       // every plan row is in the journal
