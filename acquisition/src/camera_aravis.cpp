@@ -114,10 +114,11 @@ class AravisCamera final : public CameraDevice {
     const char* feature(const FeatureNames& names) const;
     Result<const char*> required_feature(const FeatureNames& names) const;
     Result<void> set_float_within_limits(const char* name, double value, const char* unit);
+    // The value of the first of `names` the camera offers.
+    Result<double> read_float(const FeatureNames& names);
     Result<void> configure();
     Result<void> start();
     Result<void> grab_once(Frame& frame, int timeout_ms);
-    void drain();
 
     GObjectPtr<ArvCamera> camera_;
     GObjectPtr<ArvStream> stream_;
@@ -128,7 +129,6 @@ class AravisCamera final : public CameraDevice {
     bool acquiring_ = false;
     bool software_trigger_ = false;
     std::atomic<bool> control_lost_{false};  // set from Aravis' heartbeat thread
-    PixelFormat format_ = PixelFormat::Mono12;
     double exposure_us_ = 0, gain_db_ = 0;
     ColorFilter filter_ = ColorFilter::Clear;
     Roi roi_;
@@ -168,6 +168,15 @@ Result<void> AravisCamera::set_float_within_limits(const char* name, double valu
     return {};
 }
 
+Result<double> AravisCamera::read_float(const FeatureNames& names) {
+    auto name = required_feature(names);
+    if (!name) return name.error();
+    GErrorHolder e;
+    const double v = arv_camera_get_float(camera_.get(), *name, e.out());
+    if (e) return control_error(e, name_ + ": reading " + std::string(*name));
+    return v;
+}
+
 Result<void> AravisCamera::set_exposure_us(double requested_us) {
     auto name = required_feature(kExposure);
     if (!name) return name.error();
@@ -179,14 +188,7 @@ Result<void> AravisCamera::set_exposure_us(double requested_us) {
     return {};
 }
 
-Result<double> AravisCamera::exposure_us() {
-    auto name = required_feature(kExposure);
-    if (!name) return name.error();
-    GErrorHolder e;
-    const double v = arv_camera_get_float(camera_.get(), *name, e.out());
-    if (e) return control_error(e, name_ + ": reading " + std::string(*name));
-    return v;
-}
+Result<double> AravisCamera::exposure_us() { return read_float(kExposure); }
 
 Result<void> AravisCamera::set_gain_db(double gain_db) {
     BRDFKIT_TRY(connected());
@@ -218,7 +220,6 @@ Result<void> AravisCamera::set_pixel_format(PixelFormat format) {
     GErrorHolder e;
     arv_camera_set_pixel_format(camera_.get(), ArvPixelFormat(format), e.out());
     if (e) return control_error(e, name_ + ": setting PixelFormat " + to_string(format));
-    format_ = format;
     return {};
 }
 
@@ -269,14 +270,7 @@ Result<void> AravisCamera::set_filter(ColorFilter filter) {
     return {};
 }
 
-Result<double> AravisCamera::temperature_c() {
-    auto name = required_feature(kTemperature);
-    if (!name) return name.error();
-    GErrorHolder e;
-    const double t = arv_camera_get_float(camera_.get(), *name, e.out());
-    if (e) return control_error(e, name_ + ": reading " + std::string(*name));
-    return t;
-}
+Result<double> AravisCamera::temperature_c() { return read_float(kTemperature); }
 
 Result<void> AravisCamera::configure() {
     GErrorHolder e;
@@ -298,9 +292,6 @@ Result<void> AravisCamera::configure() {
             arv_camera_gv_auto_packet_size(camera_.get(), e.out());
         if (e) kLog.warning(name_ + ": packet size: " + e.message());
     }
-    // Mono12 when offered: the capture's calibration works in 12-bit codes.
-    gint64 fmt = arv_camera_get_pixel_format(camera_.get(), e.out());
-    if (!e) format_ = PixelFormat(uint32_t(fmt));
     return {};
 }
 
@@ -333,38 +324,20 @@ Result<std::unique_ptr<CameraDevice>> AravisCamera::open(const std::string& devi
     return std::unique_ptr<CameraDevice>(std::move(c));
 }
 
+// A fresh stream each time: stop_acquisition() drops the old one with every buffer it held, so a
+// frame that arrives after its wait ended cannot answer a later trigger.
 Result<void> AravisCamera::start() {
     GErrorHolder e;
-    if (!stream_) {
-        stream_.reset(arv_camera_create_stream(camera_.get(), nullptr, nullptr, e.out()));
-        if (!stream_) return control_error(e, name_ + ": creating the stream");
-    }
+    stream_.reset(arv_camera_create_stream(camera_.get(), nullptr, nullptr, e.out()));
+    if (!stream_) return control_error(e, name_ + ": creating the stream");
     const guint payload = arv_camera_get_payload(camera_.get(), e.out());
     if (e) return control_error(e, name_ + ": reading PayloadSize");
-    drain();
     for (int i = 0; i < std::max(1, options_.buffers); ++i)
         arv_stream_push_buffer(stream_.get(), arv_buffer_new(payload, nullptr));
     arv_camera_start_acquisition(camera_.get(), e.out());
     if (e) return control_error(e, name_ + ": AcquisitionStart");
     acquiring_ = true;
     return {};
-}
-
-// Drops every buffer Aravis holds, filled or not (a frame that arrives after its wait ended must
-// not answer the next trigger).
-void AravisCamera::drain() {
-    if (!stream_) return;
-    for (;;) {
-        ArvBuffer* b = arv_stream_try_pop_buffer(stream_.get());
-        if (!b) break;
-        g_object_unref(b);
-    }
-    gint in = 0, out = 0;
-    arv_stream_get_n_buffers(stream_.get(), &in, &out);
-    if (in > 0) {
-        // Buffers still queued for input: they are freed with the stream on the next start.
-        stream_.reset();
-    }
 }
 
 Result<void> AravisCamera::stop_acquisition() {

@@ -10,6 +10,8 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "aravis_loopback.h"
+#include "capture_fixtures.h"
+#include "sample_compare.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -18,8 +20,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
-#include <set>
 #include <thread>
 
 namespace brdfkit {
@@ -137,68 +137,17 @@ TEST(AravisGv, FlatFieldFramesMatchTheSensorModel) {
     EXPECT_LT(*std::max_element(m8.pixels.begin(), m8.pixels.end()), 256);
 }
 
-MeasurementPlan uniform_plan(int n_sigma, int n_vartheta, int n_phi) {
-    PlanOptions po;
-    po.n_sigma = n_sigma;
-    po.n_vartheta = n_vartheta;
-    po.n_phi = n_phi;
-    auto plan = make_plan(po, GonioKinematics{}, default_plan_motion());
-    EXPECT_TRUE(plan) << plan.error().to_string();
-    return *plan;
-}
+using test::expect_each_index_once;
+using test::read_journal;
+using test::uniform_plan;
+using Agreement = test::UncertaintyAgreement;
+
 MeasurementPlan small_plan() { return uniform_plan(4, 4, 3); }
 
+// The bench with its sensor cooled (no dark drift), the camera in process or through Aravis.
 std::unique_ptr<SimInstruments> bench(bool through_aravis, uint64_t seed = 11,
                                       const std::string& material = "analytic:metallic-blue") {
-    SimInstrumentOptions o;
-    o.seed = seed;
-    o.material = material;
-    o.cooled_sensor = true;
-    o.camera_through_aravis = through_aravis;
-    auto b = SimInstruments::create(o);
-    EXPECT_TRUE(b) << b.error().to_string();
-    return std::move(*b);
-}
-
-SampleSet journal(const std::filesystem::path& session) {
-    auto set = read_sample_set(session / kSessionJournalName);
-    EXPECT_TRUE(set) << set.error().to_string();
-    return set ? *set : SampleSet{};
-}
-
-void expect_each_index_once(const SampleSet& set, size_t plan_size) {
-    std::set<int64_t> seen;
-    for (const Sample& s : set.samples) EXPECT_TRUE(seen.insert(s.index).second) << "row " << s.index << " twice";
-    EXPECT_EQ(seen.size(), plan_size);
-}
-
-// z = Δf / sqrt(u_a² + u_b²) over every band of every row both captures measured.
-struct Agreement {
-    int values = 0, beyond_3 = 0, identical = 0;
-    double rms_z = 0, max_relative = 0;
-};
-
-Agreement compare(const SampleSet& a, const SampleSet& b) {
-    std::map<int64_t, const Sample*> by_index;
-    for (const Sample& s : a.samples) by_index[s.index] = &s;
-    Agreement g;
-    double sum_z2 = 0;
-    for (const Sample& s : b.samples) {
-        const Sample& t = *by_index.at(s.index);
-        for (size_t band = 0; band < s.f.size(); ++band) {
-            const double z = (s.f[band] - t.f[band]) / std::hypot(s.u[band], t.u[band]);
-            ++g.values;
-            sum_z2 += z * z;
-            g.beyond_3 += std::abs(z) >= 3;
-            g.identical += s.f[band] == t.f[band];
-            g.max_relative =
-                std::max(g.max_relative, std::abs(s.f[band] - t.f[band]) / std::max(1e-12, std::abs(t.f[band])));
-        }
-    }
-    g.rms_z = g.values ? std::sqrt(sum_z2 / g.values) : 0;
-    std::printf("%d values: rms z %.3f, |z| >= 3 for %d, %d identical, largest relative difference %.4f %%\n",
-                g.values, g.rms_z, g.beyond_3, g.identical, 100 * g.max_relative);
-    return g;
+    return test::sim_bench(material, seed, /*cooled=*/true, through_aravis);
 }
 
 // Runs `plan` on both benches and compares their journals; both must be complete, every row once.
@@ -214,10 +163,10 @@ Agreement capture_both(const MeasurementPlan& plan, std::unique_ptr<SimInstrumen
     EXPECT_TRUE(b) << b.error().to_string();
     if (!a || !b) return {};
     EXPECT_TRUE(b->complete);
-    const SampleSet sa = journal(dir / "u3v"), sb = journal(dir / "aravis");
+    const SampleSet sa = read_journal(dir / "u3v"), sb = read_journal(dir / "aravis");
     EXPECT_EQ(sa.samples.size(), plan.positions.size());
     expect_each_index_once(sb, plan.positions.size());
-    return compare(sa, sb);
+    return test::agreement_within_uncertainty(sa, sb);
 }
 
 // The demo's plan (12 × 16 × 10 uniform, its paint and seed) through Aravis' fake GV camera and
@@ -280,7 +229,7 @@ TEST(AravisGv, CameraStoppedMidStreamRecoversWithEveryRowOnce) {
     EXPECT_TRUE(r->complete);
     std::printf("%s\n", summary.to_string().c_str());
     EXPECT_GE(summary.reconnects, 1);
-    expect_each_index_once(journal(o.session), plan.positions.size());
+    expect_each_index_once(read_journal(o.session), plan.positions.size());
 }
 
 // One frame leaves 1.5 s late: the grab times out and triggers again; the late frame, begun

@@ -5,12 +5,13 @@
 #include <brdfkit/acquisition/sim_instruments.h>
 #include <brdfkit/data_formats/sample_set.h>
 
+#include "capture_fixtures.h"
+#include "sample_compare.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
 
 namespace brdfkit {
 namespace {
@@ -64,53 +65,25 @@ class RoundingBench final : public Instruments {
     double increment_us_;
 };
 
-std::unique_ptr<SimInstruments> bench(uint64_t seed) {
-    SimInstrumentOptions o;
-    o.seed = seed;
-    o.material = "analytic:metallic-blue";
-    o.cooled_sensor = true;
-    auto b = SimInstruments::create(o);
-    EXPECT_TRUE(b) << b.error().to_string();
-    return std::move(*b);
-}
-
 // Exposures rounded up to 7 µs (10 → 14, 40 → 42, 160 → 161 µs, …): the samples still agree with
 // those of an exact camera (another seed: independent noise) within their uncertainties.
 // Dividing by the requested exposures instead would put whatever is measured at 10 µs 40 % high.
 TEST(Capture, ACameraThatRoundsExposuresIsRecordedAsItReports) {
-    PlanOptions po;
-    po.n_sigma = 6;
-    po.n_vartheta = 6;
-    po.n_phi = 4;
-    const MeasurementPlan plan = *make_plan(po, GonioKinematics{}, default_plan_motion());
+    const MeasurementPlan plan = test::uniform_plan(6, 6, 4);
     test::TempDir dir;
     CaptureOptions o;
     o.session = dir / "exact";
-    auto exact = bench(21);
+    auto exact = test::sim_bench("analytic:metallic-blue", 21, /*cooled=*/true);
     ASSERT_TRUE(run_capture(*exact, plan, o));
     o.session = dir / "rounding";
-    RoundingBench rounding(bench(22), 7.0);
+    RoundingBench rounding(test::sim_bench("analytic:metallic-blue", 22, /*cooled=*/true), 7.0);
     auto r = run_capture(rounding, plan, o);
     ASSERT_TRUE(r) << r.error().to_string();
-    auto a = read_sample_set(dir / "exact" / kSessionJournalName), b = read_sample_set(dir / "rounding" / kSessionJournalName);
-    ASSERT_TRUE(a && b);
-    std::map<int64_t, const Sample*> by_index;
-    for (const Sample& s : a->samples) by_index[s.index] = &s;
-    int values = 0, beyond = 0;
-    double sum_z2 = 0;
-    for (const Sample& s : b->samples) {
-        const Sample& t = *by_index.at(s.index);
-        for (size_t band = 0; band < s.f.size(); ++band) {
-            const double z = (s.f[band] - t.f[band]) / std::hypot(s.u[band], t.u[band]);
-            ++values;
-            sum_z2 += z * z;
-            beyond += std::abs(z) >= 3;
-        }
-    }
-    std::printf("%d values: rms z %.3f, %d beyond 3\n", values, std::sqrt(sum_z2 / values), beyond);
-    ASSERT_GT(values, 150);
-    EXPECT_LT(std::sqrt(sum_z2 / values), 1.3);
-    EXPECT_LE(beyond, values / 100 + 1);
+    const test::UncertaintyAgreement g =
+        test::agreement_within_uncertainty(test::read_journal(dir / "exact"), test::read_journal(dir / "rounding"));
+    ASSERT_GT(g.values, 150);
+    EXPECT_LT(g.rms_z, 1.3);
+    EXPECT_LE(g.beyond_3, g.values / 100 + 1);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <brdfkit/data_formats/sample_set.h>
 
 #include "../../bench/fault_campaign.h"  // the campaign of bench/fault_campaign_bench.cpp
+#include "capture_fixtures.h"
 #include "sample_compare.h"
 #include "test_util.h"
 
@@ -23,31 +24,9 @@
 namespace brdfkit {
 namespace {
 
-std::unique_ptr<SimInstruments> bench(const std::string& material, uint64_t seed = 3, bool cooled = false) {
-    SimInstrumentOptions o;
-    o.seed = seed;
-    o.material = material;
-    o.cooled_sensor = cooled;
-    auto b = SimInstruments::create(o);
-    EXPECT_TRUE(b.has_value()) << b.error().to_string();
-    return std::move(*b);
-}
-
-MeasurementPlan uniform_plan(int n_sigma, int n_vartheta, int n_phi) {
-    PlanOptions po;
-    po.n_sigma = n_sigma;
-    po.n_vartheta = n_vartheta;
-    po.n_phi = n_phi;
-    auto plan = make_plan(po, GonioKinematics{}, default_plan_motion());
-    EXPECT_TRUE(plan.has_value()) << plan.error().to_string();
-    return *plan;
-}
-
-SampleSet read_journal(const std::filesystem::path& session) {
-    auto set = read_sample_set(session / kSessionJournalName);
-    EXPECT_TRUE(set.has_value()) << set.error().to_string();
-    return set ? *set : SampleSet{};
-}
+using test::read_journal;
+using test::sim_bench;
+using test::uniform_plan;
 
 DirectionPair<double> dirs_of(const Sample& s) {
     return {spherical_direction(s.theta_i_deg * kRadPerDeg, s.phi_i_deg * kRadPerDeg),
@@ -65,7 +44,7 @@ double truth_rate(CameraSimulator& cam, const DirectionPair<double>& d, int band
 
 TEST(Capture, UniformPlanMatchesTheGroundTruthWithCalibratedUncertainties) {
     test::TempDir dir;
-    auto b = bench("analytic:metallic-blue");
+    auto b = sim_bench("analytic:metallic-blue");
     const MeasurementPlan plan = uniform_plan(10, 12, 8);
     CaptureOptions o;
     o.session = dir / "session";
@@ -117,7 +96,7 @@ TEST(Capture, UniformPlanMatchesTheGroundTruthWithCalibratedUncertainties) {
 
 TEST(Capture, BracketingMeasuresAMirrorPeakNoSingleExposureHolds) {
     test::TempDir dir;
-    auto b = bench("analytic:clearcoat-sharp");
+    auto b = sim_bench("analytic:clearcoat-sharp");
     std::vector<GeometryRequest> requests;
     for (double sigma : {20.0, 35.0, 50.0}) {
         requests.push_back({{sigma * kRadPerDeg, 0, 0}, "mirror-" + std::to_string(int(sigma))});
@@ -169,7 +148,7 @@ TEST(Capture, ResumeAfterAStopEqualsTheUninterruptedRun) {
     o.reference_every = 25;
     o.session = dir / "whole";
     {
-        auto b = bench("analytic:pearl-colorshift", 5, true);
+        auto b = sim_bench("analytic:pearl-colorshift", 5, true);
         ASSERT_TRUE(run_capture(*b, plan, o).has_value());
     }
     // Stop after 7, then after 31 more rows (across an epoch boundary), then finish: each leg on
@@ -183,7 +162,7 @@ TEST(Capture, ResumeAfterAStopEqualsTheUninterruptedRun) {
         if (p.done >= stop_after) cancel.store(true);
     };
     for (int leg = 0; leg < 3; ++leg) {
-        auto b = bench("analytic:pearl-colorshift", 5, true);
+        auto b = sim_bench("analytic:pearl-colorshift", 5, true);
         cancel.store(false);
         auto r = run_capture(*b, plan, o);
         if (leg < 2) {
@@ -208,7 +187,7 @@ TEST(Capture, ResumeDropsATornRowAndMeasuresItAgain) {
     CaptureOptions o;
     o.session = dir / "s";
     {
-        auto b = bench("analytic:lambert-grey", 9, true);
+        auto b = sim_bench("analytic:lambert-grey", 9, true);
         ASSERT_TRUE(run_capture(*b, plan, o).has_value());
     }
     const SampleSet whole = read_journal(o.session);
@@ -220,7 +199,7 @@ TEST(Capture, ResumeDropsATornRowAndMeasuresItAgain) {
     text.resize(before + 1 + (last - before) / 2);
     test::write_bytes(journal, text);
     o.resume = true;
-    auto b = bench("analytic:lambert-grey", 9, true);
+    auto b = sim_bench("analytic:lambert-grey", 9, true);
     auto r = run_capture(*b, plan, o);
     ASSERT_TRUE(r.has_value()) << r.error().to_string();
     EXPECT_EQ(r->measured, 2);
@@ -235,7 +214,7 @@ TEST(Capture, RefusesToOverwriteASessionAndChecksThePlanOnResume) {
     o.session = dir / "s";
     std::filesystem::create_directories(dir / "s");
     test::write_bytes(dir / "s" / "something", "x");
-    auto b = bench("analytic:lambert-grey");
+    auto b = sim_bench("analytic:lambert-grey");
     auto r = run_capture(*b, plan, o);
     ASSERT_FALSE(r.has_value());
     EXPECT_NE(r.error().message.find("not empty"), std::string::npos) << r.error().message;
@@ -244,7 +223,7 @@ TEST(Capture, RefusesToOverwriteASessionAndChecksThePlanOnResume) {
     ASSERT_TRUE(run_capture(*b, plan, o).has_value());
     o.resume = true;
     const MeasurementPlan other = uniform_plan(4, 3, 2);
-    auto b2 = bench("analytic:lambert-grey");
+    auto b2 = sim_bench("analytic:lambert-grey");
     auto mismatch = run_capture(*b2, other, o);
     ASSERT_FALSE(mismatch.has_value());
     EXPECT_EQ(mismatch.error().code, ErrorCode::InvalidArgument) << mismatch.error().message;

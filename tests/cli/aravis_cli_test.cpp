@@ -5,14 +5,13 @@
 #include <brdfkit/acquisition/camera_aravis.h>
 #include <brdfkit/data_formats/sample_set.h>
 
-#include "cli_run.h"
 #include "aravis_loopback.h"
+#include "cli_run.h"
+#include "sample_compare.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <set>
 
 namespace brdfkit {
 namespace {
@@ -33,9 +32,7 @@ TEST(CaptureCliAravisGv, SimulatedBenchThroughTheFakeCamera) {
     EXPECT_TRUE(j["complete"].get<bool>()) << r.out;
     auto set = read_sample_set(dir / "s" / "capture.samples.csv");
     ASSERT_TRUE(set) << set.error().to_string();
-    std::set<int64_t> seen;
-    for (const Sample& s : set->samples) EXPECT_TRUE(seen.insert(s.index).second);
-    EXPECT_EQ(seen.size(), 16u);
+    test::expect_each_index_once(*set, 16);
     // The session records the camera as Aravis identified it.
     const std::string session = test::read_bytes(dir / "s" / "session.json");
     EXPECT_NE(session.find("GV-SIM-1"), std::string::npos) << session;

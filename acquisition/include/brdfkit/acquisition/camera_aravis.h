@@ -49,7 +49,8 @@ struct AravisCameraOptions {
 };
 
 // Opens `device_id` (Aravis' id, an IP address for GigE, or "" for the first camera) as a
-// CameraDevice: software-triggered, one frame per exposure, Mono12 if offered.
+// CameraDevice: software-triggered, one frame per exposure, in the pixel format the camera was
+// left in until set_pixel_format() (the capture asks Mono12).
 [[nodiscard]] Result<std::unique_ptr<CameraDevice>> open_aravis_camera(const std::string& device_id,
                                                                         AravisCameraOptions options = {});
 
@@ -75,9 +76,8 @@ class AravisFakeGvCamera {
     void delay_next_frame_ms(int ms);
     int64_t frames_served() const;
 
-    struct Impl;
-
   private:
+    struct Impl;
     explicit AravisFakeGvCamera(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };
